@@ -1,0 +1,37 @@
+"""The ``plate-impact`` command line: one subcommand module each, registered here.
+
+Each module in ``COMMAND_MODULES`` defines ``register(subparsers)``, which adds its
+subcommands and sets ``func`` on each parser; ``func(args)`` returns the exit code.
+"""
+
+import argparse
+import importlib
+import sys
+
+from plate_impact_ros import __version__
+
+COMMAND_MODULES = (
+)
+
+
+def build_parser():
+    """Return the ``plate-impact`` argument parser with every subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog='plate-impact',
+        description='Elastic plate impact into water (Reinhard, Korobkin & Cooker 2012): '
+                    'solver, ROS 2 node demo, MCAP bags.')
+    parser.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
+    for name in COMMAND_MODULES:
+        importlib.import_module(f'plate_impact_ros.cli.{name}').register(subparsers)
+    return parser
+
+
+def main(argv=None):
+    """Run ``plate-impact``; return the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if not getattr(args, 'func', None):
+        parser.print_help()
+        return 2
+    return args.func(args)

@@ -1,0 +1,195 @@
+"""The parameters of an impact: names, units, defaults and valid ranges, in one table.
+
+The names are the ROS parameter names of ``slamming_node`` and the ``NAME`` of
+``plate-impact solve --set NAME=VALUE``; ``config/*.yaml`` files use them in the ROS 2
+parameters-file format (``/**: ros__parameters: {plate: {length: ...}}``). Values are SI
+except where the name says otherwise (``impact.angle_deg``) and the nondimensional solver
+settings (times in units of L/U). No ROS import: the node turns these specs into
+``ParameterDescriptor`` objects itself.
+"""
+
+from dataclasses import dataclass
+import math
+
+import yaml
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter: its name, type, default, closed range [low, high], unit and meaning."""
+
+    name: str
+    type: type
+    default: object
+    low: float = None
+    high: float = None
+    unit: str = ''
+    description: str = ''
+
+    def describe(self):
+        """Human text with unit and range, used for ROS descriptors and CLI help."""
+        text = self.description
+        if self.unit:
+            text += f' [{self.unit}]'
+        if self.low is not None or self.high is not None:
+            text += f'; range [{self.low}, {self.high}]'
+        return text
+
+    def coerce(self, value):
+        """Convert ``value`` (a str from the command line, or YAML/ROS value) to the type."""
+        if self.type is bool:
+            if isinstance(value, bool):
+                return value
+            text = str(value).strip().lower()
+            if text in ('true', '1', 'yes', 'on'):
+                return True
+            if text in ('false', '0', 'no', 'off'):
+                return False
+            raise ParameterError(f'{self.name}: expected true or false, got {value!r}')
+        if self.type is int:
+            if isinstance(value, bool):
+                raise ParameterError(f'{self.name}: expected an integer, got {value!r}')
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    f'{self.name}: expected an integer, got {value!r}') from None
+            if not number.is_integer():
+                raise ParameterError(f'{self.name}: expected an integer, got {value!r}')
+            return int(number)
+        if self.type is float:
+            try:
+                return float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(f'{self.name}: expected a number, got {value!r}') from None
+        return self.type(value)
+
+    def check(self, value):
+        """Return the coerced value, or raise ParameterError naming the valid range."""
+        value = self.coerce(value)
+        if self.type in (int, float):
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ParameterError(f'{self.name} must be finite, got {value}')
+            low_ok = self.low is None or value >= self.low
+            high_ok = self.high is None or value <= self.high
+            if not (low_ok and high_ok):
+                raise ParameterError(
+                    f'{self.name} = {value} {self.unit} is out of range: valid range is '
+                    f'[{self.low}, {self.high}] {self.unit}'.replace('  ', ' ').strip())
+        return value
+
+
+class ParameterError(ValueError):
+    """A parameter value that is of the wrong type, out of range or inconsistent."""
+
+
+# --- physical parameters (SI) -------------------------------------------------------------
+PHYSICAL = (
+    ParameterSpec('plate.length', float, 2.5, 0.01, 100.0, 'm', 'plate length L'),
+    ParameterSpec('plate.thickness', float, 0.05, 1e-4, 1.0, 'm', 'plate thickness h'),
+    ParameterSpec('plate.density', float, 8000.0, 100.0, 30000.0, 'kg/m^3',
+                  'plate material density rho_S'),
+    ParameterSpec('plate.flexural_rigidity', float, 2.3e6, 1e-3, 1e12, 'N m',
+                  'flexural rigidity D = E h^3 / (12 (1 - nu^2)) per unit span'),
+    ParameterSpec('plate.poisson_ratio', float, 0.3, 0.0, 0.4999, '',
+                  'Poisson ratio nu (gives E from D and h)'),
+    ParameterSpec('plate.yield_stress', float, 250e6, 1e5, 1e10, 'Pa',
+                  'yield stress of the plate material (A36 steel: 250 MPa)'),
+    ParameterSpec('water.density', float, 1000.0, 500.0, 2000.0, 'kg/m^3',
+                  'water density rho_F'),
+    ParameterSpec('gravity', float, 9.81, 0.0, 30.0, 'm/s^2',
+                  'gravitational acceleration g acting on the plate'),
+    ParameterSpec('impact.angle_deg', float, 8.0, 0.1, 20.0, 'deg',
+                  'angle of attack epsilon between plate and calm water at touchdown'),
+    ParameterSpec('impact.horizontal_speed', float, 25.0, 0.1, 200.0, 'm/s',
+                  'horizontal speed U of the plate along the water'),
+    ParameterSpec('impact.vertical_speed', float, 6.0, 1e-3, 50.0, 'm/s',
+                  'initial descent speed V (positive downward)'),
+)
+
+# --- solver settings (nondimensional times in units of L/U) -------------------------------
+SOLVER = (
+    ParameterSpec('solver.modes', int, 10, 2, 40, '',
+                  'number M of retained dry modes (2 = rigid plate)'),
+    ParameterSpec('solver.ventilation', bool, True, None, None, '',
+                  'early water detachment (Brillouin-Villat); false keeps d1 = t'),
+    ParameterSpec('solver.t_end', float, 1.0, 1e-4, 10.0, 'L/U',
+                  'nondimensional end time if no physical stop comes first'),
+    ParameterSpec('solver.dt_max', float, 8.8e-4, 1e-6, 1e-2, 'L/U',
+                  'largest nondimensional time step'),
+    ParameterSpec('solver.steps_per_period', float, 20.0, 4.0, 1000.0, '',
+                  'time steps per shortest retained dry period T_(M-1)'),
+)
+
+IMPACT_PARAMETERS = {spec.name: spec for spec in PHYSICAL + SOLVER}
+
+
+def defaults(specs=None):
+    """Return ``{name: default}`` for ``specs`` (all impact parameters by default)."""
+    specs = IMPACT_PARAMETERS if specs is None else specs
+    return {name: spec.default for name, spec in specs.items()}
+
+
+def flatten(tree, prefix=''):
+    """Flatten a nested mapping ``{'plate': {'length': 2.5}}`` to ``{'plate.length': 2.5}``."""
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}.{key}' if prefix else str(key)
+        if isinstance(value, dict):
+            flat.update(flatten(value, name))
+        else:
+            flat[name] = value
+    return flat
+
+
+def read_parameters_file(path, node_name=None):
+    """Read a ROS 2 parameters file and return its flat ``{name: value}`` mapping.
+
+    The ``/**`` section applies to every node; a section named after ``node_name`` (with or
+    without a leading slash) is merged over it.
+    """
+    with open(path, encoding='utf-8') as stream:
+        document = yaml.safe_load(stream) or {}
+    if not isinstance(document, dict):
+        raise ParameterError(f'{path}: not a ROS 2 parameters file (top level is not a map)')
+    sections = ['/**']
+    if node_name:
+        sections += [node_name.lstrip('/'), '/' + node_name.lstrip('/')]
+    values = {}
+    for section in sections:
+        body = document.get(section)
+        if body is None:
+            continue
+        if not isinstance(body, dict) or 'ros__parameters' not in body:
+            raise ParameterError(f'{path}: section {section!r} has no ros__parameters')
+        values.update(flatten(body['ros__parameters'] or {}))
+    if not values and document:
+        raise ParameterError(f'{path}: no /** or node section with ros__parameters')
+    return values
+
+
+def parse_assignments(assignments):
+    """Parse ``['plate.length=2.5', ...]`` into ``{'plate.length': '2.5', ...}``."""
+    values = {}
+    for item in assignments or ():
+        name, sep, value = item.partition('=')
+        if not sep or not name.strip():
+            raise ParameterError(f'--set expects NAME=VALUE, got {item!r}')
+        values[name.strip()] = value.strip()
+    return values
+
+
+def resolve(overrides=None, specs=None):
+    """Return the complete, checked parameter set: defaults updated by ``overrides``.
+
+    Unknown names and out-of-range values raise ParameterError naming the parameter and
+    its valid range; nothing is partially applied.
+    """
+    specs = IMPACT_PARAMETERS if specs is None else specs
+    values = defaults(specs)
+    for name, value in (overrides or {}).items():
+        if name not in specs:
+            known = ', '.join(sorted(specs))
+            raise ParameterError(f'unknown parameter {name!r}; known parameters: {known}')
+        values[name] = specs[name].check(value)
+    return values
