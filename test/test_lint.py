@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.mark.linter
 def test_flake8_and_docstrings():
     result = subprocess.run(
-        [sys.executable, '-m', 'flake8', 'plate_impact_ros', 'test', 'setup.py', 'scripts'],
+        [sys.executable, '-m', 'flake8'],  # the whole tree; exclusions in setup.cfg
         cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, 'flake8 found problems:\n' + result.stdout + result.stderr
 
