@@ -1,0 +1,324 @@
+"""Hull odometry to plate kinematics: touchdown detection and the impact's eps, U and V.
+
+Pure numpy, no ROS import: the node converts ``nav_msgs/Odometry`` into a
+:class:`KinematicSample` and everything below works on plain arrays.
+
+Frames and conventions (REP-103):
+
+* the odometry frame (``header.frame_id`` of the odometry) is world-fixed with z up; the calm
+  water is the plane ``z = water_level`` in it;
+* the hull frame (``child_frame_id``) has x forward, y left, z up; the odometry's pose is the
+  hull frame in the odometry frame and its twist is expressed in the hull frame (the
+  ``nav_msgs/Odometry`` convention);
+* the plate is a rigid 2-D strip fixed in the hull's x-z plane: its trailing edge sits at
+  ``trailing_edge`` (hull frame, m) and it rises towards the bow at ``inclination`` (rad),
+  so its unit direction from trailing to leading edge is ``(cos b, 0, sin b)`` in the hull
+  frame.
+
+The impact quantities of the paper (Reinhard, Korobkin & Cooker 2012, section 2) at touchdown:
+``eps`` is the angle between the plate and the calm free surface, ``U`` the horizontal speed of
+the trailing edge along the plate's horizontal direction (forward positive), and ``V`` its
+descent speed (positive downward).
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from plate_impact_ros.parameters import IMPACT_PARAMETERS
+
+#: largest accepted deviation of the odometry quaternion's norm from 1; a larger one is not a
+#: rounding error but a broken pose (normalised quaternions from float32 pipelines stay < 1e-6)
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+#: largest heel (roll of the plate's span axis out of the water plane) for which a 2-D strip
+#: theory is still a fair description of the impact [deg]
+MAX_HEEL_DEG = 20.0
+
+#: smallest horizontal extent of the plate direction: below it the plate stands vertical and
+#: has no angle of attack in the sense of the theory
+MIN_HORIZONTAL_EXTENT = 1e-6
+
+
+@dataclass(frozen=True)
+class PlateMounting:
+    """The plate's place on the hull.
+
+    Parameters
+    ----------
+    trailing_edge : array of shape (3,)
+        Trailing-edge position in the hull frame [m].
+    inclination : float
+        Angle of the plate above the hull's x axis, rising towards the bow [rad].
+    """
+
+    trailing_edge: tuple
+    inclination: float
+
+    def direction(self):
+        """Return the unit vector from trailing to leading edge in the hull frame, shape (3,)."""
+        return np.array([math.cos(self.inclination), 0.0, math.sin(self.inclination)])
+
+
+@dataclass(frozen=True)
+class KinematicSample:
+    """One odometry sample as plain numbers.
+
+    Parameters
+    ----------
+    stamp : float
+        Sample time [s] (the odometry header stamp).
+    position : array of shape (3,)
+        Hull origin in the odometry frame [m].
+    orientation : array of shape (4,)
+        Hull orientation quaternion (x, y, z, w), hull frame -> odometry frame.
+    linear : array of shape (3,)
+        Hull velocity in the hull frame [m/s].
+    angular : array of shape (3,)
+        Hull angular velocity in the hull frame [rad/s].
+    """
+
+    stamp: float
+    position: tuple
+    orientation: tuple
+    linear: tuple
+    angular: tuple
+
+
+@dataclass(frozen=True)
+class PlateKinematics:
+    """The plate's trailing edge and attitude in the odometry frame at one sample.
+
+    ``eps`` [rad], ``U`` [m/s] and ``V`` [m/s] are the impact quantities the theory would
+    take if the plate touched the water now.
+    """
+
+    stamp: float
+    trailing_edge: np.ndarray
+    velocity: np.ndarray
+    direction: np.ndarray
+    heel: float
+    eps: float
+    U: float
+    V: float
+
+
+@dataclass(frozen=True)
+class Touchdown:
+    """A downward crossing of the water level by the trailing edge.
+
+    ``stamp`` is interpolated linearly to the crossing between the two samples, and so are
+    ``eps`` [rad], ``U`` and ``V`` [m/s]. ``reason`` is None when the impact is within the
+    theory's range, otherwise the text saying why it must not be solved.
+    """
+
+    stamp: float
+    eps: float
+    U: float
+    V: float
+    reason: str = None
+
+
+def quaternion_to_matrix(quaternion):
+    """Rotation matrix of a unit quaternion (x, y, z, w), shape (3, 3).
+
+    Parameters
+    ----------
+    quaternion : array of shape (4,)
+        Unit quaternion; it is normalised before use.
+
+    Returns
+    -------
+    numpy.ndarray of shape (3, 3)
+        ``R`` such that ``R @ v_hull`` is ``v_hull`` expressed in the odometry frame.
+    """
+    x, y, z, w = np.asarray(quaternion, dtype=float) / np.linalg.norm(quaternion)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def sample_reason(sample, mounting):
+    """Say why a sample cannot describe the plate, or return None if it can.
+
+    Checks NaN/inf in every field, the quaternion's norm (within
+    ``QUATERNION_NORM_TOLERANCE`` of 1), and impossible poses: an inverted hull (its z axis
+    pointing down) or a plate standing vertical in the odometry frame.
+
+    Parameters
+    ----------
+    sample : KinematicSample
+        The odometry sample.
+    mounting : PlateMounting
+        The plate on the hull.
+
+    Returns
+    -------
+    str or None
+        The reason, naming the offending field, or None.
+    """
+    fields = (('stamp', [sample.stamp]), ('pose.position', sample.position),
+              ('pose.orientation', sample.orientation), ('twist.linear', sample.linear),
+              ('twist.angular', sample.angular))
+    for name, values in fields:
+        array = np.asarray(values, dtype=float)
+        if not np.all(np.isfinite(array)):
+            return f'{name} is not finite: {array.tolist()}'
+    norm = float(np.linalg.norm(sample.orientation))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        return (f'pose.orientation is not a unit quaternion: norm {norm:.6g} '
+                f'(accepted 1 +- {QUATERNION_NORM_TOLERANCE})')
+    rotation = quaternion_to_matrix(sample.orientation)
+    if rotation[2, 2] <= 0.0:
+        return (f'impossible pose: the hull is inverted (its z axis points '
+                f'{"down" if rotation[2, 2] < 0 else "horizontally"}, R_zz = '
+                f'{rotation[2, 2]:.3f})')
+    direction = rotation @ mounting.direction()
+    if math.hypot(direction[0], direction[1]) < MIN_HORIZONTAL_EXTENT:
+        return 'impossible pose: the plate stands vertical in the odometry frame'
+    return None
+
+
+def plate_kinematics(sample, mounting):
+    """Trailing-edge position and velocity, plate attitude, and eps, U, V at one sample.
+
+    Rigid-body kinematics of the hull: ``r_te = r + R p_te`` and
+    ``v_te = R (v + w x p_te)`` (twist in the hull frame); the plate direction is
+    ``e = R (cos b, 0, sin b)``. Then, with ``e_h`` the unit horizontal projection of ``e``,
+    ``eps = atan2(e_z, |e_h|)``, ``U = v_te . e_h`` and ``V = -v_te_z``.
+
+    Parameters
+    ----------
+    sample : KinematicSample
+        A sample that passed :func:`sample_reason`.
+    mounting : PlateMounting
+        The plate on the hull.
+
+    Returns
+    -------
+    PlateKinematics
+        Everything in the odometry frame, SI units.
+    """
+    rotation = quaternion_to_matrix(sample.orientation)
+    p_te = np.asarray(mounting.trailing_edge, dtype=float)
+    trailing_edge = np.asarray(sample.position, dtype=float) + rotation @ p_te
+    velocity = rotation @ (np.asarray(sample.linear, dtype=float)
+                           + np.cross(np.asarray(sample.angular, dtype=float), p_te))
+    direction = rotation @ mounting.direction()
+    horizontal = math.hypot(direction[0], direction[1])
+    along = np.array([direction[0], direction[1], 0.0]) / horizontal
+    span = rotation @ np.array([0.0, 1.0, 0.0])
+    heel = math.asin(max(-1.0, min(1.0, span[2])))
+    return PlateKinematics(
+        stamp=float(sample.stamp), trailing_edge=trailing_edge, velocity=velocity,
+        direction=direction, heel=heel, eps=math.atan2(direction[2], horizontal),
+        U=float(velocity @ along), V=float(-velocity[2]))
+
+
+def impact_reason(eps, U, V, heel=0.0):
+    """Say why an impact with these conditions is outside the theory's range, or None.
+
+    The ranges are those of the impact parameters (``impact.angle_deg``,
+    ``impact.horizontal_speed``, ``impact.vertical_speed`` in
+    :data:`plate_impact_ros.parameters.IMPACT_PARAMETERS`) plus a level span
+    (``|heel| <= MAX_HEEL_DEG``) for the 2-D strip theory.
+
+    Parameters
+    ----------
+    eps : float
+        Angle between plate and free surface [rad].
+    U : float
+        Horizontal speed along the plate [m/s].
+    V : float
+        Descent speed, positive downward [m/s].
+    heel : float, optional
+        Roll of the plate's span axis out of the horizontal [rad].
+
+    Returns
+    -------
+    str or None
+    """
+    angle = IMPACT_PARAMETERS['impact.angle_deg']
+    forward = IMPACT_PARAMETERS['impact.horizontal_speed']
+    descent = IMPACT_PARAMETERS['impact.vertical_speed']
+    eps_deg = math.degrees(eps)
+    values = np.array([eps, U, V, heel], dtype=float)
+    if not np.all(np.isfinite(values)):
+        return f'impact conditions are not finite: eps={eps}, U={U}, V={V}'
+    if U <= 0.0:
+        return f'no forward speed: U = {U:.4g} m/s (the theory needs U > 0)'
+    if V <= 0.0:
+        return f'no descent: V = {V:.4g} m/s (the theory needs V > 0, downward)'
+    if eps_deg <= 0.0:
+        return (f'the plate does not rise towards its leading edge: eps = {eps_deg:.3f} deg '
+                f'(valid range [{angle.low}, {angle.high}] deg)')
+    if eps_deg > angle.high:
+        return (f'angle too large for the small-angle theory: eps = {eps_deg:.3f} deg '
+                f'> {angle.high} deg')
+    if eps_deg < angle.low:
+        return f'angle too small: eps = {eps_deg:.4f} deg < {angle.low} deg'
+    if not forward.low <= U <= forward.high:
+        return (f'horizontal speed U = {U:.4g} m/s outside the valid range '
+                f'[{forward.low}, {forward.high}] m/s')
+    if not descent.low <= V <= descent.high:
+        return (f'descent speed V = {V:.4g} m/s outside the valid range '
+                f'[{descent.low}, {descent.high}] m/s')
+    if abs(math.degrees(heel)) > MAX_HEEL_DEG:
+        return (f'heel {math.degrees(heel):.2f} deg exceeds {MAX_HEEL_DEG} deg: the span is '
+                'too far from level for the 2-D theory')
+    return None
+
+
+class TouchdownDetector:
+    """Detect the trailing edge crossing the water level going down.
+
+    A touchdown is reported once per crossing: the detector re-arms only after the trailing
+    edge has risen at least ``rearm_height`` above the level again, so sensor noise around
+    the level cannot produce a train of impacts.
+
+    Parameters
+    ----------
+    water_level : float
+        z of the calm water in the odometry frame [m].
+    rearm_height : float
+        Height above the level the trailing edge must regain before the next touchdown [m].
+    """
+
+    def __init__(self, water_level, rearm_height):
+        self.water_level = float(water_level)
+        self.rearm_height = float(rearm_height)
+        self._previous = None
+        self._armed = False
+
+    def update(self, kinematics):
+        """Feed one valid sample; return a :class:`Touchdown` at a downward crossing or None.
+
+        The first sample only arms the detector (when it is above the water). A crossing
+        between two samples is located by linear interpolation of the trailing-edge height;
+        eps, U, V and the stamp are interpolated to it. A crossing outside the theory's
+        range (:func:`impact_reason`) is still returned, with its ``reason`` set.
+        """
+        height = float(kinematics.trailing_edge[2]) - self.water_level
+        previous, self._previous = self._previous, kinematics
+        if height >= self.rearm_height or (previous is None and height > 0.0):
+            self._armed = True
+        if previous is None or not self._armed or height > 0.0:
+            return None
+        previous_height = float(previous.trailing_edge[2]) - self.water_level
+        if previous_height <= 0.0:
+            return None
+        self._armed = False
+        fraction = previous_height / (previous_height - height)
+
+        def blend(a, b):
+            return float(a + fraction * (b - a))
+
+        eps = blend(previous.eps, kinematics.eps)
+        U = blend(previous.U, kinematics.U)
+        V = blend(previous.V, kinematics.V)
+        heel = blend(previous.heel, kinematics.heel)
+        return Touchdown(stamp=blend(previous.stamp, kinematics.stamp), eps=eps, U=U, V=V,
+                         reason=impact_reason(eps, U, V, heel))
