@@ -117,8 +117,13 @@ SOLVER = (
                   'nondimensional end time if no physical stop comes first'),
     ParameterSpec('solver.dt_max', float, 8.8e-4, 1e-6, 1e-2, 'L/U',
                   'largest nondimensional time step'),
-    ParameterSpec('solver.steps_per_period', float, 20.0, 4.0, 1000.0, '',
+    ParameterSpec('solver.steps_per_period', float, 40.0, 10.0, 1000.0, '',
                   'time steps per shortest retained dry period T_(M-1)'),
+    ParameterSpec('solver.dt', float, 0.0, 0.0, 1e-2, 'L/U',
+                  'fixed nondimensional time step (0 = automatic from dt_max and '
+                  'steps_per_period); must resolve T_(M-1) with at least 10 steps'),
+    ParameterSpec('solver.chebyshev_nodes', int, 32, 8, 256, '',
+                  'Chebyshev nodes on the wetted interval (hydrodynamic quadrature)'),
 )
 
 IMPACT_PARAMETERS = {spec.name: spec for spec in PHYSICAL + SOLVER}

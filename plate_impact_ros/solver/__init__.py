@@ -1,0 +1,21 @@
+"""The hydroelastic impact solver of Reinhard, Korobkin & Cooker (2012): numpy/scipy only.
+
+Public API (the solver contract)::
+
+    problem = ImpactProblem.from_parameters(values)
+    settings = SolverSettings.from_parameters(values)
+    sol = solve(problem, settings, pressure_times=(0.20, 0.39))
+
+Modules: ``nondim`` (groups and scales), ``checks`` (input validation, warnings), ``modes``
+(eqs. 24-29), ``chebyshev`` (quadrature, Hilbert transforms), ``wake`` (splines, product
+integration), ``hydro`` (eqs. 13-21, 30-31), ``selfsimilar`` (the closed-form start),
+``integrator`` (the time stepper and regimes), ``driver`` (``solve``), ``solution``.
+"""
+
+from plate_impact_ros.solver.driver import solve
+from plate_impact_ros.solver.nondim import ImpactProblem, SolverInputError, SolverSettings
+from plate_impact_ros.solver.selfsimilar import self_similar, SelfSimilar
+from plate_impact_ros.solver.solution import Solution
+
+__all__ = ['ImpactProblem', 'SolverSettings', 'solve', 'Solution', 'SolverInputError',
+           'self_similar', 'SelfSimilar']

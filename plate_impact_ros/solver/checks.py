@@ -1,0 +1,112 @@
+"""Input validation and warnings about doubtful linear theory.
+
+Errors (``SolverInputError``, nothing computed) name the parameter with its valid range:
+non-positive lengths, densities, rigidity or speeds, an angle outside the small-angle range,
+fewer than 2 modes, a time step that cannot resolve the shortest retained dry period
+``T_(M-1) = 2 pi lambda_(M-1)^-2 (mu / theta)^(1/2)`` (section 3 of the paper).
+
+Warnings (strings in ``Solution.warnings``): ``chi = V / (eps U)`` far from O(1), a low Froude
+number ``U / sqrt(g L)`` (gravity is neglected in the hydrodynamics), a large angle.
+"""
+
+import math
+
+from plate_impact_ros import parameters
+from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, SolverInputError
+
+# Fewest time steps per shortest dry period accepted. Heun's method multiplies an undamped
+# oscillation by |1 + i z - z^2/2| = (1 + z^4/4)^(1/2) per step (z = 2 pi / steps): with 10
+# steps per period the amplitude grows 2.9 % per period and the phase lags 6.6 %; fewer
+# steps do not resolve the mode at all.
+MIN_STEPS_PER_PERIOD = 10.0
+
+# Warning thresholds (heuristic limits of the linearised theory of the paper).
+CHI_RANGE = (0.1, 10.0)       # chi = V / (eps U) is assumed O(1)
+MIN_FROUDE = 3.0              # U / sqrt(g L) "assumed large" (section 2)
+MAX_ANGLE_DEG = 15.0          # small-angle expansion in eps
+MAX_THICKNESS_RATIO = 0.1     # thin plate, Euler beam (h / L << 1)
+
+
+def _check_spec(name, value):
+    spec = parameters.IMPACT_PARAMETERS[name]
+    try:
+        return spec.check(value)
+    except parameters.ParameterError as error:
+        raise SolverInputError(str(error)) from None
+
+
+def check_problem(problem):
+    """Raise ``SolverInputError`` if a physical field is outside its range (parameters.py)."""
+    for field, name in PROBLEM_NAMES.items():
+        _check_spec(name, getattr(problem, field))
+
+
+def check_settings(settings):
+    """Raise ``SolverInputError`` for settings outside their ranges."""
+    for field, name in SETTINGS_NAMES.items():
+        if name in parameters.IMPACT_PARAMETERS:
+            _check_spec(name, getattr(settings, field))
+    if settings.steps_per_period < MIN_STEPS_PER_PERIOD:
+        raise SolverInputError(
+            f'solver.steps_per_period = {settings.steps_per_period} cannot resolve the '
+            f'shortest retained mode: valid range is [{MIN_STEPS_PER_PERIOD}, 1000]')
+    if not 2 <= settings.wake_gauss <= 32:
+        raise SolverInputError(f'wake_gauss = {settings.wake_gauss}: valid range is [2, 32]')
+    if not 0.0 < settings.t_start <= 1e-3:
+        raise SolverInputError(f't_start = {settings.t_start}: valid range is (0, 1e-3]')
+    if not 0.0 < settings.start_growth <= 0.5:
+        raise SolverInputError(
+            f'start_growth = {settings.start_growth}: valid range is (0, 0.5]')
+
+
+def shortest_period(problem, settings):
+    """``T_(M-1) = 2 pi lambda_(M-1)^-2 (mu/theta)^(1/2)`` (inf for the rigid plate M = 2)."""
+    from plate_impact_ros.solver.modes import eigenvalue
+    if settings.modes <= 2:
+        return math.inf
+    lam = eigenvalue(settings.modes - 1)
+    return 2.0 * math.pi / lam ** 2 * math.sqrt(problem.mu / problem.theta)
+
+
+def nominal_step(problem, settings):
+    """Return the nominal time step after checking that it resolves ``T_(M-1)``.
+
+    ``settings.dt > 0`` is used as given and must not exceed ``T_(M-1) / 10``; otherwise the
+    step is ``min(dt_max, T_(M-1) / steps_per_period)``.
+    """
+    period = shortest_period(problem, settings)
+    limit = period / MIN_STEPS_PER_PERIOD
+    if settings.dt > 0.0:
+        if settings.dt > limit:
+            raise SolverInputError(
+                f'solver.dt = {settings.dt:g} cannot resolve the shortest retained dry period '
+                f'T_{settings.modes - 1} = {period:.4g}: valid range is (0, {limit:.4g}] '
+                f'(at least {MIN_STEPS_PER_PERIOD:g} steps per period; 0 = automatic)')
+        step = settings.dt
+    else:
+        step = min(settings.dt_max, period / settings.steps_per_period)
+    if settings.t_end / step > settings.max_steps:
+        raise SolverInputError(
+            f'solver.t_end = {settings.t_end:g} needs {settings.t_end / step:.0f} steps of '
+            f'{step:.3g}, more than the limit {settings.max_steps}: valid range is '
+            f'(0, {settings.max_steps * step:.4g}] for these modes and step')
+    return step
+
+
+def theory_warnings(problem):
+    """Return warnings (list of str) where the linearised theory of the paper is doubtful."""
+    notes = []
+    chi = problem.chi
+    if not CHI_RANGE[0] <= chi <= CHI_RANGE[1]:
+        notes.append(f'chi = V/(eps U) = {chi:.3g} is far from O(1) (theory assumes V/U = O(eps);'
+                     f' trusted range {CHI_RANGE[0]}..{CHI_RANGE[1]})')
+    if problem.froude < MIN_FROUDE:
+        notes.append(f'Froude number U/sqrt(g L) = {problem.froude:.3g} is low (< {MIN_FROUDE}):'
+                     ' gravity, neglected in the hydrodynamics, may matter')
+    if problem.angle_deg > MAX_ANGLE_DEG:
+        notes.append(f'angle of attack {problem.angle_deg:g} deg is large for the small-angle '
+                     f'theory (> {MAX_ANGLE_DEG:g} deg)')
+    ratio = problem.plate_thickness / problem.plate_length
+    if ratio > MAX_THICKNESS_RATIO:
+        notes.append(f'h/L = {ratio:.3g} is not small: Euler beam theory is doubtful')
+    return notes

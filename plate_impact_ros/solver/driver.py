@@ -1,0 +1,253 @@
+"""``solve(problem, settings)``: run one impact from the self-similar start to a stop reason.
+
+The loop around ``integrator.Stepper``: step-size selection, regime switches as located
+events, stop reasons with interpolated stop times, output samples and pressure snapshots.
+It never raises for a numerical failure: ``stop_reason = 'numerical_failure'`` and
+``message`` say what happened. Input errors raise ``SolverInputError`` before anything is
+computed.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from plate_impact_ros.solver import checks
+from plate_impact_ros.solver.integrator import (
+    BRILLOUIN_VILLAT, EVENT_REFINEMENT, NumericalFailure, Stepper, TRAILING_EDGE,
+    WAGNER_REAR, check_evaluation, start_state)
+from plate_impact_ros.solver.solution import Solution
+
+SNAPSHOT_POINTS = 101
+LANDING_TOL = 1e-12
+
+
+class _Recorder:
+    """Collects the output samples of accepted steps."""
+
+    FIELDS = ('t', 'd1', 'd2', 'force', 'moment', 'e', 'k1', 'dd1', 'dd2',
+              'c1_coefficient', 'c2_coefficient', 'residual18', 'regime')
+
+    def __init__(self):
+        self.lists = {name: [] for name in self.FIELDS}
+        self.a, self.a_dot, self.a_ddot = [], [], []
+
+    def add(self, ev, regime):
+        values = self.lists
+        values['t'].append(ev.t)
+        values['d1'].append(ev.d1)
+        values['d2'].append(ev.d2)
+        values['force'].append(ev.force)
+        values['moment'].append(ev.moment)
+        values['e'].append(ev.e)
+        values['k1'].append(ev.k1)
+        values['dd1'].append(ev.dd1 if ev.dd1 is not None else math.nan)
+        values['dd2'].append(ev.dd2)
+        values['c1_coefficient'].append(ev.c1)
+        values['c2_coefficient'].append(ev.c2)
+        values['residual18'].append(ev.residual18)
+        values['regime'].append(regime)
+        self.a.append(np.array(ev.a))
+        self.a_dot.append(np.array(ev.ad))
+        self.a_ddot.append(np.array(ev.add))
+
+    def pop(self):
+        for series in self.lists.values():
+            series.pop()
+        self.a.pop()
+        self.a_dot.pop()
+        self.a_ddot.pop()
+
+    def arrays(self, modes):
+        out = {name: np.asarray(series, dtype=float)
+               for name, series in self.lists.items() if name != 'regime'}
+        out['regime'] = list(self.lists['regime'])
+        for name in ('a', 'a_dot', 'a_ddot'):
+            series = getattr(self, name)
+            out[name] = np.array(series) if series else np.zeros((0, modes))
+        return out
+
+
+def _snapshot(model, ev):
+    y = np.cos(np.pi * (np.arange(SNAPSHOT_POINTS)[::-1] + 0.5) / SNAPSHOT_POINTS)
+    x = 0.5 * (ev.d1 + ev.d2) + 0.5 * (ev.d2 - ev.d1) * y
+    return {'t': ev.t, 'x': x, 's': x - ev.t, 'p': model.pressure(ev, x), 'd1': ev.d1,
+            'd2': ev.d2}
+
+
+def _interpolate(t0, f0, t1, f1):
+    if f1 == f0:
+        return t1
+    return t0 + (t1 - t0) * f0 / (f0 - f1)
+
+
+def solve(problem, settings, pressure_times=()):
+    """Solve one impact (eqs. 30-31 with 17-19, 21, 23); return a ``Solution``.
+
+    Parameters
+    ----------
+    problem : ImpactProblem
+        Physical input (SI).
+    settings : SolverSettings
+        Numerical settings.
+    pressure_times : sequence of float
+        Nondimensional times at which the pressure distribution is stored (the stepper
+        lands on them exactly).
+
+    Returns
+    -------
+    Solution
+    """
+    step = checks.nominal_step(problem, settings)
+    for value in pressure_times:
+        if not (math.isfinite(value) and 0.0 < value <= settings.t_end):
+            raise checks.SolverInputError(
+                f'pressure time {value}: valid range is (0, solver.t_end = {settings.t_end}]')
+    warnings = checks.theory_warnings(problem)
+    clock = time.perf_counter()
+    stepper = Stepper(problem, settings, step)
+    recorder = _Recorder()
+    snapshots = []
+    targets = sorted(set(float(v) for v in pressure_times if v > settings.t_start))
+    targets.append(settings.t_end)
+    stop_reason, message, stop_time = None, '', math.nan
+    try:
+        t, ev, _similar = start_state(stepper)
+        check_evaluation(ev)
+    except NumericalFailure as failure:
+        return Solution(problem, settings, stepper.model, recorder.arrays(settings.modes),
+                        'numerical_failure', str(failure), settings.t_start, warnings, [])
+    regime = TRAILING_EDGE
+    recorder.add(ev, regime)
+    rate = None
+    steps = 0
+    try:
+        while True:
+            target = next(v for v in targets if v > t + LANDING_TOL)
+            dt = min(step, settings.start_growth * t)
+            remaining = target - t
+            pieces = math.ceil(remaining / dt - 1e-9)
+            if pieces <= 2:
+                dt = remaining / max(pieces, 1)
+            ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate)
+            check_evaluation(ev_new)
+            t_new = ev_new.t
+            steps += 1
+            if regime_new != regime:
+                # leaving a Kutta phase for the rear condition happens at the step start
+                t_switch = t if regime_new == WAGNER_REAR else t_new
+                stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
+                                         'resolution': dt})
+            if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
+                stepper.commit_kutta(ev_new)
+                rate = (ev_new.d1 - ev.d1) / dt
+            else:
+                if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
+                    stepper.wake.truncate(ev_new.d1)
+                rate = ev_new.dd1
+            recorder.add(ev_new, regime_new)
+            previous, ev, t, regime = ev, ev_new, t_new, regime_new
+            if ev.a[1] < 0.0:
+                stop_reason = 'alpha_negative'
+                stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
+                message = f'mean angle alpha became negative at t = {stop_time:.5f}'
+                recorder.pop()
+                break
+            if ev.d2 - t >= 1.0:
+                stop_reason = 'leading_edge_wetted'
+                stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0,
+                                         t, ev.d2 - t - 1.0)
+                message = f'wetted region reached the leading edge at t = {stop_time:.5f}'
+                recorder.pop()
+                break
+            if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
+                snapshots.append(_snapshot(stepper.model, ev))
+                targets.pop(0)
+            if t >= settings.t_end - LANDING_TOL:
+                stop_reason, stop_time = 't_end', t
+                message = f'end time t_end = {settings.t_end} reached'
+                break
+            if steps >= settings.max_steps:
+                raise NumericalFailure(f'step limit {settings.max_steps} reached at t = {t:.6g}')
+    except NumericalFailure as failure:
+        stop_reason, message, stop_time = 'numerical_failure', str(failure), t
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as failure:
+        stop_reason, stop_time = 'numerical_failure', t
+        message = f'{type(failure).__name__} at t = {t:.6g}: {failure}'
+    extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
+              'step_nominal': step, 'switches': stepper.switches}
+    samples = recorder.arrays(settings.modes)
+    extras.update(_ventilation_outputs(samples, stepper.switches))
+    return Solution(problem, settings, stepper.model, samples, stop_reason, message,
+                    stop_time, warnings, snapshots, stepper.events, extras)
+
+
+def _ventilation_outputs(samples, switches):
+    regimes = samples['regime']
+    t = samples['t']
+    t0 = math.nan
+    for i in range(len(regimes) - 1, -1, -1):
+        if regimes[i] == TRAILING_EDGE:
+            if i + 1 < len(regimes):
+                t0 = float(t[i + 1])
+            break
+    else:
+        t0 = float(t[0]) if len(t) else math.nan
+    wetted = samples['d2'] - samples['d1']
+    return {'t0_separation': t0,
+            'wetted_length_max': float(wetted.max()) if wetted.size else math.nan}
+
+
+def _advance(stepper, t, ev, regime, dt, step, rate):
+    """Take one accepted step from ``t``; halve ``dt`` while a regime switch is unlocated.
+
+    Returns ``(ev_new, regime_new, dt_used)``.
+    """
+    dt_event = step / EVENT_REFINEMENT
+    while True:
+        if regime == WAGNER_REAR:
+            ev_new = stepper.rear_step(t, ev, dt)
+            regime_new = WAGNER_REAR
+            t1 = t + dt
+            if ev_new.d1 <= t1:
+                regime_new = 'to_edge'
+            elif ev_new.dd1 > 0.0:
+                regime_new = 'try_kutta'
+        else:
+            regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
+        if regime_new == regime:
+            return ev_new, regime_new, dt
+        if dt > dt_event:
+            dt *= 0.5
+            continue
+        # located to dt_event: carry out the switch
+        t1 = t + dt
+        if regime_new == 'mixed':
+            regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
+            if regime_new == 'mixed':
+                regime_new = BRILLOUIN_VILLAT if ev_new.d1 > t1 + 1e-14 else TRAILING_EDGE
+            if regime_new != WAGNER_REAR:
+                return ev_new, regime_new, dt
+        if regime_new == WAGNER_REAR and regime != WAGNER_REAR:
+            # the separation point stops: rear Wagner condition from t (wake ends at d1)
+            ev_rear = stepper.rear_eval(t, ev.a, ev.ad, ev.d2, ev.d1)
+            check_evaluation(ev_rear)
+            ev, regime = ev_rear, WAGNER_REAR
+            ev_new = stepper.rear_step(t, ev, dt)
+            return ev_new, WAGNER_REAR, dt
+        if regime_new == 'to_edge':
+            stepper.wake.truncate(t1)
+            kind, ev_k = stepper.resolve_kutta(t1, ev_new.a, ev_new.ad, ev_new.d2, t1)
+            if ev_k is None:
+                raise NumericalFailure(f'no consistent separation point at t = {t1:.6g}')
+            return ev_k, kind, dt
+        if regime_new == 'try_kutta':
+            saved = stepper.wake.copy()
+            stepper.wake.truncate(ev_new.d1)
+            kind, ev_k = stepper.brillouin_villat_root(
+                t1, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1, None)
+            if ev_k is not None:
+                return ev_k, BRILLOUIN_VILLAT, dt
+            stepper.wake = saved
+            return ev_new, WAGNER_REAR, dt
+        return ev_new, regime_new, dt

@@ -1,0 +1,192 @@
+"""Hydrodynamics on the wetted interval for a given state: eqs. (13)-(21), (30)-(31).
+
+For a state ``(t, a, a', d1, d2)`` and the wake splines this module evaluates (equation
+numbers of the paper, reconstruction in ``model.md`` sections 1.2-1.7 and 3.2):
+
+* the plate functions ``omega = sum a_k psi_k(x - t)`` and ``omega_x, omega_t, omega_tt``;
+* in a Kutta phase (``d1`` a separation point with finite velocity, eqs. 10, 19), the new wake
+  node at ``d1`` from (19) and (17) - t (19), solved as the marching step of the
+  Abel-Volterra equations of the wake;
+* ``K(d1)``, ``K(d2)`` (eq. 14 at the ends), the forward contact-point velocity
+  ``d2' = K(d2) / R2`` (time derivative of eq. 18) and, in the rear Wagner phase, ``d1' =
+  K(d1) / S1`` (time derivative of eq. 17);
+* the pressure of eq. (15) (reconstructed: both singular terms with a plus sign, 1/pi on the
+  regular term), whose dependence on ``a''`` is an added-mass matrix, so that eq. (31),
+  ``(mu I + M_add) a'' = f0 - theta Lambda^4 a - mu kappa e_0``, is a linear solve;
+* the modal forces ``f_k = int p psi_k`` (eq. 30), the force ``F = f_0`` and the moment about
+  the trailing edge, and ``E(t)`` of eq. (21) with the corrected sign.
+"""
+
+import math
+
+import numpy as np
+
+from plate_impact_ros.solver.chebyshev import ChebyshevRule
+from plate_impact_ros.solver.modes import ModeSet, SQRT3
+from plate_impact_ros.solver.wake import WakeQuadrature
+
+KUTTA = 'kutta'
+REAR = 'rear'
+
+
+class Evaluation:
+    """Everything computed at one state (see ``HydroModel.evaluate``)."""
+
+    __slots__ = ('t', 'a', 'ad', 'add', 'd1', 'd2', 'dd1', 'dd2', 'k1', 'k2', 'r2', 's1',
+                 'e', 'force', 'moment', 'modal', 'c1', 'c2', 'phi_new', 'a_new',
+                 'residual18', 'omega_tt', 'kind')
+
+    def __init__(self, **values):
+        for name in self.__slots__:
+            setattr(self, name, values.get(name))
+
+    def derivative(self):
+        """Return ``(a', a'', d2', d1')`` for the time stepper."""
+        return self.ad, self.add, self.dd2, self.dd1
+
+
+class HydroModel:
+    """Coupled plate-fluid right-hand side for one problem and mode count.
+
+    Parameters
+    ----------
+    mu, theta, kappa : float
+        Nondimensional groups of eq. (1).
+    modes : int
+        Number ``M`` of retained modes.
+    nodes : int
+        Chebyshev nodes ``N`` on the wetted interval.
+    wake_points : int
+        Gauss points per wake segment.
+    """
+
+    def __init__(self, mu, theta, kappa, modes, nodes=32, wake_points=4):
+        self.mu, self.theta, self.kappa = mu, theta, kappa
+        self.modes = ModeSet(modes)
+        self.rule = ChebyshevRule(nodes)
+        self.quad = WakeQuadrature(wake_points)
+        self.stiffness = theta * self.modes.lambdas ** 4
+        self.gravity = np.zeros(modes)
+        self.gravity[0] = mu * kappa
+        self.eye_mu = mu * np.eye(modes)
+
+    # ------------------------------------------------------------------------------------
+    def plate_functions(self, t, a, ad, d1, d2):
+        """Return ``(x, P, P1, P2, omega, omega_x, omega_t, omega_tt0)`` at the nodes.
+
+        ``omega_tt0`` is ``omega_tt`` without the ``a''`` part (``P @ a''`` is added later).
+        """
+        rule = self.rule
+        m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
+        x = m + r * rule.y
+        p0, p1, p2 = self.modes.values(x - t)
+        omega = p0 @ a
+        omega_x = p1 @ a
+        omega_t = p0 @ ad - omega_x
+        omega_tt0 = p2 @ a - 2.0 * (p1 @ ad)
+        return x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0
+
+    def evaluate(self, t, a, ad, d1, d2, wx, wphi, wa, kind=KUTTA):
+        """Evaluate the coupled right-hand side at one state.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+        a, ad : arrays (M,)
+            Principal coordinates and their time derivatives.
+        d1, d2 : float
+            Separation point and forward contact point.
+        wx, wphi, wa : arrays
+            Wake nodes (ascending, first 0, last at ``d1``) with ``phibar_x`` and ``A``. In a
+            Kutta phase the values at the last node are unknown: they are solved from (19)
+            and (17) - t (19) and written into ``wphi[-1]``, ``wa[-1]``. In the rear Wagner
+            phase the arrays are the frozen wake truncated at ``d1``.
+        kind : str
+            ``'kutta'`` or ``'rear'``.
+
+        Returns
+        -------
+        Evaluation
+        """
+        rule, quad = self.rule, self.quad
+        delta = d2 - d1
+        r = 0.5 * delta
+        x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0 = self.plate_functions(
+            t, a, ad, d1, d2)
+        tau, base_minus, base_plus, gap = quad.prepare(wx, d1, d2)
+        root_gap = np.sqrt(gap)
+        # hat weights of (d1-xi)^{-1/2} (d2-xi)^{1/2}: eqs. (17), (19), K(d1)
+        w_mp = quad.hat(tau, base_minus * root_gap)
+        phi_new = a_new = None
+        if kind == KUTTA:
+            rhs19 = r * (rule.w_minus @ omega_t)
+            rhs17 = r * (rule.w_minus @ (omega - t * omega_t))
+            head = w_mp[:-1]
+            phi_new = (rhs19 - head @ wphi[:-1]) / w_mp[-1]
+            a_new = (rhs17 - head @ wa[:-1]) / w_mp[-1]
+            wphi[-1] = phi_new
+            wa[-1] = a_new
+        big_phi = t * wphi + wa                                      # Phi_x in the wake
+        w_pm = quad.hat(tau, base_plus / root_gap)                   # (d1-xi)^{1/2}(d2-xi)^{-1/2}
+        w_r2 = quad.hat(tau, base_plus / (gap * root_gap))           # (d1-xi)^{1/2}(d2-xi)^{-3/2}
+        plus_omega_t = r * (rule.w_plus @ omega_t)
+        k2 = -(w_pm @ wphi) - plus_omega_t                           # K(d2), eq. (14)
+        r2 = -0.5 * (w_r2 @ big_phi) + (r / delta) * (
+            rule.w_plus @ (omega + (x - d1) * omega_x))               # dR/dd2, model.md 1.5
+        dd2 = k2 / r2
+        residual18 = w_pm @ big_phi + r * (rule.w_plus @ omega)       # eq. (18)
+        if kind == KUTTA:
+            k1, s1, dd1, c1 = 0.0, math.nan, None, 0.0
+        else:
+            k1 = -(w_mp @ wphi) + r * (rule.w_minus @ omega_t)        # K(d1), eq. (14)
+            w_mm = quad.hat(tau, base_minus / root_gap)
+            box = quad.box(base_minus * root_gap)
+            slope = np.diff(big_phi) / np.diff(wx)
+            s1 = (math.sqrt(d2 / d1) * big_phi[0] + box @ slope - 0.5 * (w_mm @ big_phi)
+                  + (r / delta) * (rule.w_minus @ (omega - (d2 - x) * omega_x)))
+            dd1 = k1 / s1
+            c1 = dd1 * k1 / (math.pi * delta)
+        c2 = dd2 * k2 / (math.pi * delta)
+        # modal forces f = f0 - M_add a'' (eq. 30 with the pressure of eq. 15)
+        singular = r * (c2 * rule.w_plus + c1 * rule.w_minus)
+        q = rule.pressure_operator
+        weighted = (r * r) * (rule.w_root[:, None] * p0)              # (N, M)
+        f0 = p0.T @ singular + weighted.T @ (q @ omega_tt0)
+        m_add = -(weighted.T @ (q @ p0))
+        lhs = self.eye_mu + m_add
+        add = np.linalg.solve(lhs, f0 - self.stiffness * a - self.gravity)
+        modal = f0 - m_add @ add
+        omega_tt = omega_tt0 + p0 @ add
+        force = modal[0]
+        moment = 0.5 * (modal[1] / SQRT3 + modal[0])
+        if kind == KUTTA:
+            e = (r * (rule.w_minus @ omega_tt) - dd2 * k2 / (2.0 * delta)) / (
+                math.pi * math.sqrt(delta))                           # eq. (21), corrected
+        else:
+            e = math.nan
+        return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
+                          k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
+                          c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,
+                          omega_tt=omega_tt, kind=kind)
+
+    def added_mass(self, t, d1, d2):
+        """Return the added-mass matrix ``M_add`` of eq. (31) for the wetted interval."""
+        rule = self.rule
+        r = 0.5 * (d2 - d1)
+        x = 0.5 * (d1 + d2) + r * rule.y
+        p0 = self.modes.values(x - t, derivatives=0)[0]
+        weighted = (r * r) * (rule.w_root[:, None] * p0)
+        return -(weighted.T @ (rule.pressure_operator @ p0))
+
+    def pressure(self, ev, x):
+        """Pressure of eq. (15) at points ``x`` in ``(d1, d2)`` for an evaluation ``ev``."""
+        x = np.asarray(x, dtype=float)
+        d1, d2 = ev.d1, ev.d2
+        r = 0.5 * (d2 - d1)
+        y = (x - 0.5 * (d1 + d2)) / r
+        with np.errstate(divide='ignore', invalid='ignore'):
+            singular = ev.c2 * np.sqrt((x - d1) / (d2 - x))
+            if ev.c1:
+                singular = singular + ev.c1 * np.sqrt((d2 - x) / (x - d1))
+        return singular + self.rule.regular_pressure_at(ev.omega_tt, r, y)

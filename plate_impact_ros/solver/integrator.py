@@ -1,0 +1,239 @@
+"""Time integration of the coupled impact: eqs. (30)-(31), (18)', (17)/(19) and (23).
+
+State: ``t``, principal coordinates ``a`` and ``a'`` (M each), forward contact point ``d2``,
+separation point ``d1`` and the regime; the wake splines grow by one node per step at the
+separation point (model.md 3.3).
+
+Scheme (the paper's "modified Euler", i.e. Heun, second order): predictor ``y* = y_n + dt
+f(y_n)``; the wake node at the new separation point is solved with the predicted state;
+corrector ``y_{n+1} = y_n + dt/2 (f(y_n) + f(y*))``; the node is recomputed with the corrected
+state and committed. ``f(y_{n+1})`` is reused as the next predictor slope.
+
+Regimes (section 3.1 of the paper; ``model.md`` 3.4):
+
+* ``trailing_edge``: ``d1 = t``, Kutta condition (19); ``E(t)`` of eq. (21) is tracked.
+* ``brillouin_villat``: ``d1 > t`` from ``E(t) = 0`` (eq. 23), Kutta (19) and (17) giving the
+  new wake node at ``d1``; entered when ``E`` at the trailing edge becomes positive.
+* ``wagner_rear``: ``d1' = K(d1)/S1`` (time derivative of eq. 17), the wake frozen and
+  truncated at ``d1``; entered when no Brillouin-Villat root lies ahead of the last wake node
+  (the separation point would have to move backwards, ``d1' < 0``).
+
+Step size: ``dt = min(dt_nominal, start_growth * t)`` (geometric start from the self-similar
+state at ``t_start``), landing exactly on requested snapshot times and on ``t_end``. A step in
+which the regime changes is repeated with half the step until the step is below
+``dt_nominal / EVENT_REFINEMENT``, which locates the switch time to that accuracy.
+
+Stops: ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches the leading edge),
+``t_end``, or a diagnosed numerical failure; the stop time is interpolated linearly between
+the last two steps.
+"""
+
+import math
+
+import numpy as np
+
+from plate_impact_ros.solver.hydro import HydroModel, KUTTA, REAR
+from plate_impact_ros.solver.selfsimilar import self_similar
+from plate_impact_ros.solver.wake import Wake
+
+TRAILING_EDGE = 'trailing_edge'
+BRILLOUIN_VILLAT = 'brillouin_villat'
+WAGNER_REAR = 'wagner_rear'
+
+NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
+EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
+
+
+class NumericalFailure(RuntimeError):
+    """A diagnosed failure of the numerical method (reported as a stop reason)."""
+
+
+class Stepper:
+    """Integrates one impact; ``run`` returns the samples and the stop information."""
+
+    def __init__(self, problem, settings, step):
+        self.problem = problem
+        self.settings = settings
+        self.step_nominal = step
+        self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
+                                settings.chebyshev_nodes, settings.wake_gauss)
+        self.ventilation = settings.ventilation
+        self.wake = Wake()
+        self.events = []
+        self.switches = []
+
+    # --- evaluations ---------------------------------------------------------------------
+    def kutta_eval(self, t, a, ad, d2, d1):
+        """Evaluate with a Kutta node at ``d1`` (appended, or re-solving the last node)."""
+        wake = self.wake
+        last = wake.x[wake.count - 1]
+        if d1 > last + NODE_TOL:
+            x, phi, big_a = wake.view(1)
+            x[-1] = d1
+        else:
+            x, phi, big_a = wake.view(0)
+        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, KUTTA)
+
+    def commit_kutta(self, ev):
+        """Commit the Kutta node of the final evaluation of a step."""
+        wake = self.wake
+        if ev.d1 > wake.x[wake.count - 1] + NODE_TOL:
+            wake.append(ev.d1, ev.phi_new, ev.a_new)
+        else:
+            wake.set_last(ev.phi_new, ev.a_new)
+
+    def resolve_kutta(self, t, a, ad, d2, guess=None):
+        """Return ``(regime, ev)`` for a Kutta phase stage at time ``t``.
+
+        ``regime`` is ``trailing_edge`` or ``brillouin_villat`` with its evaluation, or
+        ``wagner_rear`` (``ev = None``) if no Brillouin-Villat root lies ahead of the last
+        wake node.
+        """
+        wake = self.wake
+        last = wake.x[wake.count - 1]
+        if t >= last - NODE_TOL:
+            ev = self.kutta_eval(t, a, ad, d2, max(t, last))
+            if not self.ventilation or ev.e <= 0.0:
+                return TRAILING_EDGE, ev
+            low = max(t, last)
+        else:
+            low = last
+        return self.brillouin_villat_root(t, a, ad, d2, low, guess)
+
+    def brillouin_villat_root(self, t, a, ad, d2, low, guess):
+        """Solve ``E(d1) = 0`` (eq. 23) for ``d1`` in ``(low, d2)``, in ``u = sqrt(d1 - low)``.
+
+        Returns ``(brillouin_villat, ev)``, or ``(wagner_rear, None)`` when ``E(low+) < 0``
+        (``E`` decreases through its root, so there is no root ahead).
+        """
+        delta = d2 - low
+        u_max = math.sqrt(0.999 * delta)
+
+        def energy(u):
+            return self.kutta_eval(t, a, ad, d2, low + u * u)
+
+        u_small = math.sqrt(1e-12 * max(delta, 1e-300)) + 1e-7
+        ev_small = energy(u_small)
+        if ev_small.e < 0.0:
+            return WAGNER_REAR, None
+        u0 = math.sqrt(max(guess - low, 0.0)) if guess is not None and guess > low else None
+        if u0 is None or u0 <= u_small or u0 >= u_max:
+            u0 = min(10.0 * u_small, 0.5 * u_max)
+        lo_u, lo_e = u_small, ev_small.e
+        hi_u = hi_e = None
+        ev0 = energy(u0)
+        if ev0.e > 0.0:
+            lo_u, lo_e = u0, ev0.e
+        else:
+            hi_u, hi_e = u0, ev0.e
+        # bracket
+        trial = u0
+        while hi_u is None:
+            trial = min(2.0 * trial, u_max)
+            ev_t = energy(trial)
+            if ev_t.e > 0.0:
+                lo_u, lo_e = trial, ev_t.e
+                if trial >= u_max:
+                    raise NumericalFailure(
+                        f'no Brillouin-Villat root E(d1) = 0 in ({low:.6g}, {d2:.6g}) at '
+                        f't = {t:.6g}: E > 0 on the whole wetted interval')
+            else:
+                hi_u, hi_e = trial, ev_t.e
+        # regula falsi (Illinois) on the bracket, secant-fast for the smooth E(u)
+        side = 0
+        best = None
+        for _ in range(60):
+            u = hi_u - hi_e * (hi_u - lo_u) / (hi_e - lo_e)
+            if not lo_u < u < hi_u:
+                u = 0.5 * (lo_u + hi_u)
+            ev_u = energy(u)
+            best = ev_u
+            if ev_u.e > 0.0:
+                lo_u, lo_e = u, ev_u.e
+                if side == -1:
+                    hi_e *= 0.5
+                side = -1
+            else:
+                hi_u, hi_e = u, ev_u.e
+                if side == 1:
+                    lo_e *= 0.5
+                side = 1
+            if hi_u - lo_u < 1e-13 or ev_u.e == 0.0:
+                break
+        else:
+            raise NumericalFailure(f'Brillouin-Villat root did not converge at t = {t:.6g}')
+        return BRILLOUIN_VILLAT, best
+
+    def rear_eval(self, t, a, ad, d2, d1):
+        """Evaluate the rear Wagner phase: frozen wake truncated at ``d1`` (ends extrapolated)."""
+        wake = self.wake
+        n = wake.count
+        xs = wake.x[:n]
+        keep = int(np.searchsorted(xs, d1 - NODE_TOL, side='left'))
+        phi_end, a_end = wake.values_at(d1)
+        x = np.append(xs[:keep], d1)
+        phi = np.append(wake.phi[:keep], phi_end)
+        big_a = np.append(wake.big_a[:keep], a_end)
+        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, REAR)
+
+    # --- one step ------------------------------------------------------------------------
+    def kutta_step(self, t, ev, dt, guess_rate):
+        """Heun step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``."""
+        a, ad, d2 = ev.a, ev.ad, ev.d2
+        t1 = t + dt
+        a_p = a + dt * ad
+        ad_p = ad + dt * ev.add
+        d2_p = d2 + dt * ev.dd2
+        guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
+        regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess)
+        if ev_p is None:
+            return WAGNER_REAR, None
+        a_c = a + 0.5 * dt * (ad + ev_p.ad)
+        ad_c = ad + 0.5 * dt * (ev.add + ev_p.add)
+        d2_c = d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2)
+        regime_c, ev_c = self.resolve_kutta(t1, a_c, ad_c, d2_c, ev_p.d1)
+        if ev_c is None:
+            return WAGNER_REAR, None
+        if regime_c != regime_p:
+            regime_c = 'mixed'
+        return regime_c, ev_c
+
+    def rear_step(self, t, ev, dt):
+        """Heun step in the rear Wagner phase (``d1`` integrated with ``d1' = K(d1)/S1``)."""
+        t1 = t + dt
+        ev_p = self.rear_eval(t1, ev.a + dt * ev.ad, ev.ad + dt * ev.add,
+                              ev.d2 + dt * ev.dd2, ev.d1 + dt * ev.dd1)
+        ev_c = self.rear_eval(t1, ev.a + 0.5 * dt * (ev.ad + ev_p.ad),
+                              ev.ad + 0.5 * dt * (ev.add + ev_p.add),
+                              ev.d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2),
+                              ev.d1 + 0.5 * dt * (ev.dd1 + ev_p.dd1))
+        return ev_c
+
+
+def check_evaluation(ev):
+    """Raise ``NumericalFailure`` if an evaluation is not finite or not physical."""
+    values = [ev.dd2, ev.force, ev.k2, ev.r2]
+    if not (np.all(np.isfinite(ev.add)) and all(math.isfinite(v) for v in values)):
+        raise NumericalFailure(f'non-finite state at t = {ev.t:.6g}')
+    if ev.d2 <= ev.d1:
+        raise NumericalFailure(f'wetted interval closed (d2 <= d1) at t = {ev.t:.6g}')
+    if ev.dd2 <= 0.0:
+        raise NumericalFailure(
+            f'forward contact point stops (d2\' = {ev.dd2:.3g} <= 0, Wagner condition fails) '
+            f'at t = {ev.t:.6g}')
+
+
+def start_state(stepper):
+    """Self-similar start at ``t_start`` (model.md 3.3) with free-fall corrections."""
+    problem, settings = stepper.problem, stepper.settings
+    chi, kappa = problem.chi, problem.kappa
+    ts = settings.t_start
+    similar = self_similar(chi)
+    a = stepper.model.modes.initial_coordinates()
+    ad = np.zeros_like(a)
+    a[0] -= chi * ts + 0.5 * kappa * ts * ts
+    ad[0] = -chi - kappa * ts
+    stepper.wake.append(0.0, similar.B, 0.0)
+    ev = stepper.kutta_eval(ts, a, ad, similar.c * ts, ts)
+    stepper.commit_kutta(ev)
+    return ts, ev, similar

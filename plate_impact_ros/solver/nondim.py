@@ -1,0 +1,208 @@
+"""Problem and settings dataclasses, and the ONLY place the nondimensional groups are formed.
+
+Scales (section 2 of the paper): length ``L``, time ``L/U``, plate deflection ``eps L``,
+potential ``eps U L``, pressure ``eps rho_F U^2``. The groups of eq. (1) and the initial
+conditions::
+
+    mu = rho_S h / (rho_F L),   theta = D / (rho_F L^3 U^2),   kappa = g L / (eps U^2),
+    chi = V / (eps U)
+
+with ``eps`` the angle of attack in radians, and the bending-stress scale of the paper's
+``sigma = eps E h zeta'' / (2 L)`` with ``E = 12 (1 - nu^2) D / h^3``.
+"""
+
+from dataclasses import asdict, dataclass
+import math
+
+
+class SolverInputError(ValueError):
+    """Invalid solver input; the message names the parameter and its valid range."""
+
+
+# SolverSettings field -> parameters.py name (used by from_parameters and in messages).
+SETTINGS_NAMES = {
+    'modes': 'solver.modes',
+    'ventilation': 'solver.ventilation',
+    't_end': 'solver.t_end',
+    'dt_max': 'solver.dt_max',
+    'steps_per_period': 'solver.steps_per_period',
+    'dt': 'solver.dt',
+    'chebyshev_nodes': 'solver.chebyshev_nodes',
+}
+
+PROBLEM_NAMES = {
+    'plate_length': 'plate.length',
+    'plate_thickness': 'plate.thickness',
+    'plate_density': 'plate.density',
+    'flexural_rigidity': 'plate.flexural_rigidity',
+    'poisson_ratio': 'plate.poisson_ratio',
+    'yield_stress': 'plate.yield_stress',
+    'water_density': 'water.density',
+    'angle_deg': 'impact.angle_deg',
+    'horizontal_speed': 'impact.horizontal_speed',
+    'vertical_speed': 'impact.vertical_speed',
+    'gravity': 'gravity',
+}
+
+
+@dataclass(frozen=True)
+class ImpactProblem:
+    """The physical impact, SI units (angle in degrees), and its nondimensional groups.
+
+    Defaults are the paper's steel plate (Figs. 2-6). Construction validates the fields
+    (``SolverInputError`` naming the parameter and range).
+    """
+
+    plate_length: float = 2.5          # L [m]
+    plate_thickness: float = 0.05      # h [m]
+    plate_density: float = 8000.0      # rho_S [kg/m^3]
+    flexural_rigidity: float = 2.3e6   # D [N m]
+    poisson_ratio: float = 0.3         # nu [-]
+    yield_stress: float = 250e6        # [Pa]
+    water_density: float = 1000.0      # rho_F [kg/m^3]
+    angle_deg: float = 8.0             # eps [deg]
+    horizontal_speed: float = 25.0     # U [m/s]
+    vertical_speed: float = 6.0        # V [m/s], downward
+    gravity: float = 9.81              # g [m/s^2]
+
+    def __post_init__(self):
+        """Validate the physical inputs (see ``checks.check_problem``)."""
+        from plate_impact_ros.solver.checks import check_problem
+        check_problem(self)
+
+    @classmethod
+    def from_parameters(cls, values):
+        """Build from a flat ``{parameters.py name: value}`` mapping (missing names: defaults)."""
+        kwargs = {field: float(values[name]) for field, name in PROBLEM_NAMES.items()
+                  if name in values}
+        return cls(**kwargs)
+
+    # --- groups (the only place they are formed) ---------------------------------------
+    @property
+    def eps(self):
+        """Angle of attack ``eps`` [rad]."""
+        return math.radians(self.angle_deg)
+
+    @property
+    def mu(self):
+        """Mass ratio ``mu = rho_S h / (rho_F L)`` (eq. 1)."""
+        return self.plate_density * self.plate_thickness / (self.water_density * self.plate_length)
+
+    @property
+    def theta(self):
+        """Rigidity ``theta = D / (rho_F L^3 U^2)`` (eq. 1)."""
+        return self.flexural_rigidity / (
+            self.water_density * self.plate_length ** 3 * self.horizontal_speed ** 2)
+
+    @property
+    def kappa(self):
+        """Gravity ``kappa = g L / (eps U^2)`` (eq. 1)."""
+        return self.gravity * self.plate_length / (self.eps * self.horizontal_speed ** 2)
+
+    @property
+    def chi(self):
+        """Initial vertical speed ``chi = V / (eps U)``."""
+        return self.vertical_speed / (self.eps * self.horizontal_speed)
+
+    @property
+    def youngs_modulus(self):
+        """``E = 12 (1 - nu^2) D / h^3`` [Pa]."""
+        return 12.0 * (1.0 - self.poisson_ratio ** 2) * self.flexural_rigidity \
+            / self.plate_thickness ** 3
+
+    @property
+    def time_scale(self):
+        """``L / U`` [s]."""
+        return self.plate_length / self.horizontal_speed
+
+    @property
+    def pressure_scale(self):
+        """``eps rho_F U^2`` [Pa]."""
+        return self.eps * self.water_density * self.horizontal_speed ** 2
+
+    @property
+    def force_scale(self):
+        """Force per span ``eps rho_F U^2 L`` [N/m]."""
+        return self.pressure_scale * self.plate_length
+
+    @property
+    def moment_scale(self):
+        """Moment per span ``eps rho_F U^2 L^2`` [N m/m]."""
+        return self.force_scale * self.plate_length
+
+    @property
+    def deflection_scale(self):
+        """Deflection ``eps L`` [m]."""
+        return self.eps * self.plate_length
+
+    @property
+    def stress_scale(self):
+        """Bending stress ``eps E h / (2 L)`` [Pa] (multiplies ``zeta''``)."""
+        return self.eps * self.youngs_modulus * self.plate_thickness / (2.0 * self.plate_length)
+
+    @property
+    def froude(self):
+        """Froude number ``U / sqrt(g L)`` (``inf`` without gravity)."""
+        if self.gravity <= 0.0:
+            return math.inf
+        return self.horizontal_speed / math.sqrt(self.gravity * self.plate_length)
+
+    def groups(self):
+        """Return the nondimensional groups and the scales as a JSON-ready dict."""
+        return {
+            'eps': self.eps, 'mu': self.mu, 'theta': self.theta, 'kappa': self.kappa,
+            'chi': self.chi, 'froude': self.froude, 'time_scale': self.time_scale,
+            'pressure_scale': self.pressure_scale, 'force_scale': self.force_scale,
+            'moment_scale': self.moment_scale, 'deflection_scale': self.deflection_scale,
+            'stress_scale': self.stress_scale, 'youngs_modulus': self.youngs_modulus,
+        }
+
+    def to_parameters(self):
+        """Return the ``{parameters.py name: value}`` mapping of this problem."""
+        return {name: getattr(self, field) for field, name in PROBLEM_NAMES.items()}
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Numerical settings; times are nondimensional (units of ``L/U``).
+
+    ``dt = 0`` selects the automatic step ``min(dt_max, T_(M-1) / steps_per_period)``; a
+    fixed ``dt > 0`` must resolve the shortest retained dry period (``checks``).
+    """
+
+    modes: int = 10
+    ventilation: bool = True
+    t_end: float = 1.0
+    dt_max: float = 8.8e-4
+    steps_per_period: float = 40.0
+    dt: float = 0.0
+    chebyshev_nodes: int = 32
+    wake_gauss: int = 4            # Gauss points per wake spline segment
+    t_start: float = 1e-6          # start of the self-similar state (model.md 3.3)
+    start_growth: float = 0.05     # geometric start: dt_n <= start_growth * t_n
+    stress_stations: int = 401     # stations on [0, 1] for sigma_max
+    max_steps: int = 200000
+
+    def __post_init__(self):
+        """Validate the ranges that do not depend on the problem (see ``checks``)."""
+        from plate_impact_ros.solver.checks import check_settings
+        check_settings(self)
+
+    @classmethod
+    def from_parameters(cls, values):
+        """Build from a flat ``{parameters.py name: value}`` mapping (missing names: defaults)."""
+        kwargs = {}
+        for field, name in SETTINGS_NAMES.items():
+            if name in values:
+                kwargs[field] = values[name]
+        if 'modes' in kwargs:
+            kwargs['modes'] = int(kwargs['modes'])
+        if 'chebyshev_nodes' in kwargs:
+            kwargs['chebyshev_nodes'] = int(kwargs['chebyshev_nodes'])
+        if 'ventilation' in kwargs:
+            kwargs['ventilation'] = bool(kwargs['ventilation'])
+        return cls(**kwargs)
+
+    def to_dict(self):
+        """Return the settings as a JSON-ready dict."""
+        return asdict(self)

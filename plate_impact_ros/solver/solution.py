@@ -1,0 +1,183 @@
+"""The ``Solution`` of one impact (the solver contract): time series, snapshots, SI outputs.
+
+Derived quantities (paper's notation): ``c1 = d1 - t``, ``c2 = d2 - t``, the mean angle
+``alpha = 2 sqrt(3) eps a_1``, the trailing-edge depth ``eps zeta(0, t)``, the bending stress
+``sigma = eps E h zeta'' / (2 L)`` (Fig. 5) at ``s = 0.5`` and its maximum over the plate,
+force and moment per span ``eps rho_F U^2 L F`` and ``eps rho_F U^2 L^2 M``.
+"""
+
+import math
+
+import numpy as np
+
+from plate_impact_ros.solver.modes import SQRT3
+
+
+class Solution:
+    """Result of ``solve``; see ``/work/notes/solver_contract.md`` for every attribute."""
+
+    def __init__(self, problem, settings, model, samples, stop_reason, message, stop_time,
+                 warnings, pressure_snapshots, events=None, extras=None):
+        self.problem = problem
+        self.settings = settings
+        self._model = model
+        self.stop_reason = stop_reason
+        self.message = message
+        self.stop_time = stop_time
+        self.warnings = list(warnings)
+        self.pressure_snapshots = pressure_snapshots
+        self.events = list(events or [])
+        groups = problem.groups()
+        self.groups = groups
+        self.time_scale = groups['time_scale']
+        eps = groups['eps']
+        self.t = samples['t']
+        self.physical_time = self.t * self.time_scale
+        self.d1 = samples['d1']
+        self.d2 = samples['d2']
+        self.c1 = self.d1 - self.t
+        self.c2 = self.d2 - self.t
+        self.force = samples['force']
+        self.force_per_span = self.force * groups['force_scale']
+        self.moment = samples['moment']
+        self.moment_per_span = self.moment * groups['moment_scale']
+        self.a = samples['a']
+        self.a_dot = samples['a_dot']
+        self.a_ddot = samples['a_ddot']
+        self.e = samples['e']
+        self.k1 = samples['k1']
+        self.dd1 = samples['dd1']
+        self.dd2 = samples['dd2']
+        self.singular_rear = samples['c1_coefficient']
+        self.singular_front = samples['c2_coefficient']
+        self.residual18 = samples['residual18']
+        self.regime = list(samples['regime'])
+        self.alpha = 2.0 * SQRT3 * eps * self.a[:, 1]
+        modes = model.modes
+        edge = modes.values(np.array([0.0]), derivatives=0)[0][0]
+        self.trailing_edge_depth = eps * (self.a @ edge)
+        self.sigma_mid = self._stress(np.array([0.5]))[:, 0]
+        stations = np.linspace(0.0, 1.0, settings.stress_stations)
+        stress = self._stress(stations)
+        where = np.argmax(np.abs(stress), axis=1) if stress.size else np.zeros(0, int)
+        self.sigma_max = np.abs(stress[np.arange(len(where)), where]) if stress.size \
+            else np.zeros(0)
+        self.sigma_max_position = stations[where]
+        for name, value in (extras or {}).items():
+            setattr(self, name, value)
+
+    def __len__(self):
+        """Return the number of output samples."""
+        return len(self.t)
+
+    def _stress(self, s):
+        second = self._model.modes.values(np.asarray(s, dtype=float))[2]
+        return (self.a @ second.T) * self.groups['stress_scale']
+
+    def plate_state(self, i, s):
+        """SI state of the plate at output sample ``i`` and stations ``s`` (0..1).
+
+        Returns
+        -------
+        dict
+            ``deflection`` [m] (``eps L zeta``), ``stress`` [Pa] (``eps E h zeta''/(2L)``),
+            ``pressure`` [Pa] (``eps rho_F U^2 p``, zero where dry) and ``wetted`` (bool).
+        """
+        s = np.asarray(s, dtype=float)
+        psi, _first, second = self._model.modes.values(s)
+        a = self.a[i]
+        x = s + self.t[i]
+        wetted = (x > self.d1[i]) & (x < self.d2[i])
+        pressure = np.zeros_like(s)
+        if np.any(wetted):
+            pressure[wetted] = self.pressure(i, x[wetted])
+        return {
+            'deflection': self.groups['deflection_scale'] * (psi @ a),
+            'stress': self.groups['stress_scale'] * (second @ a),
+            'pressure': self.groups['pressure_scale'] * pressure,
+            'wetted': wetted,
+        }
+
+    def pressure(self, i, x):
+        """Return the nondimensional eq. (15) pressure at sample ``i``, points ``x`` in (d1,d2)."""
+        model = self._model
+        t, d1, d2 = self.t[i], self.d1[i], self.d2[i]
+        _x, p0, p1, p2, *_rest = model.plate_functions(t, self.a[i], self.a_dot[i], d1, d2)
+        omega_tt = p2 @ self.a[i] - 2.0 * (p1 @ self.a_dot[i]) + p0 @ self.a_ddot[i]
+        x = np.asarray(x, dtype=float)
+        r = 0.5 * (d2 - d1)
+        y = (x - 0.5 * (d1 + d2)) / r
+        with np.errstate(divide='ignore', invalid='ignore'):
+            p = self.singular_front[i] * np.sqrt((x - d1) / (d2 - x))
+            if self.singular_rear[i]:
+                p = p + self.singular_rear[i] * np.sqrt((d2 - x) / (x - d1))
+        return p + model.rule.regular_pressure_at(omega_tt, r, y)
+
+    def peak(self, name):
+        """Return ``(value, t)`` of the maximum of ``|series|`` for a time-series attribute."""
+        series = np.abs(np.asarray(getattr(self, name)))
+        if series.size == 0:
+            return math.nan, math.nan
+        i = int(np.argmax(series))
+        return float(series[i]), float(self.t[i])
+
+    def summary(self):
+        """Return one line for humans: stop reason, peak force and stress in SI units."""
+        force, t_force = self.peak('force_per_span')
+        stress, t_stress = self.peak('sigma_max')
+        yield_stress = self.problem.yield_stress
+        return (f'stop: {self.stop_reason} at t = {self.stop_time:.4f} L/U '
+                f'({self.stop_time * self.time_scale * 1e3:.2f} ms); peak force '
+                f'{force / 1e3:.1f} kN/m at t = {t_force:.4f}; peak stress '
+                f'{stress / 1e6:.1f} MPa at t = {t_stress:.4f} ({stress / yield_stress:.0%} of '
+                f'yield {yield_stress / 1e6:.0f} MPa); {len(self)} samples')
+
+    SERIES = ('t', 'd1', 'd2', 'c1', 'c2', 'force', 'force_per_span', 'moment',
+              'moment_per_span', 'alpha', 'trailing_edge_depth', 'a', 'a_dot', 'a_ddot',
+              'sigma_mid', 'sigma_max', 'sigma_max_position', 'physical_time', 'e')
+
+    def to_dict(self):
+        """Return a JSON-ready dict: series under the CLI names, scalars, groups, parameters."""
+        out = {name: np.asarray(getattr(self, name)).tolist() for name in self.SERIES}
+        out.update({
+            'stop_reason': self.stop_reason,
+            'stop_time': self.stop_time,
+            'message': self.message,
+            'time_scale': self.time_scale,
+            'groups': dict(self.groups),
+            'warnings': list(self.warnings),
+            'parameters': self.problem.to_parameters(),
+            'settings': self.settings.to_dict(),
+            'regime': list(self.regime),
+            'events': list(self.events),
+            'pressure_snapshots': [
+                {key: (np.asarray(value).tolist() if not np.isscalar(value) else value)
+                 for key, value in snap.items()} for snap in self.pressure_snapshots],
+        })
+        for name in ('t0_separation', 'switches', 'wetted_length_max', 'free_surface',
+                     'violations'):
+            if hasattr(self, name):
+                value = getattr(self, name)
+                out[name] = _jsonable(value)
+        out['parameters'].update({
+            'solver.modes': self.settings.modes,
+            'solver.ventilation': self.settings.ventilation,
+            'solver.t_end': self.settings.t_end,
+            'solver.dt_max': self.settings.dt_max,
+            'solver.steps_per_period': self.settings.steps_per_period,
+            'solver.dt': self.settings.dt,
+            'solver.chebyshev_nodes': self.settings.chebyshev_nodes,
+        })
+        return out
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {key: _jsonable(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
