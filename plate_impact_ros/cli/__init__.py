@@ -11,6 +11,9 @@ import sys
 from plate_impact_ros import __version__
 
 COMMAND_MODULES = (
+    'bag',
+    'demo',
+    'solve',
 )
 
 
