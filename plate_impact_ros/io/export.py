@@ -15,7 +15,6 @@ overwritten.
 """
 
 import csv
-import importlib
 import json
 import math
 from pathlib import Path
@@ -23,7 +22,7 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message
 
 from plate_impact_ros.io.bag_reader import BagReader
-from plate_impact_ros.io.msgdefs import split_type_name, TypeNameError
+from plate_impact_ros.io import msgdefs
 
 TIME_COLUMNS = ('log_time_ns', 'publish_time_ns', 't_s')
 
@@ -33,19 +32,11 @@ class ExportError(ValueError):
 
 
 def message_class(type_name):
-    """Import the Python class of a ROS message type ``pkg/msg/Type``.
-
-    Raises
-    ------
-    ExportError
-        If the type's package is not installed.
-    """
+    """Import the Python class of a message type; :class:`ExportError` if not installed."""
     try:
-        package, namespace, name = split_type_name(type_name)
-        return getattr(importlib.import_module(f'{package}.{namespace}'), name)
-    except (ImportError, AttributeError, TypeNameError) as error:
-        raise ExportError(f'message type {type_name!r} is not installed, so it cannot be '
-                          f'decoded ({error})') from None
+        return msgdefs.message_class(type_name)
+    except msgdefs.TypeNotInstalledError as error:
+        raise ExportError(f'{error}, so it cannot be decoded') from None
 
 
 def _is_message(value):

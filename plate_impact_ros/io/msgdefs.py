@@ -22,6 +22,7 @@ No rclpy is needed.
 """
 
 import functools
+import importlib
 import json
 import re
 
@@ -46,6 +47,10 @@ class DefinitionNotFoundError(LookupError):
 
 class TypeNameError(ValueError):
     """A type name is not of the form ``pkg/Type`` or ``pkg/msg/Type``."""
+
+
+class TypeNotInstalledError(LookupError):
+    """The Python module of a message type is not installed."""
 
 
 def split_type_name(type_name):
@@ -217,3 +222,19 @@ def type_hash_or_empty(type_name):
         return type_hash(type_name)
     except (DefinitionNotFoundError, TypeNameError, OSError, ValueError):
         return ''
+
+
+def message_class(type_name):
+    """Import the generated Python class of a message type (``pkg/msg/Type``).
+
+    Raises
+    ------
+    TypeNotInstalledError
+        If the type's package or class cannot be imported (or the name is malformed).
+    """
+    try:
+        package, namespace, name = split_type_name(type_name)
+        return getattr(importlib.import_module(f'{package}.{namespace}'), name)
+    except (ImportError, AttributeError, TypeNameError) as error:
+        raise TypeNotInstalledError(
+            f'message type {type_name!r} is not installed ({error})') from None

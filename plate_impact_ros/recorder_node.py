@@ -1,0 +1,102 @@
+"""Standalone recorder node: ``ros2 run plate_impact_ros recorder [--topics T ...] [-o NAME]``.
+
+Records the given topics (or all topics, as ``ros2 bag record -a``) of the ROS graph into a
+rosbag2-layout MCAP bag with :class:`plate_impact_ros.io.recorder.TopicRecorder`. SIGINT and
+SIGTERM end the recording cleanly: the handlers only set a flag, the spin loop then closes the
+bag (summary, footer, ``metadata.yaml``), so a stopped recorder always leaves a complete bag.
+ROS arguments (``--ros-args -p use_sim_time:=true``) are passed to the node.
+
+Exit codes: 0 after a clean stop, 1 if the bag cannot be created (it exists, or the disk
+refuses) or a write fails, 2 for bad arguments.
+"""
+
+import argparse
+import signal
+import sys
+import threading
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+
+from plate_impact_ros.io.bag_writer import (BagExistsError, BagWriteError, COMPRESSIONS,
+                                            DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD)
+from plate_impact_ros.io.recorder import bag_path_in, TopicRecorder
+
+NODE_NAME = 'recorder'
+SPIN_TIMEOUT = 0.05  # s: how long a stop request may wait for the spin loop
+
+
+def add_arguments(parser):
+    """Add the recorder's options to an argparse parser."""
+    parser.add_argument('-o', '--output', metavar='NAME',
+                        help='bag directory to create (default: ./rosbag2_<UTC date-time>)')
+    parser.add_argument('--topics', nargs='+', metavar='TOPIC',
+                        help='topics to record (default: all topics)')
+    parser.add_argument('-a', '--all', action='store_true',
+                        help='record all topics (the default when --topics is not given)')
+    parser.add_argument('--compression', choices=sorted(COMPRESSIONS), default='none',
+                        help='MCAP chunk compression (default none, as rosbag2)')
+    parser.add_argument('--chunk-size', type=int, default=DEFAULT_CHUNK_SIZE, metavar='BYTES',
+                        help=f'MCAP chunk size (default {DEFAULT_CHUNK_SIZE})')
+    parser.add_argument('--flush-period', type=float, default=DEFAULT_FLUSH_PERIOD,
+                        metavar='SEC', help='seconds between chunk flushes; at most this '
+                        f'much is lost if the recorder is killed (default {DEFAULT_FLUSH_PERIOD})')
+    return parser
+
+
+def _install_stop_handlers(stop):
+    previous = {}
+    for number in (signal.SIGINT, signal.SIGTERM):
+        previous[number] = signal.signal(number, lambda *_: stop.set())
+    return previous
+
+
+def main(args=None):
+    """Run the recorder node until SIGINT/SIGTERM; return the exit code."""
+    argv = sys.argv if args is None else args
+    parser = add_arguments(argparse.ArgumentParser(
+        prog='recorder', description='Record ROS 2 topics to a rosbag2-layout MCAP bag.'))
+    options = parser.parse_args(remove_ros_args(argv)[1:])
+    if options.all and options.topics:
+        parser.error('give either --all or --topics, not both')
+    stop = threading.Event()
+    previous = _install_stop_handlers(stop)
+    context = rclpy.context.Context()
+    rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node(NODE_NAME, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    recorder = None
+    code = 0
+    try:
+        path = options.output or bag_path_in('.', 'rosbag2')
+        recorder = TopicRecorder(node, path, topics=options.topics,
+                                 compression=options.compression,
+                                 chunk_size=options.chunk_size,
+                                 flush_period=options.flush_period)
+        while not stop.is_set() and context.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+    except (BagExistsError, BagWriteError, ValueError) as error:
+        node.get_logger().error(str(error))
+        code = 1
+    finally:
+        if recorder is not None:
+            try:
+                metadata = recorder.close()
+                print(f'recorded {metadata.message_count} messages to {recorder.path}',
+                      flush=True)
+            except BagWriteError as error:
+                node.get_logger().error(str(error))
+                code = 1
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
