@@ -1,0 +1,201 @@
+"""The node demo: a hull descending onto calm water, the slamming node, a summary.
+
+``plate-impact demo`` (``make demo``) or ``ros2 run plate_impact_ros demo``: a built-in
+scenario node publishes the odometry of a level hull moving forward at U and descending at V
+with the plate mounted at the impact angle, so that the slamming node detects the touchdown
+with the paper's steel-plate case (eps = 8 deg, U = 25 m/s, V = 6 m/s), solves it and
+publishes; the demo collects what was published and prints a short summary.
+"""
+
+import os
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from plate_impact_ros import parameters
+from plate_impact_ros.share import package_file
+from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode, SUMMARY_QOS
+
+#: the scenario's defaults: the paper's steel-plate impact (Figs. 2-6)
+ANGLE_DEG, FORWARD_SPEED, DESCENT_SPEED = 8.0, 25.0, 6.0
+
+#: trailing edge of the plate in the hull frame of the scenario [m]
+TRAILING_EDGE = (-2.0, 0.0, -0.5)
+
+
+class DescentScenario(Node):
+    """Publish ``odometry`` of a level hull at constant forward and descent speed.
+
+    The hull frame is level (identity orientation); its origin moves at ``(U, 0, -V)`` in
+    the odometry frame and the twist (hull frame) is ``(U, 0, -V)``. The plate's trailing
+    edge starts ``start_height`` above the water level.
+    """
+
+    def __init__(self, forward_speed=FORWARD_SPEED, descent_speed=DESCENT_SPEED,
+                 start_height=0.3, rate=100.0, water_level=0.0, **kwargs):
+        super().__init__('descent_scenario', **kwargs)
+        self.forward_speed = float(forward_speed)
+        self.descent_speed = float(descent_speed)
+        self.z0 = water_level + start_height - TRAILING_EDGE[2]
+        self.publisher_ = self.create_publisher(Odometry, 'odometry', 10)
+        self.start_ = None
+        self.published = 0
+        self.active = True
+        self.timer_ = self.create_timer(1.0 / rate, self._publish)
+
+    def _publish(self):
+        if not self.active:
+            return
+        now = self.get_clock().now()
+        if self.start_ is None:
+            self.start_ = now
+        elapsed = (now - self.start_).nanoseconds * 1e-9
+        msg = Odometry()
+        msg.header.stamp = now.to_msg()
+        msg.header.frame_id = 'odom'
+        msg.child_frame_id = 'base_link'
+        msg.pose.pose.position.x = self.forward_speed * elapsed
+        msg.pose.pose.position.z = self.z0 - self.descent_speed * elapsed
+        msg.pose.pose.orientation.w = 1.0
+        msg.twist.twist.linear.x = self.forward_speed
+        msg.twist.twist.linear.z = -self.descent_speed
+        self.publisher_.publish(msg)
+        self.published += 1
+
+
+def node_overrides(config=None, angle_deg=ANGLE_DEG, extra=None):
+    """``Parameter`` overrides for the slamming node: a parameters file plus the mounting.
+
+    The plate is mounted at ``angle_deg`` on the level hull of the scenario, so the detected
+    eps equals ``angle_deg``; ``extra`` (``{name: value}``) wins over everything.
+    """
+    values = parameters.read_parameters_file(
+        config or package_file('config/steel_plate.yaml'), 'slamming_node')
+    values.update({'plate.inclination_deg': angle_deg,
+                   'plate.trailing_edge_x': TRAILING_EDGE[0],
+                   'plate.trailing_edge_y': TRAILING_EDGE[1],
+                   'plate.trailing_edge_z': TRAILING_EDGE[2],
+                   'impact.angle_deg': angle_deg})
+    values.update(extra or {})
+    overrides = []
+    for name, value in values.items():
+        spec = ALL_PARAMETERS.get(name)
+        overrides.append(Parameter(name, value=spec.check(value) if spec else value))
+    return overrides
+
+
+def run_demo(config=None, extra=None, timeout=50.0, out=print):
+    """Run scenario + slamming node until the impact is solved; return a result dict.
+
+    Parameters
+    ----------
+    config : str, optional
+        ROS parameters file for the node (default: the package's ``steel_plate.yaml``).
+    extra : dict, optional
+        Further node parameters ``{name: value}`` (for instance ``solver.modes``).
+    timeout : float
+        Wall-clock limit [s] for the touchdown and the solve.
+    out : callable
+        Where the summary lines go.
+
+    Returns
+    -------
+    dict
+        ``status`` (the impact's ``DiagnosticStatus`` or None), ``wrenches`` (received
+        ``WrenchStamped`` count), ``odometry`` (published samples), ``elapsed`` [s],
+        ``bag`` (path or None).
+    """
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    started = time.monotonic()
+    result = {'status': None, 'wrenches': 0, 'odometry': 0, 'bag': None}
+    nodes = []
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        slamming = SlammingNode(context=context, parameter_overrides=node_overrides(
+            config, extra=extra))
+        scenario = DescentScenario(context=context)
+        listener = rclpy.create_node('demo_listener', context=context)
+        nodes = [slamming, scenario, listener]
+        done = threading.Event()
+
+        def on_summary(msg):
+            for status in msg.status:
+                if status.name.startswith('slamming_node: impact'):
+                    result['status'] = status
+                    done.set()
+
+        def on_wrench(msg):
+            result['wrenches'] += 1
+
+        listener.create_subscription(DiagnosticArray, 'slamming/impact_summary', on_summary,
+                                     SUMMARY_QOS)
+        listener.create_subscription(WrenchStamped, 'slamming/wrench', on_wrench, 1000)
+        for node in nodes:
+            executor.add_node(node)
+        out(f'demo: hull descending at V = {DESCENT_SPEED} m/s, forward U = {FORWARD_SPEED} '
+            f'm/s, plate at {ANGLE_DEG} deg; waiting for the touchdown ...')
+        deadline = started + timeout
+        while not done.is_set() and time.monotonic() < deadline and context.ok():
+            executor.spin_once(timeout_sec=0.05)
+            if result['status'] is None and slamming.counts().get('accepted_impacts'):
+                scenario.active = False   # the touchdown is in: the scenario has done its job
+        # let the last published samples arrive
+        settle = time.monotonic() + 0.5
+        while time.monotonic() < settle and context.ok():
+            executor.spin_once(timeout_sec=0.05)
+        result['odometry'] = scenario.published
+    finally:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    result['elapsed'] = time.monotonic() - started
+    _print_summary(result, out)
+    return result
+
+
+def _print_summary(result, out):
+    status = result['status']
+    if status is None:
+        out(f'demo: no impact solved within the time limit ({result["elapsed"]:.1f} s)')
+        return
+    values = {kv.key: kv.value for kv in status.values}
+    ratio = float(values['yield_ratio'])
+    level = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}[status.level[0]]
+    out(f"demo: touchdown detected: eps = {float(values['eps_deg']):.3f} deg, "
+        f"U = {float(values['U']):.3f} m/s, V = {float(values['V']):.3f} m/s "
+        f"(source {values['source']})")
+    out(f"demo: solved in {float(values['solver_wall_time']):.2f} s, "
+        f"{values['samples']} samples to t = {float(values['t_reached']):.4f} L/U "
+        f"({1e3 * float(values['duration']):.1f} ms), stop: {values['stop_reason']}")
+    out(f"demo: peak force {float(values['peak_force']) / 1e3:.1f} kN per metre of span "
+        f"at {1e3 * float(values['peak_force_time']):.2f} ms")
+    out(f"demo: peak stress {float(values['peak_stress']) / 1e6:.1f} MPa at s = "
+        f"{float(values['peak_stress_position']):.2f}, {100 * ratio:.1f} % of the yield "
+        f"stress {float(values['yield_stress']) / 1e6:.0f} MPa "
+        f"({'below' if ratio < 1 else 'ABOVE'} yield); status {level}")
+    out(f"demo: {result['wrenches']} wrench messages received on slamming/wrench")
+    out('demo: bag written: ' + (result['bag'] or 'none (recording not available)'))
+    out(f'demo: finished in {result["elapsed"]:.1f} s')
+
+
+def main(args=None):
+    """Run the demo once (``ros2 run plate_impact_ros demo``)."""
+    try:
+        result = run_demo()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 1
+    return 0 if result['status'] is not None and result['status'].level[0] < 2 else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

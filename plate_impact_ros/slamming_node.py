@@ -1,0 +1,598 @@
+"""The slamming node: hull odometry in, impact events solved off the executor, loads out.
+
+``ros2 run plate_impact_ros slamming_node --ros-args --params-file config/steel_plate.yaml``
+
+Subscribes ``odometry`` (``nav_msgs/Odometry``, sensor-data QoS) and ``impact_trigger``
+(``std_msgs/Empty``); serves ``trigger_impact`` (``std_srvs/Trigger``); publishes
+``slamming/wrench`` (and ``slamming/wrench_hull`` when ``output.hull_wrench``),
+``slamming/separation_point``, ``slamming/turnover_point``, ``slamming/stress``,
+``slamming/markers`` (RELIABLE, depth 10), ``slamming/impact_summary`` (the last impact's
+status, TRANSIENT_LOCAL depth 1) and ``/diagnostics``. Sample ``i`` of an impact is stamped
+impact start + ``t_i L/U``. The message building is in :mod:`plate_impact_ros.conversions`,
+the kinematics in :mod:`plate_impact_ros.kinematics`, the physics in
+:mod:`plate_impact_ros.solver`.
+"""
+
+import collections
+from dataclasses import dataclass, field
+import math
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.time import Time
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Empty
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from plate_impact_ros import conversions as conv
+from plate_impact_ros import kinematics as kin
+from plate_impact_ros import parameters
+from plate_impact_ros.parameters import ParameterError, ParameterSpec
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+
+#: the node's own parameters (the impact parameters of ``parameters.IMPACT_PARAMETERS`` are
+#: declared as well)
+NODE_PARAMETERS = {spec.name: spec for spec in (
+    ParameterSpec('plate.frame_id', str, 'plate', unit='',
+                  description='frame of the plate: origin at the trailing edge, x along the '
+                              'plate towards the leading edge, z normal (up)'),
+    ParameterSpec('plate.trailing_edge_x', float, 0.0, -1000.0, 1000.0, 'm',
+                  'trailing-edge x in the hull frame (forward)'),
+    ParameterSpec('plate.trailing_edge_y', float, 0.0, -1000.0, 1000.0, 'm',
+                  'trailing-edge y in the hull frame (left)'),
+    ParameterSpec('plate.trailing_edge_z', float, 0.0, -1000.0, 1000.0, 'm',
+                  'trailing-edge z in the hull frame (up)'),
+    ParameterSpec('plate.inclination_deg', float, 8.0, -30.0, 30.0, 'deg',
+                  'inclination of the plate above the hull x axis, rising towards the bow'),
+    ParameterSpec('plate.span', float, 1.0, 1e-3, 1000.0, 'm',
+                  'plate span: per-metre loads of the 2-D theory times span give newtons'),
+    ParameterSpec('hull.frame_id', str, '',
+                  description="frame of the hull wrench; '' takes the odometry's "
+                              "child_frame_id (base_link if none)"),
+    ParameterSpec('output.hull_wrench', bool, False,
+                  description='also publish the wrench in the hull frame on '
+                              'slamming/wrench_hull (torque about the hull origin)'),
+    ParameterSpec('water.level', float, 0.0, -1e4, 1e4, 'm',
+                  'z of the calm water surface in the odometry frame'),
+    ParameterSpec('kinematics.rearm_height', float, 0.05, 0.0, 100.0, 'm',
+                  'height above the water the trailing edge must regain before another '
+                  'touchdown counts'),
+    ParameterSpec('kinematics.max_age', float, 1.0, 1e-3, 3600.0, 's',
+                  'oldest odometry a trigger may use with impact.source = kinematics'),
+    ParameterSpec('impact.source', str, 'kinematics',
+                  description="where a trigger takes eps, U, V: 'kinematics' (the latest "
+                              "odometry) or 'parameters' (impact.*); touchdowns always use "
+                              'the kinematics'),
+    ParameterSpec('queue.depth', int, 2, 0, 100, '',
+                  'triggers queued while the solver is busy; more are refused and counted'),
+    ParameterSpec('publish.mode', str, 'burst',
+                  description="'burst': all samples as soon as solved; 'paced': each sample "
+                              'when the node clock reaches its stamp (lag reported)'),
+    ParameterSpec('publish.stations', int, 21, 2, 1001, '',
+                  'plate stations of slamming/stress and slamming/markers'),
+    ParameterSpec('publish.every', int, 1, 1, 10000, '',
+                  'publish every n-th solver sample (the last one always)'),
+    ParameterSpec('diagnostics.period', float, 1.0, 0.01, 3600.0, 's',
+                  'period of the node health status on /diagnostics'),
+    ParameterSpec('diagnostics.yield_warn_fraction', float, conv.YIELD_WARN_FRACTION, 0.0,
+                  1.0, '', 'fraction of the yield stress from which an impact is WARN'),
+    ParameterSpec('record.enabled', bool, False,
+                  description='record the node topics into an MCAP bag per node run'),
+    ParameterSpec('record.directory', str, 'bags',
+                  description='directory for recorded bags'),
+)}
+
+CHOICES = {'impact.source': ('kinematics', 'parameters'), 'publish.mode': ('burst', 'paced')}
+
+#: parameter names a node declares: its own and every impact parameter
+ALL_PARAMETERS = {**parameters.IMPACT_PARAMETERS, **NODE_PARAMETERS}
+
+#: topics recorded when record.enabled and record.topics is left at its default
+RECORD_TOPICS = ('odometry', 'impact_trigger', 'slamming/wrench', 'slamming/wrench_hull',
+                 'slamming/separation_point', 'slamming/turnover_point', 'slamming/stress',
+                 'slamming/markers', 'slamming/impact_summary', '/diagnostics')
+
+RESULTS_QOS = QoSProfile(depth=10)  # RELIABLE, VOLATILE, KEEP_LAST 10
+SUMMARY_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: longest wait for reliable subscribers to acknowledge a history's worth of samples; a
+#: subscriber slower than this loses samples (counted as ack_timeouts in the health status)
+ACK_TIMEOUT = Duration(seconds=0.5)
+
+
+def descriptor(spec):
+    """``ParameterDescriptor`` of a spec: description with unit and range, numeric range."""
+    desc = ParameterDescriptor(description=spec.describe())
+    if spec.name in CHOICES:
+        desc.additional_constraints = 'one of: ' + ', '.join(CHOICES[spec.name])
+    if spec.type is float and spec.low is not None and spec.high is not None:
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    if spec.type is int and spec.low is not None and spec.high is not None:
+        desc.integer_range = [IntegerRange(
+            from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    return desc
+
+
+@dataclass
+class ImpactJob:
+    """One impact to solve: its inputs and the parameter snapshot taken at the trigger."""
+
+    number: int
+    source: str
+    eps: float
+    U: float
+    V: float
+    start_ns: int
+    values: dict
+    queued_at: float = field(default_factory=time.monotonic)
+
+
+class SlammingNode(Node):
+    """Detect plate impacts from hull odometry, solve them off the executor, publish loads."""
+
+    def __init__(self, **kwargs):
+        super().__init__('slamming_node', **kwargs)
+        for name, spec in ALL_PARAMETERS.items():
+            self.declare_parameter(name, spec.default, descriptor(spec))
+        self.declare_parameter(
+            'record.topics', list(RECORD_TOPICS),
+            ParameterDescriptor(description='topics recorded when record.enabled (names '
+                                            'relative to the node namespace)'))
+        problems = self._check(self._current_values())
+        if problems:
+            raise ParameterError('slamming_node: invalid parameters: ' + problems)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+
+        self._lock = threading.Condition()
+        self._queue = collections.deque()
+        self._busy = False
+        self._closing = False
+        self._counts = collections.Counter()
+        self._last_rejection = ''
+        self._last_rejection_time = 0.0
+        self._latest = None          # (PlateKinematics, receipt time [s, node clock])
+        self._child_frame = ''
+        self._last_lag = 0.0
+        self._impact_number = 0
+        self._last_sample_reason, self._last_sample_status = '', -math.inf
+        self._rebuild_kinematics()
+
+        self.wrench_pub_ = self.create_publisher(WrenchStamped, 'slamming/wrench', RESULTS_QOS)
+        self.hull_wrench_pub_ = self.create_publisher(WrenchStamped, 'slamming/wrench_hull',
+                                                      RESULTS_QOS)
+        self.separation_pub_ = self.create_publisher(PointStamped, 'slamming/separation_point',
+                                                     RESULTS_QOS)
+        self.turnover_pub_ = self.create_publisher(PointStamped, 'slamming/turnover_point',
+                                                   RESULTS_QOS)
+        self.stress_pub_ = self.create_publisher(PointCloud2, 'slamming/stress', RESULTS_QOS)
+        self.markers_pub_ = self.create_publisher(MarkerArray, 'slamming/markers', RESULTS_QOS)
+        self.summary_pub_ = self.create_publisher(DiagnosticArray, 'slamming/impact_summary',
+                                                  SUMMARY_QOS)
+        self.diagnostics_pub_ = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                      RESULTS_QOS)
+        self.odometry_sub_ = self.create_subscription(
+            Odometry, 'odometry', self._on_odometry, qos_profile_sensor_data)
+        self.trigger_sub_ = self.create_subscription(
+            Empty, 'impact_trigger', self._on_trigger_topic, RESULTS_QOS)
+        self.trigger_srv_ = self.create_service(Trigger, 'trigger_impact',
+                                                self._on_trigger_service)
+        self.health_timer_ = self.create_timer(
+            self.get_parameter('diagnostics.period').value, self.publish_health)
+        self._worker = threading.Thread(target=self._work, name='slamming_solver', daemon=True)
+        self._worker.start()
+
+    # --- parameters --------------------------------------------------------------------
+    def _current_values(self):
+        return {name: self.get_parameter(name).value for name in ALL_PARAMETERS}
+
+    @staticmethod
+    def _check(values):
+        """Return '' if ``values`` (all parameters) are valid together, else the reasons."""
+        reasons = []
+        for name, spec in ALL_PARAMETERS.items():
+            try:
+                spec.check(values[name])
+            except ParameterError as error:
+                reasons.append(str(error))
+            if name in CHOICES and values[name] not in CHOICES[name]:
+                reasons.append(f'{name} = {values[name]!r}: valid values are '
+                               + ', '.join(CHOICES[name]))
+        if not reasons:
+            impact = {name: values[name] for name in parameters.IMPACT_PARAMETERS}
+            try:
+                ImpactProblem.from_parameters(impact)
+                SolverSettings.from_parameters(impact)
+            except ValueError as error:
+                reasons.append(f'inconsistent impact parameters: {error}')
+        return '; '.join(reasons)
+
+    def _on_set_parameters(self, changes):
+        values = self._current_values()
+        for change in changes:
+            if change.name not in ALL_PARAMETERS:
+                continue
+            if change.name == 'diagnostics.period':
+                return SetParametersResult(
+                    successful=False, reason='diagnostics.period is fixed at start-up')
+            values[change.name] = change.value
+        reason = self._check(values)
+        return SetParametersResult(successful=not reason, reason=reason)
+
+    def _after_set_parameters(self, changes):
+        self._rebuild_kinematics()
+
+    def _rebuild_kinematics(self):
+        value = self._value
+        self._mounting = kin.PlateMounting(
+            trailing_edge=(value('plate.trailing_edge_x'), value('plate.trailing_edge_y'),
+                           value('plate.trailing_edge_z')),
+            inclination=math.radians(value('plate.inclination_deg')))
+        detector = getattr(self, '_detector', None)
+        if detector is None:
+            self._detector = kin.TouchdownDetector(value('water.level'),
+                                                   value('kinematics.rearm_height'))
+        else:
+            detector.water_level = value('water.level')
+            detector.rearm_height = value('kinematics.rearm_height')
+
+    def _value(self, name):
+        return self.get_parameter(name).value
+
+    # --- inputs ------------------------------------------------------------------------
+    def _now_s(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _reject(self, kind, reason):
+        with self._lock:
+            self._counts[kind] += 1
+            self._last_rejection = reason
+            self._last_rejection_time = self._now_s()
+        self.get_logger().warning(f'{kind}: {reason}', throttle_duration_sec=1.0)
+
+    def _on_odometry(self, msg):
+        sample = conv.odometry_sample(msg)
+        reason = kin.sample_reason(sample, self._mounting)
+        with self._lock:
+            self._counts['odometry_samples'] += 1
+        if reason:
+            self._reject('rejected_samples', reason)
+            now = time.monotonic()
+            if reason != self._last_sample_reason or now - self._last_sample_status >= 0.5:
+                # at most two statuses a second for a stream of bad samples, but each new
+                # reason at once
+                self._last_sample_reason, self._last_sample_status = reason, now
+                self.publish_status('kinematics', DiagnosticStatus.WARN,
+                                    f'odometry sample rejected: {reason}',
+                                    {'rejected_samples': self.counts()['rejected_samples']})
+            return
+        plate = kin.plate_kinematics(sample, self._mounting)
+        with self._lock:
+            self._latest = (plate, self._now_s())
+            self._child_frame = msg.child_frame_id
+        touchdown = self._detector.update(plate)
+        if touchdown is None:
+            return
+        if touchdown.reason:
+            self._reject('rejected_impacts', f'touchdown not solved: {touchdown.reason}')
+            self.publish_status('touchdown', DiagnosticStatus.ERROR,
+                                f'touchdown not solved: {touchdown.reason}',
+                                self._conditions(touchdown.eps, touchdown.U, touchdown.V))
+            return
+        accepted, text = self._enqueue('touchdown', touchdown.eps, touchdown.U, touchdown.V,
+                                       int(round(touchdown.stamp * 1e9)))
+        self.get_logger().info(f'touchdown at t = {touchdown.stamp:.6f} s: {text}')
+
+    @staticmethod
+    def _conditions(eps, U, V):
+        return {'eps_deg': math.degrees(eps), 'U': float(U), 'V': float(V)}
+
+    def _on_trigger_service(self, request, response):
+        response.success, response.message = self.trigger()
+        return response
+
+    def _on_trigger_topic(self, msg):
+        accepted, text = self.trigger()
+        if accepted:
+            self.get_logger().info(f'impact_trigger: {text}')
+
+    def trigger(self):
+        """Start an impact from the latest kinematics or the parameters (``impact.source``).
+
+        Returns
+        -------
+        tuple of (bool, str)
+            Whether the impact was accepted, and what happened or why not.
+        """
+        now_ns = self.get_clock().now().nanoseconds
+        if self._value('impact.source') == 'parameters':
+            eps = math.radians(self._value('impact.angle_deg'))
+            return self._enqueue('parameters', eps, self._value('impact.horizontal_speed'),
+                                 self._value('impact.vertical_speed'), now_ns)
+        with self._lock:
+            latest = self._latest
+        if latest is None:
+            reason = ('no kinematics: nothing valid received on '
+                      f'{self.odometry_sub_.topic_name} yet (impact.source = kinematics)')
+            self._reject('refused_triggers', reason)
+            return False, reason
+        plate, received = latest
+        age = now_ns * 1e-9 - received
+        if age > self._value('kinematics.max_age'):
+            reason = (f'kinematics too old: last odometry {age:.3f} s ago > kinematics.max_age'
+                      f' = {self._value("kinematics.max_age")} s')
+            self._reject('refused_triggers', reason)
+            return False, reason
+        reason = kin.impact_reason(plate.eps, plate.U, plate.V, plate.heel)
+        if reason:
+            self._reject('refused_triggers', f'latest kinematics outside the theory: {reason}')
+            return False, f'latest kinematics outside the theory: {reason}'
+        return self._enqueue('kinematics', plate.eps, plate.U, plate.V, now_ns)
+
+    def _enqueue(self, source, eps, U, V, start_ns):
+        values = self._current_values()
+        overrides = {name: values[name] for name in parameters.IMPACT_PARAMETERS}
+        overrides.update({'impact.angle_deg': math.degrees(eps),
+                          'impact.horizontal_speed': float(U),
+                          'impact.vertical_speed': float(V)})
+        try:
+            impact_values = parameters.resolve(overrides)
+        except ParameterError as error:
+            reason = f'impact outside the parameter ranges: {error}'
+            self._reject('refused_triggers', reason)
+            return False, reason
+        values.update(impact_values)
+        with self._lock:
+            depth = int(values['queue.depth'])
+            in_flight = len(self._queue) + (1 if self._busy else 0)
+            if in_flight > depth:
+                self._counts['refused_triggers'] += 1
+                refused = self._counts['refused_triggers']
+                reason = (f'refused: solver busy and queue full (queue.depth = {depth}); '
+                          f'{refused} refused so far')
+                self._last_rejection = reason
+                self._last_rejection_time = self._now_s()
+                return False, reason
+            self._impact_number += 1
+            job = ImpactJob(self._impact_number, source, float(eps), float(U), float(V),
+                            int(start_ns), values)
+            self._queue.append(job)
+            self._counts['accepted_impacts'] += 1
+            position = in_flight
+            self._lock.notify_all()
+        where = 'solving now' if position == 0 else f'queued at position {position}'
+        return True, (f'impact {job.number} ({source}: eps = {math.degrees(eps):.3f} deg, '
+                      f'U = {U:.4g} m/s, V = {V:.4g} m/s) accepted, {where}')
+
+    # --- solving and publishing (worker thread) ------------------------------------------
+    @property
+    def busy(self):
+        """Return whether an impact is being solved or waits in the queue."""
+        with self._lock:
+            return self._busy or bool(self._queue)
+
+    def counts(self):
+        """Return a copy of the node's counters (samples, rejections, impacts ...)."""
+        with self._lock:
+            return dict(self._counts)
+
+    def _work(self):
+        while True:
+            with self._lock:
+                while not self._queue and not self._closing:
+                    self._lock.wait()
+                if self._closing:
+                    return
+                job = self._queue.popleft()
+                self._busy = True
+            try:
+                self._solve_and_publish(job)
+            except Exception as error:  # the node carries on after anything a job raises
+                if self._closing:
+                    return
+                self.get_logger().error(f'impact {job.number}: {type(error).__name__}: {error}')
+                with self._lock:
+                    self._counts['failed_impacts'] += 1
+            finally:
+                with self._lock:
+                    self._busy = False
+                    self._lock.notify_all()
+
+    def _solve_and_publish(self, job):
+        impact_values = {name: job.values[name] for name in parameters.IMPACT_PARAMETERS}
+        inputs = {'impact': job.number, 'source': job.source,
+                  'eps_deg': math.degrees(job.eps), 'U': job.U, 'V': job.V,
+                  'start': f'{job.start_ns * 1e-9:.9f}',
+                  'queue_wait': time.monotonic() - job.queued_at}
+        name = f'slamming_node: impact {job.number}'
+        started = time.monotonic()
+        try:
+            solution = solve(ImpactProblem.from_parameters(impact_values),
+                             SolverSettings.from_parameters(impact_values))
+        except Exception as error:
+            wall = time.monotonic() - started
+            with self._lock:
+                self._counts['failed_impacts'] += 1
+            values = dict(inputs, solver_wall_time=wall, error=f'{type(error).__name__}')
+            status = conv.status_msg(name, DiagnosticStatus.ERROR,
+                                     f'solver raised {type(error).__name__}: {error}; '
+                                     'nothing computed', values)
+            self._publish_impact_status(status)
+            self.get_logger().error(status.message)
+            return
+        wall = time.monotonic() - started
+        lag = self._publish_solution(job, solution)
+        span = job.values['plate.span']
+        status = conv.impact_status_msg(
+            name, solution, inputs, span, job.values['plate.yield_stress'], wall,
+            job.values['diagnostics.yield_warn_fraction'])
+        status.values.extend(conv.key_values({
+            'publish_mode': job.values['publish.mode'], 'publish_lag_max': lag}))
+        with self._lock:
+            self._counts['solved_impacts'] += 1
+            if solution.stop_reason == 'numerical_failure':
+                self._counts['failed_impacts'] += 1
+            self._last_lag = lag
+        self._publish_impact_status(status)
+        log = self.get_logger().error if status.level == DiagnosticStatus.ERROR \
+            else self.get_logger().info
+        log(f'{name}: {status.message} (solver {wall:.2f} s)')
+
+    def _publish_solution(self, job, solution):
+        """Publish every ``publish.every``-th sample; return the largest lag [s] (paced)."""
+        values = job.values
+        stamps = conv.sample_stamps_ns(job.start_ns, solution)
+        n = stamps.size
+        indices = list(range(0, n, int(values['publish.every'])))
+        if n and indices[-1] != n - 1:
+            indices.append(n - 1)
+        stations = np.linspace(0.0, 1.0, int(values['publish.stations']))
+        length, span = values['plate.length'], values['plate.span']
+        frame = values['plate.frame_id']
+        hull_frame = values['hull.frame_id'] or self._child_frame or 'base_link'
+        trailing_edge = (values['plate.trailing_edge_x'], values['plate.trailing_edge_y'],
+                         values['plate.trailing_edge_z'])
+        inclination = math.radians(values['plate.inclination_deg'])
+        paced = values['publish.mode'] == 'paced'
+        clock = self.get_clock()
+        lag, sent = 0.0, 0
+        for i in indices:
+            if self._closing:
+                break
+            if paced and clock.now().nanoseconds < stamps[i]:
+                if not clock.sleep_until(Time(nanoseconds=int(stamps[i]),
+                                              clock_type=clock.clock_type), self.context):
+                    break
+            stamp = conv.time_msg(stamps[i])
+            self.wrench_pub_.publish(conv.wrench_msg(solution, i, stamp, frame, span))
+            if values['output.hull_wrench']:
+                self.hull_wrench_pub_.publish(conv.hull_wrench_msg(
+                    solution, i, stamp, hull_frame, span, trailing_edge, inclination))
+            separation, turnover = conv.contact_point_msgs(solution, i, stamp, frame, length)
+            self.separation_pub_.publish(separation)
+            self.turnover_pub_.publish(turnover)
+            self.stress_pub_.publish(conv.plate_cloud_msg(solution, i, stamp, frame, length,
+                                                          stations))
+            self.markers_pub_.publish(conv.marker_array_msg(solution, i, stamp, frame,
+                                                            length, stations))
+            if paced:
+                lag = max(lag, (clock.now().nanoseconds - int(stamps[i])) * 1e-9)
+            sent += 1
+            if sent % RESULTS_QOS.depth == 0:
+                # back-pressure: a burst longer than the history depth waits until the
+                # reliable subscribers have acknowledged, instead of overwriting samples
+                self._wait_acked()
+        if paced and lag > 0.0:
+            self.get_logger().warning(
+                f'impact {job.number}: paced publishing lagged the clock by up to {lag:.3f} s')
+        return lag
+
+    def _wait_acked(self):
+        for publisher in (self.wrench_pub_, self.hull_wrench_pub_, self.separation_pub_,
+                          self.turnover_pub_, self.stress_pub_, self.markers_pub_):
+            if not publisher.wait_for_all_acked(ACK_TIMEOUT):
+                with self._lock:
+                    self._counts['ack_timeouts'] += 1
+
+    # --- diagnostics -------------------------------------------------------------------
+    def _publish_impact_status(self, status):
+        if self._closing:
+            return
+        msg = conv.diagnostic_array_msg(self.get_clock().now().to_msg(), [status])
+        self.diagnostics_pub_.publish(msg)
+        self.summary_pub_.publish(msg)
+
+    def publish_status(self, part, level, message, values):
+        """Publish one status named ``slamming_node: <part>`` on ``/diagnostics``."""
+        status = conv.status_msg(f'slamming_node: {part}', level, message, values)
+        self.diagnostics_pub_.publish(
+            conv.diagnostic_array_msg(self.get_clock().now().to_msg(), [status]))
+
+    def health_status(self):
+        """Return the node's health as a ``DiagnosticStatus``.
+
+        OK, or WARN when the kinematics are older than ``kinematics.max_age`` (with
+        ``impact.source`` = kinematics) or a sample, trigger or touchdown was rejected during
+        the last diagnostics period.
+        """
+        now = self._now_s()
+        with self._lock:
+            counts = dict(self._counts)
+            latest, busy, queued = self._latest, self._busy, len(self._queue)
+            rejection, rejection_time = self._last_rejection, self._last_rejection_time
+            lag = self._last_lag
+        age = math.inf if latest is None else now - latest[1]
+        values = {'kinematics_age': age, 'busy': busy, 'queued': queued,
+                  'queue_depth': self._value('queue.depth'), 'last_publish_lag': lag}
+        for key in ('odometry_samples', 'rejected_samples', 'rejected_impacts',
+                    'refused_triggers', 'accepted_impacts', 'solved_impacts', 'failed_impacts',
+                    'ack_timeouts'):
+            values[key] = counts.get(key, 0)
+        values['last_rejection'] = rejection or 'none'
+        level, message = DiagnosticStatus.OK, 'solving' if busy else 'idle'
+        recent = rejection and now - rejection_time <= self._value('diagnostics.period')
+        if recent:
+            level, message = DiagnosticStatus.WARN, f'rejected: {rejection}'
+        elif self._value('impact.source') == 'kinematics' and \
+                age > self._value('kinematics.max_age'):
+            level = DiagnosticStatus.WARN
+            message = ('no odometry received yet' if latest is None
+                       else f'odometry stale: {age:.2f} s old')
+        return conv.status_msg('slamming_node: health', level, message, values)
+
+    def publish_health(self):
+        """Publish the health status on ``/diagnostics`` (the diagnostics timer)."""
+        self.diagnostics_pub_.publish(conv.diagnostic_array_msg(
+            self.get_clock().now().to_msg(), [self.health_status()]))
+
+    def wait_idle(self, timeout):
+        """Block until no impact is solved or queued; return False on timeout."""
+        deadline = time.monotonic() + timeout
+        with self._lock:
+            while self._busy or self._queue:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return False
+                self._lock.wait(remaining)
+        return True
+
+    def destroy_node(self):
+        """Stop the solver thread (an impact being solved finishes unpublished), then the node."""
+        with self._lock:
+            self._closing = True
+            self._queue.clear()
+            self._lock.notify_all()
+        self._worker.join(timeout=5.0)
+        return super().destroy_node()
+
+
+def main(args=None):
+    """Run the slamming node until interrupted."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SlammingNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,310 @@
+"""The slamming node in a real rclpy context: odometry in, impacts, services, parameters.
+
+Real publishers, subscribers and service clients in the same process (no launch, no mocks).
+The solver runs with cheap settings (rigid plate M = 2, coarse step, short t_end) so that the
+whole file stays within a few tens of seconds.
+"""
+
+import math
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Empty
+from std_srvs.srv import Trigger
+
+from plate_impact_ros import conversions as conv
+from plate_impact_ros import parameters
+from plate_impact_ros.slamming_node import SlammingNode, SUMMARY_QOS
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+
+pytestmark = pytest.mark.ros
+
+#: cheap solver settings: rigid plate (no dry period to resolve), coarse step, 0.1 L/U
+CHEAP = {'solver.modes': 2, 'solver.dt_max': 5e-3, 'solver.t_end': 0.1,
+         'solver.ventilation': False}
+MOUNT = {'plate.trailing_edge_x': -2.0, 'plate.trailing_edge_y': 0.0,
+         'plate.trailing_edge_z': -0.5, 'plate.inclination_deg': 8.0, 'plate.span': 2.0}
+WAIT = 20.0  # s: generous upper bound for one cheap solve plus delivery on a loaded machine
+
+
+class Harness:
+    """The node under test, a probe node with subscribers and clients, one spinning executor."""
+
+    def __init__(self, overrides):
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        values = dict(CHEAP, **MOUNT)
+        values.update(overrides)
+        self.node = SlammingNode(context=self.context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in values.items()])
+        self.probe = rclpy.create_node('probe', context=self.context)
+        self.received = {'wrench': [], 'separation': [], 'turnover': [], 'stress': [],
+                         'diagnostics': [], 'summary': []}
+        self._lock = threading.Lock()
+        for key, kind, topic, qos in (
+                ('wrench', WrenchStamped, 'slamming/wrench', 1000),
+                ('separation', PointStamped, 'slamming/separation_point', 1000),
+                ('turnover', PointStamped, 'slamming/turnover_point', 1000),
+                ('stress', PointCloud2, 'slamming/stress', 1000),
+                ('diagnostics', DiagnosticArray, '/diagnostics', 100),
+                ('summary', DiagnosticArray, 'slamming/impact_summary', SUMMARY_QOS)):
+            self.probe.create_subscription(kind, topic, self._keep(key), qos)
+        self.odometry = self.probe.create_publisher(Odometry, 'odometry', 10)
+        self.trigger_topic = self.probe.create_publisher(Empty, 'impact_trigger', 10)
+        self.trigger = self.probe.create_client(Trigger, 'trigger_impact')
+        self.set_parameters = self.probe.create_client(SetParameters,
+                                                       'slamming_node/set_parameters')
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.executor.add_node(self.probe)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+        assert self.trigger.wait_for_service(timeout_sec=10.0)
+        self.wait_for(lambda: self.odometry.get_subscription_count() >= 1)
+
+    def _keep(self, key):
+        def callback(msg):
+            with self._lock:
+                self.received[key].append(msg)
+        return callback
+
+    def messages(self, key):
+        with self._lock:
+            return list(self.received[key])
+
+    def wait_for(self, predicate, timeout=WAIT):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            time.sleep(0.02)
+        return predicate()
+
+    def call(self, client, request):
+        future = client.call_async(request)
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        assert done.wait(WAIT), 'service call timed out'
+        return future.result()
+
+    def statuses(self, prefix):
+        return [s for msg in self.messages('diagnostics') for s in msg.status
+                if s.name.startswith(prefix)]
+
+    def impact_statuses(self):
+        return self.statuses('slamming_node: impact')
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.probe.destroy_node()
+        rclpy.shutdown(context=self.context)
+        self.thread.join(timeout=5.0)
+
+
+@pytest.fixture
+def harness(request):
+    created = []
+
+    def make(**overrides):
+        h = Harness(overrides)
+        created.append(h)
+        return h
+    yield make
+    for h in created:
+        h.close()
+
+
+def odometry_msg(stamp_ns, z, forward=25.0, descent=6.0, x=0.0, quaternion=(0, 0, 0, 1)):
+    msg = Odometry()
+    msg.header.stamp = conv.time_msg(stamp_ns)
+    msg.header.frame_id = 'odom'
+    msg.child_frame_id = 'base_link'
+    msg.pose.pose.position.x = float(x)
+    msg.pose.pose.position.z = float(z)
+    (msg.pose.pose.orientation.x, msg.pose.pose.orientation.y, msg.pose.pose.orientation.z,
+     msg.pose.pose.orientation.w) = (float(q) for q in quaternion)
+    msg.twist.twist.linear.x = float(forward)
+    msg.twist.twist.linear.z = -float(descent)
+    return msg
+
+
+def values_of(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+def direct_solution(eps_deg=8.0, U=25.0, V=6.0):
+    values = parameters.resolve(dict(CHEAP, **{
+        'impact.angle_deg': eps_deg, 'impact.horizontal_speed': U,
+        'impact.vertical_speed': V}))
+    return solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
+
+
+BASE_NS = 1000 * 10 ** 9  # odometry stamps start at 1000 s (exact in float seconds)
+
+
+def test_descending_odometry_gives_one_impact_matching_the_solver(harness):
+    h = harness()
+    # level hull, 25 m/s forward, 6 m/s down; trailing edge (hull z = -0.5) starts 0.3 m
+    # above the water: it crosses z = 0 at 0.05 s. Samples every 10 ms for 0.2 s.
+    for k in range(21):
+        t = 0.01 * k
+        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
+        time.sleep(0.005)
+    assert h.wait_for(lambda: h.messages('summary')), 'no impact summary published'
+    reference = direct_solution()
+    n = len(reference.t)
+    assert h.wait_for(lambda: len(h.messages('wrench')) >= n)
+    time.sleep(0.3)  # anything extra (a second impact) would arrive by now
+    assert h.node.counts().get('accepted_impacts') == 1
+    assert len(h.impact_statuses()) == 1
+    status = h.impact_statuses()[0]
+    values = values_of(status)
+    assert values['source'] == 'touchdown' and values['stop_reason'] == reference.stop_reason
+    # detected conditions: exact up to rounding (linear motion, printed with 6 digits)
+    assert float(values['eps_deg']) == pytest.approx(8.0, rel=1e-6)
+    assert (float(values['U']), float(values['V'])) == pytest.approx((25.0, 6.0), rel=1e-6)
+
+    wrenches = h.messages('wrench')
+    assert len(wrenches) == n  # every solver sample, delivered reliably, nothing else
+    start_ns = BASE_NS + 50_000_000  # the crossing, interpolated exactly (linear motion)
+    offsets = np.array([conv.stamp_ns(w.header.stamp) - start_ns for w in wrenches])
+    expected = np.rint(reference.physical_time * 1e9)
+    # stamps follow t L/U: the crossing time in float seconds is exact to ~1e-13 s, so the
+    # only difference is the 1 ns rounding of the interpolated start
+    np.testing.assert_allclose(offsets, expected, atol=1.0)
+    force = np.array([w.wrench.force.z for w in wrenches])
+    torque = np.array([w.wrench.torque.y for w in wrenches])
+    span = MOUNT['plate.span']
+    # eps from atan2(sin, cos) of 8 deg is 8 deg to ~1e-16: the node solved the same problem,
+    # so the loads agree to rounding (rtol 1e-9 leaves room for the eps round trip only)
+    np.testing.assert_allclose(force, reference.force_per_span * span, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(torque, -reference.moment_per_span * span, rtol=1e-9,
+                               atol=1e-6)
+    assert all(w.header.frame_id == 'plate' for w in wrenches)
+    assert float(values['peak_force']) == pytest.approx(
+        np.max(np.abs(reference.force_per_span)) * span, rel=1e-5)
+    # contact points: separation at c1 L, turnover at c2 L
+    turnover = h.messages('turnover')
+    assert len(turnover) == n
+    np.testing.assert_allclose([p.point.x for p in turnover], reference.c2 * 2.5, rtol=1e-9)
+
+
+def test_service_with_no_kinematics_fails_cleanly_then_both_sources_work(harness):
+    h = harness()
+    response = h.call(h.trigger, Trigger.Request())
+    assert not response.success and 'no kinematics' in response.message
+    assert h.node.counts().get('accepted_impacts', 0) == 0
+
+    # source = parameters: eps, U, V from impact.* (here a different case than the default)
+    result = h.node.set_parameters([Parameter('impact.source', value='parameters'),
+                                    Parameter('impact.angle_deg', value=10.0)])
+    assert all(r.successful for r in result)
+    response = h.call(h.trigger, Trigger.Request())
+    assert response.success, response.message
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    values = values_of(h.impact_statuses()[0])
+    assert values['source'] == 'parameters' and float(values['eps_deg']) == 10.0
+
+    # source = kinematics: one good sample of a hull pitched 2 deg nose-up, well above water
+    h.node.set_parameters([Parameter('impact.source', value='kinematics')])
+    pitch = math.radians(2.0)
+    quaternion = (0.0, math.sin(-pitch / 2), 0.0, math.cos(-pitch / 2))
+    now_ns = h.node.get_clock().now().nanoseconds
+    h.odometry.publish(odometry_msg(now_ns, 5.0, forward=20.0, descent=4.0,
+                                    quaternion=quaternion))
+    assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) >= 1)
+    response = h.call(h.trigger, Trigger.Request())
+    assert response.success, response.message
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 2)
+    values = values_of(h.impact_statuses()[1])
+    assert values['source'] == 'kinematics'
+    # the plate's angle to the water is inclination + pitch = 10 deg; U and V are the
+    # trailing edge's: with no rotation rate they are the hull's velocity turned by the pitch
+    assert float(values['eps_deg']) == pytest.approx(10.0, rel=1e-6)
+    assert float(values['U']) == pytest.approx(20.0 * math.cos(pitch)
+                                               + 4.0 * math.sin(pitch), rel=1e-6)
+    assert float(values['V']) == pytest.approx(4.0 * math.cos(pitch)
+                                               - 20.0 * math.sin(pitch), rel=1e-6)
+
+
+def double_param(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                        double_value=value))
+
+
+def test_out_of_range_and_inconsistent_parameters_are_refused(harness):
+    h = harness()
+    request = SetParameters.Request(parameters=[double_param('plate.length', -1.0)])
+    result = h.call(h.set_parameters, request).results[0]
+    assert not result.successful and 'plate.length' in result.reason
+    assert h.node.get_parameter('plate.length').value == 2.5
+
+    # within the table's range [4, 1000] but the solver needs >= 10 steps per period
+    before = h.node.get_parameter('solver.steps_per_period').value
+    request = SetParameters.Request(parameters=[
+        double_param('solver.steps_per_period', 5.0)])
+    result = h.call(h.set_parameters, request).results[0]
+    assert not result.successful and 'steps_per_period' in result.reason
+    assert h.node.get_parameter('solver.steps_per_period').value == before
+
+    result = h.node.set_parameters([Parameter('publish.mode', value='sideways')])[0]
+    assert not result.successful and 'burst, paced' in result.reason
+    assert h.node.get_parameter('publish.mode').value == 'burst'
+
+    result = h.node.set_parameters([Parameter('water.level', value=0.25)])[0]
+    assert result.successful
+    assert h.node.get_parameter('water.level').value == 0.25
+
+
+def test_nan_odometry_is_reported_and_not_solved(harness):
+    h = harness()
+    h.odometry.publish(odometry_msg(BASE_NS, math.nan))
+    assert h.wait_for(lambda: h.statuses('slamming_node: kinematics'))
+    status = h.statuses('slamming_node: kinematics')[0]
+    assert status.level == DiagnosticStatus.WARN
+    assert 'pose.position is not finite' in status.message
+    response = h.call(h.trigger, Trigger.Request())
+    assert not response.success and 'no kinematics' in response.message
+    counts = h.node.counts()
+    assert counts['rejected_samples'] == 1 and counts.get('accepted_impacts', 0) == 0
+    assert not h.impact_statuses()
+    h.node.publish_health()
+    assert h.wait_for(lambda: h.statuses('slamming_node: health'))
+    health = values_of(h.statuses('slamming_node: health')[-1])
+    assert health['rejected_samples'] == '1'
+
+
+def test_a_burst_of_triggers_respects_the_queue_bound(harness):
+    # a slower solve (smaller step, longer t_end) so that the burst arrives while busy
+    h = harness(**{'impact.source': 'parameters', 'queue.depth': 1, 'solver.t_end': 0.3,
+                   'solver.dt_max': 1e-3})
+    futures = [h.trigger.call_async(Trigger.Request()) for _ in range(5)]
+    for _ in range(3):
+        h.trigger_topic.publish(Empty())
+    assert h.wait_for(lambda: all(f.done() for f in futures))
+    responses = [f.result() for f in futures]
+    refused = [r for r in responses if not r.success]
+    assert h.node.wait_idle(WAIT)
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 2)
+    counts = h.node.counts()
+    # 8 triggers (5 service calls, 3 topic messages, in whatever order the executor takes
+    # them) arrive within milliseconds of a ~0.2 s solve: one solving + one queued, 6 refused
+    assert counts['accepted_impacts'] == 2 and counts['solved_impacts'] == 2
+    assert counts['refused_triggers'] == 6
+    assert len(refused) >= 3
+    assert all('queue full (queue.depth = 1)' in r.message for r in refused)
+    time.sleep(0.3)
+    assert len(h.impact_statuses()) == 2  # the refused ones are never solved later
