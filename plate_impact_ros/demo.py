@@ -20,6 +20,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from plate_impact_ros import parameters
+from plate_impact_ros.io.bag_reader import BagReader
 from plate_impact_ros.share import package_file
 from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode, SUMMARY_QOS
 
@@ -39,7 +40,7 @@ class DescentScenario(Node):
     """
 
     def __init__(self, forward_speed=FORWARD_SPEED, descent_speed=DESCENT_SPEED,
-                 start_height=0.3, rate=100.0, water_level=0.0, **kwargs):
+                 start_height=1.5, rate=100.0, water_level=0.0, **kwargs):
         super().__init__('descent_scenario', **kwargs)
         self.forward_speed = float(forward_speed)
         self.descent_speed = float(descent_speed)
@@ -91,7 +92,16 @@ def node_overrides(config=None, angle_deg=ANGLE_DEG, extra=None):
     return overrides
 
 
-def run_demo(config=None, extra=None, timeout=50.0, out=print):
+def count_bag(path):
+    """Read a bag back (:class:`plate_impact_ros.io.bag_reader.BagReader`): ``{topic: n}``."""
+    counts = {}
+    with BagReader(path) as reader:
+        for message in reader.messages():
+            counts[message.topic] = counts.get(message.topic, 0) + 1
+    return counts
+
+
+def run_demo(config=None, extra=None, timeout=50.0, out=print, record_directory='demo_bags'):
     """Run scenario + slamming node until the impact is solved; return a result dict.
 
     Parameters
@@ -104,19 +114,25 @@ def run_demo(config=None, extra=None, timeout=50.0, out=print):
         Wall-clock limit [s] for the touchdown and the solve.
     out : callable
         Where the summary lines go.
+    record_directory : str or None
+        Parent directory of the bag the node records (None: no recording).
 
     Returns
     -------
     dict
         ``status`` (the impact's ``DiagnosticStatus`` or None), ``wrenches`` (received
         ``WrenchStamped`` count), ``odometry`` (published samples), ``elapsed`` [s],
-        ``bag`` (path or None).
+        ``bag`` (path or None), ``bag_counts`` (``{topic: messages}`` read back from it).
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     context = rclpy.context.Context()
     rclpy.init(context=context)
     started = time.monotonic()
-    result = {'status': None, 'wrenches': 0, 'odometry': 0, 'bag': None}
+    result = {'status': None, 'wrenches': 0, 'odometry': 0, 'bag': None, 'bag_counts': {}}
+    extra = dict(extra or {})
+    if record_directory is not None:
+        extra.setdefault('record.enabled', True)
+        extra.setdefault('record.directory', str(record_directory))
     nodes = []
     executor = SingleThreadedExecutor(context=context)
     try:
@@ -141,6 +157,13 @@ def run_demo(config=None, extra=None, timeout=50.0, out=print):
         listener.create_subscription(WrenchStamped, 'slamming/wrench', on_wrench, 1000)
         for node in nodes:
             executor.add_node(node)
+        scenario.active = False
+        recorder = slamming.recorder_
+        ready = time.monotonic() + 3.0
+        while recorder is not None and time.monotonic() < ready and \
+                '/odometry' not in recorder.recorded_topics:
+            executor.spin_once(timeout_sec=0.05)  # the bag gets the odometry from the start
+        scenario.active = True
         out(f'demo: hull descending at V = {DESCENT_SPEED} m/s, forward U = {FORWARD_SPEED} '
             f'm/s, plate at {ANGLE_DEG} deg; waiting for the touchdown ...')
         deadline = started + timeout
@@ -156,8 +179,11 @@ def run_demo(config=None, extra=None, timeout=50.0, out=print):
     finally:
         executor.shutdown()
         for node in nodes:
-            node.destroy_node()
+            node.destroy_node()   # the slamming node closes its bag here
         rclpy.try_shutdown(context=context)
+    if nodes and nodes[0].bags:
+        result['bag'] = nodes[0].bags[-1]
+        result['bag_counts'] = count_bag(result['bag'])
     result['elapsed'] = time.monotonic() - started
     _print_summary(result, out)
     return result
@@ -184,7 +210,13 @@ def _print_summary(result, out):
         f"stress {float(values['yield_stress']) / 1e6:.0f} MPa "
         f"({'below' if ratio < 1 else 'ABOVE'} yield); status {level}")
     out(f"demo: {result['wrenches']} wrench messages received on slamming/wrench")
-    out('demo: bag written: ' + (result['bag'] or 'none (recording not available)'))
+    if result['bag']:
+        counts = result['bag_counts']
+        topics = ', '.join(f'{topic} {n}' for topic, n in sorted(counts.items()))
+        out(f"demo: bag written: {result['bag']} ({sum(counts.values())} messages read back: "
+            f'{topics})')
+    else:
+        out('demo: no bag written (recording off)')
     out(f'demo: finished in {result["elapsed"]:.1f} s')
 
 

@@ -37,6 +37,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from plate_impact_ros import conversions as conv
+from plate_impact_ros.io.recorder import bag_path_in, TopicRecorder
 from plate_impact_ros import kinematics as kin
 from plate_impact_ros import parameters
 from plate_impact_ros.parameters import ParameterError, ParameterSpec
@@ -89,9 +90,10 @@ NODE_PARAMETERS = {spec.name: spec for spec in (
     ParameterSpec('diagnostics.yield_warn_fraction', float, conv.YIELD_WARN_FRACTION, 0.0,
                   1.0, '', 'fraction of the yield stress from which an impact is WARN'),
     ParameterSpec('record.enabled', bool, False,
-                  description='record the node topics into an MCAP bag per node run'),
+                  description='record record.topics into a new MCAP bag (rosbag2 layout) '
+                              'from now until it is set false or the node stops'),
     ParameterSpec('record.directory', str, 'bags',
-                  description='directory for recorded bags'),
+                  description='parent directory of the recorded bags (impact_<UTC time>)'),
 )}
 
 CHOICES = {'impact.source': ('kinematics', 'parameters'), 'publish.mode': ('burst', 'paced')}
@@ -110,6 +112,10 @@ SUMMARY_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: longest wait for reliable subscribers to acknowledge a history's worth of samples; a
 #: subscriber slower than this loses samples (counted as ack_timeouts in the health status)
 ACK_TIMEOUT = Duration(seconds=0.5)
+
+#: samples published between two back-pressure waits: half the history depth, so that no
+#: reliable reader's KEEP_LAST history (depth 10) can overflow between waits
+RECORDER_BATCH = RESULTS_QOS.depth // 2
 
 
 def descriptor(spec):
@@ -192,6 +198,9 @@ class SlammingNode(Node):
                                                 self._on_trigger_service)
         self.health_timer_ = self.create_timer(
             self.get_parameter('diagnostics.period').value, self.publish_health)
+        self.recorder_ = None
+        self.bags = []               # every bag this node has written
+        self._update_recording()
         self._worker = threading.Thread(target=self._work, name='slamming_solver', daemon=True)
         self._worker.start()
 
@@ -234,6 +243,33 @@ class SlammingNode(Node):
 
     def _after_set_parameters(self, changes):
         self._rebuild_kinematics()
+        if any(change.name == 'record.enabled' for change in changes):
+            self._update_recording()
+
+    # --- recording ---------------------------------------------------------------------
+    def _update_recording(self):
+        """Start a bag when ``record.enabled`` is true and none is open; close it when false."""
+        if self._value('record.enabled') and self.recorder_ is None:
+            topics = list(self.get_parameter('record.topics').value) or list(RECORD_TOPICS)
+            try:
+                self.recorder_ = TopicRecorder(
+                    self, bag_path_in(self._value('record.directory')), topics=topics)
+            except OSError as error:
+                self.get_logger().error(f'recording not started: {error}')
+                self.publish_status('recording', DiagnosticStatus.ERROR,
+                                    f'recording not started: {error}', {})
+                return
+            self.bags.append(str(self.recorder_.path))
+        elif not self._value('record.enabled') and self.recorder_ is not None:
+            self.stop_recording()
+
+    def stop_recording(self):
+        """Close the open bag (if any) and return its path, or None."""
+        recorder, self.recorder_ = self.recorder_, None
+        if recorder is None:
+            return None
+        recorder.close()
+        return str(recorder.path)
 
     def _rebuild_kinematics(self):
         value = self._value
@@ -469,6 +505,9 @@ class SlammingNode(Node):
         paced = values['publish.mode'] == 'paced'
         clock = self.get_clock()
         lag, sent = 0.0, 0
+        recorder = self.recorder_
+        recorded = 0 if recorder is None else recorder.message_count
+        per_sample = 6 if values['output.hull_wrench'] else 5
         for i in indices:
             if self._closing:
                 break
@@ -491,14 +530,28 @@ class SlammingNode(Node):
             if paced:
                 lag = max(lag, (clock.now().nanoseconds - int(stamps[i])) * 1e-9)
             sent += 1
-            if sent % RESULTS_QOS.depth == 0:
+            if sent % RECORDER_BATCH == 0:
                 # back-pressure: a burst longer than the history depth waits until the
-                # reliable subscribers have acknowledged, instead of overwriting samples
+                # reliable subscribers have acknowledged and the node's own recorder has
+                # written what was sent, instead of overwriting samples in the histories
                 self._wait_acked()
+                self._wait_recorded(recorder, recorded + sent * per_sample)
         if paced and lag > 0.0:
             self.get_logger().warning(
                 f'impact {job.number}: paced publishing lagged the clock by up to {lag:.3f} s')
         return lag
+
+    def _wait_recorded(self, recorder, target):
+        """Wait (at most ACK_TIMEOUT) until ``recorder`` has written ``target`` messages."""
+        if recorder is None or recorder is not self.recorder_:
+            return
+        deadline = time.monotonic() + ACK_TIMEOUT.nanoseconds * 1e-9
+        while recorder.message_count < target and not self._closing:
+            if time.monotonic() > deadline:
+                with self._lock:
+                    self._counts['recorder_timeouts'] += 1
+                return
+            time.sleep(0.001)
 
     def _wait_acked(self):
         for publisher in (self.wrench_pub_, self.hull_wrench_pub_, self.separation_pub_,
@@ -539,7 +592,7 @@ class SlammingNode(Node):
                   'queue_depth': self._value('queue.depth'), 'last_publish_lag': lag}
         for key in ('odometry_samples', 'rejected_samples', 'rejected_impacts',
                     'refused_triggers', 'accepted_impacts', 'solved_impacts', 'failed_impacts',
-                    'ack_timeouts'):
+                    'ack_timeouts', 'recorder_timeouts'):
             values[key] = counts.get(key, 0)
         values['last_rejection'] = rejection or 'none'
         level, message = DiagnosticStatus.OK, 'solving' if busy else 'idle'
@@ -576,6 +629,7 @@ class SlammingNode(Node):
             self._queue.clear()
             self._lock.notify_all()
         self._worker.join(timeout=5.0)
+        self.stop_recording()
         return super().destroy_node()
 
 
