@@ -104,8 +104,17 @@ def solve(problem, settings, pressure_times=()):
             raise checks.SolverInputError(
                 f'pressure time {value}: valid range is (0, solver.t_end = {settings.t_end}]')
     warnings = checks.theory_warnings(problem)
+    return integrate(Stepper(problem, settings, step), pressure_times, warnings)
+
+
+def integrate(stepper, pressure_times=(), warnings=()):
+    """Run a prepared ``Stepper`` from the self-similar start; return the ``Solution``.
+
+    ``solve`` is the public entry; tests use this directly with a modified stepper (for
+    instance a prescribed, very heavy plate).
+    """
+    problem, settings, step = stepper.problem, stepper.settings, stepper.step_nominal
     clock = time.perf_counter()
-    stepper = Stepper(problem, settings, step)
     recorder = _Recorder()
     snapshots = []
     targets = sorted(set(float(v) for v in pressure_times if v > settings.t_start))

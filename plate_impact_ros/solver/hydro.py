@@ -34,7 +34,7 @@ class Evaluation:
 
     __slots__ = ('t', 'a', 'ad', 'add', 'd1', 'd2', 'dd1', 'dd2', 'k1', 'k2', 'r2', 's1',
                  'e', 'force', 'moment', 'modal', 'c1', 'c2', 'phi_new', 'a_new',
-                 'residual18', 'omega_tt', 'kind')
+                 'residual17', 'residual18', 'omega_tt', 'kind')
 
     def __init__(self, **values):
         for name in self.__slots__:
@@ -136,6 +136,7 @@ class HydroModel:
             rule.w_plus @ (omega + (x - d1) * omega_x))               # dR/dd2, model.md 1.5
         dd2 = k2 / r2
         residual18 = w_pm @ big_phi + r * (rule.w_plus @ omega)       # eq. (18)
+        residual17 = w_mp @ big_phi - r * (rule.w_minus @ omega)      # eq. (17)
         if kind == KUTTA:
             k1, s1, dd1, c1 = 0.0, math.nan, None, 0.0
         else:
@@ -168,7 +169,40 @@ class HydroModel:
         return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
                           k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
                           c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,
+                          residual17=residual17,
                           omega_tt=omega_tt, kind=kind)
+
+    def prescribed_loads(self, t, a, ad, add, d1, d2, dd1, dd2, wx, wphi):
+        """Pressure loads for a prescribed motion (``a''``, ``d1'``, ``d2'`` given).
+
+        Used to verify eq. (15) independently of the contact-point conditions: ``K(d1)`` and
+        ``K(d2)`` from eq. (14) with the given wake, the singular coefficients
+        ``d1' K(d1) / (pi delta)`` and ``d2' K(d2) / (pi delta)`` and the regular part from
+        ``omega_tt``.
+
+        Returns
+        -------
+        dict
+            ``force`` (``int p dx``), ``modal`` (``int p psi_k``), ``k1``, ``k2``, ``c1``,
+            ``c2`` and ``omega_tt`` at the nodes.
+        """
+        rule, quad = self.rule, self.quad
+        delta = d2 - d1
+        r = 0.5 * delta
+        _x, p0, _p1, _p2, _omega, _omega_x, omega_t, omega_tt0 = self.plate_functions(
+            t, a, ad, d1, d2)
+        tau, base_minus, base_plus, gap = quad.prepare(wx, d1, d2)
+        root_gap = np.sqrt(gap)
+        k1 = -(quad.hat(tau, base_minus * root_gap) @ wphi) + r * (rule.w_minus @ omega_t)
+        k2 = -(quad.hat(tau, base_plus / root_gap) @ wphi) - r * (rule.w_plus @ omega_t)
+        c1 = dd1 * k1 / (math.pi * delta)
+        c2 = dd2 * k2 / (math.pi * delta)
+        omega_tt = omega_tt0 + p0 @ add
+        p_reg = r * (rule.pressure_operator @ omega_tt)
+        density = r * (c2 * rule.w_plus + c1 * rule.w_minus + rule.w_root * p_reg)
+        modal = p0.T @ density
+        return {'force': modal[0], 'modal': modal, 'k1': k1, 'k2': k2, 'c1': c1, 'c2': c2,
+                'omega_tt': omega_tt}
 
     def added_mass(self, t, d1, d2):
         """Return the added-mass matrix ``M_add`` of eq. (31) for the wetted interval."""
