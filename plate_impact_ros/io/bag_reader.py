@@ -18,14 +18,16 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.stream_reader import CRCValidationError
 import yaml
+import zstandard
 
 from plate_impact_ros.io import metadata as meta_io
 from plate_impact_ros.io import qos as qos_io
 from plate_impact_ros.io.bag_writer import METADATA_KEY, METADATA_RECORD, PROFILE
 
-# What a damaged or foreign MCAP raises inside the mcap library.
+# What a damaged or foreign MCAP raises inside the mcap library and its decompressors
+# (lz4.frame raises RuntimeError).
 READ_ERRORS = (McapError, CRCValidationError, struct.error, EOFError, zlib.error, ValueError,
-               KeyError, IndexError, MemoryError)
+               KeyError, IndexError, MemoryError, zstandard.ZstdError, RuntimeError)
 MAGIC = b'\x89MCAP0\r\n'
 
 
