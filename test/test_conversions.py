@@ -1,0 +1,202 @@
+"""Solution -> ROS messages: values, frames, stamps, and a CDR round trip of every type."""
+
+import copy
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from visualization_msgs.msg import MarkerArray
+
+from plate_impact_ros import conversions as conv
+from plate_impact_ros import parameters
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+
+SPAN = 3.0
+START_NS = 1_700_000_000 * 10 ** 9 + 123_456_789
+
+
+def solution_for(**overrides):
+    values = parameters.resolve(dict({'solver.t_end': 0.15, 'solver.dt_max': 2e-3}, **overrides))
+    return solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
+
+
+@pytest.fixture(scope='module')
+def elastic():
+    return solution_for(**{'solver.modes': 3})
+
+
+@pytest.fixture(scope='module')
+def rigid():
+    return solution_for(**{'solver.modes': 2})
+
+
+def roundtrip(msg):
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+def test_time_conversion_is_exact_in_nanoseconds():
+    stamp = conv.time_msg(START_NS)
+    assert (stamp.sec, stamp.nanosec) == (1_700_000_000, 123_456_789)
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    assert conv.stamp_ns(roundtrip(msg).header.stamp) == START_NS
+
+
+def test_sample_stamps_follow_physical_time(elastic):
+    stamps = conv.sample_stamps_ns(START_NS, elastic)
+    assert stamps.dtype == np.int64 and stamps.size == len(elastic.t)
+    # t L/U with L/U = 0.1 s; rounding to the nanosecond is the only difference
+    np.testing.assert_allclose((stamps - START_NS) * 1e-9, elastic.t * 2.5 / 25.0, atol=1e-9)
+    assert np.all(np.diff(stamps) > 0)
+
+
+def test_plate_frame_wrench(elastic):
+    i = len(elastic.t) // 2
+    msg = roundtrip(conv.wrench_msg(elastic, i, conv.time_msg(START_NS), 'plate', SPAN))
+    assert msg.header.frame_id == 'plate'
+    assert msg.wrench.force.z == pytest.approx(elastic.force_per_span[i] * SPAN, rel=1e-15)
+    assert msg.wrench.force.x == 0.0 and msg.wrench.force.y == 0.0
+    # pressure ahead of the trailing edge lifts the nose: negative torque about y (y left)
+    assert msg.wrench.torque.y == pytest.approx(-elastic.moment_per_span[i] * SPAN, rel=1e-15)
+    assert elastic.moment_per_span[i] > 0 and msg.wrench.torque.y < 0
+
+
+def test_hull_frame_wrench_equals_the_force_at_the_centre_of_pressure(elastic):
+    i = len(elastic.t) - 1
+    inclination = math.radians(8.0)
+    trailing_edge = np.array([-3.0, 0.4, -0.7])
+    msg = conv.hull_wrench_msg(elastic, i, conv.time_msg(START_NS), 'base_link', SPAN,
+                               trailing_edge, inclination)
+    force = np.array([msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z])
+    torque = np.array([msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z])
+    # independent route: the resultant F along the plate normal applied at the centre of
+    # pressure x_cp = M / F [m] from the trailing edge along the plate
+    magnitude = elastic.force_per_span[i] * SPAN
+    x_cp = elastic.moment_per_span[i] / elastic.force_per_span[i]
+    along = np.array([math.cos(inclination), 0.0, math.sin(inclination)])
+    normal = np.array([-math.sin(inclination), 0.0, math.cos(inclination)])
+    np.testing.assert_allclose(force, magnitude * normal, rtol=1e-14, atol=1e-9)
+    point = trailing_edge + x_cp * along
+    np.testing.assert_allclose(torque, np.cross(point, magnitude * normal), rtol=1e-12,
+                               atol=1e-6)
+
+
+def test_contact_points(elastic):
+    i = len(elastic.t) // 3
+    separation, turnover = (roundtrip(m) for m in conv.contact_point_msgs(
+        elastic, i, conv.time_msg(START_NS), 'plate', 2.5))
+    assert isinstance(separation, PointStamped)
+    assert separation.point.x == pytest.approx(elastic.c1[i] * 2.5, rel=1e-15)
+    assert turnover.point.x == pytest.approx(elastic.c2[i] * 2.5, rel=1e-15)
+    assert 0.0 <= separation.point.x < turnover.point.x <= 2.5
+    assert separation.point.z == 0.0 and turnover.header.frame_id == 'plate'
+
+
+def decode_fixed(msg):
+    """Independent decoder: six little-endian float64 per point in the documented order."""
+    raw = np.frombuffer(bytes(msg.data), dtype='<f8').reshape(msg.width, 6)
+    return dict(zip(conv.CLOUD_FIELDS, raw.T))
+
+
+def test_point_cloud_fields_and_values(elastic):
+    i = len(elastic.t) - 1
+    stations = np.linspace(0.0, 1.0, 11)
+    msg = roundtrip(conv.plate_cloud_msg(elastic, i, conv.time_msg(START_NS), 'plate', 2.5,
+                                         stations))
+    assert [f.name for f in msg.fields] == ['x', 'y', 'z', 'deflection', 'stress', 'pressure']
+    assert msg.width == 11 and msg.height == 1 and msg.point_step == 48
+    assert msg.row_step == 48 * 11 and len(msg.data) == 48 * 11
+    fixed, generic = decode_fixed(msg), conv.read_cloud(msg)
+    state = elastic.plate_state(i, stations)
+    for name in ('deflection', 'stress', 'pressure'):
+        np.testing.assert_array_equal(fixed[name], np.asarray(state[name], dtype=float))
+        np.testing.assert_array_equal(generic[name], fixed[name])
+    np.testing.assert_allclose(fixed['x'], stations * 2.5, rtol=1e-15)
+    # z is the bending relative to the end chord: zero at both ends, and it differs from the
+    # deflection by exactly a straight line (second differences agree)
+    assert fixed['z'][0] == 0.0 and abs(fixed['z'][-1]) < 1e-15
+    np.testing.assert_allclose(np.diff(fixed['z'], 2), np.diff(fixed['deflection'], 2),
+                               atol=1e-12)
+    # elastic plate: visible bending; stress of order 10-100 MPa; pressure only where wetted
+    assert np.max(np.abs(fixed['z'])) > 1e-5
+    wet = (stations > elastic.c1[i]) & (stations < elastic.c2[i])
+    assert np.all(fixed['pressure'][~wet] == 0.0) and np.all(fixed['pressure'][wet] > 0.0)
+
+
+def test_rigid_plate_has_no_bending(rigid):
+    msg = conv.plate_cloud_msg(rigid, len(rigid.t) - 1, conv.time_msg(0), 'plate', 2.5,
+                               np.linspace(0, 1, 21))
+    cloud = conv.read_cloud(msg)
+    # M = 2: zeta = a0 + a1 psi1 is a straight line, so the bending vanishes to rounding
+    # (deflections of order 0.1 m, float64)
+    assert np.max(np.abs(cloud['z'])) < 1e-14
+    assert np.all(cloud['stress'] == 0.0)
+
+
+def test_markers(elastic):
+    i = len(elastic.t) - 1
+    stations = np.linspace(0.0, 1.0, 21)
+    msg = roundtrip(conv.marker_array_msg(elastic, i, conv.time_msg(START_NS), 'plate', 2.5,
+                                          stations))
+    assert isinstance(msg, MarkerArray)
+    by_ns = {m.ns: m for m in msg.markers}
+    assert {'plate', 'wetted', 'contacts'} <= set(by_ns)
+    assert len(by_ns['plate'].points) == 21
+    wetted = by_ns['wetted'].points
+    assert wetted[0].x == pytest.approx(max(elastic.c1[i], 0.0) * 2.5, rel=1e-12)
+    assert wetted[-1].x == pytest.approx(min(elastic.c2[i], 1.0) * 2.5, rel=1e-12)
+    assert [p.x for p in by_ns['contacts'].points] == pytest.approx(
+        [elastic.c1[i] * 2.5, elastic.c2[i] * 2.5], rel=1e-12)
+    assert all(m.header.frame_id == 'plate' for m in msg.markers)
+
+
+def levels(solution, yield_stress):
+    status = conv.impact_status_msg('slamming_node: impact 1', solution,
+                                    {'source': 'test'}, SPAN, yield_stress, 0.5)
+    return status.level, {kv.key: kv.value for kv in status.values}, status.message
+
+
+def test_impact_status_levels_against_yield(elastic):
+    peak = float(np.max(elastic.sigma_max))
+    assert peak > 1e6
+    level, values, message = levels(elastic, 2.0 * peak)   # 50 % of yield
+    assert level == DiagnosticStatus.OK
+    assert float(values['peak_stress']) == pytest.approx(peak, rel=1e-8)
+    assert float(values['yield_margin']) == pytest.approx(0.5, rel=1e-8)
+    assert float(values['peak_force']) == pytest.approx(
+        float(np.max(np.abs(elastic.force_per_span))) * SPAN, rel=1e-8)
+    assert values['stop_reason'] == elastic.stop_reason and 'solver_wall_time' in values
+    level, _, message = levels(elastic, peak / 0.9)         # 90 %: near yield
+    assert level == DiagnosticStatus.WARN and 'near yield' in message
+    level, _, message = levels(elastic, peak / 1.2)         # above yield
+    assert level == DiagnosticStatus.ERROR and 'above yield' in message
+
+
+def test_failed_solution_is_an_error_with_what_was_computed(elastic):
+    failed = copy.copy(elastic)
+    failed.stop_reason = 'numerical_failure'
+    failed.message = 'step size underflow at t = 0.15'
+    level, values, message = levels(failed, 1e12)
+    assert level == DiagnosticStatus.ERROR
+    assert 'solver failed after' in message and 'step size underflow' in message
+    assert int(values['samples']) == len(elastic.t)
+    array = roundtrip(conv.diagnostic_array_msg(conv.time_msg(START_NS), [
+        conv.status_msg('a', DiagnosticStatus.ERROR, message, values)]))
+    assert isinstance(array, DiagnosticArray) and array.status[0].level == DiagnosticStatus.ERROR
+
+
+def test_odometry_sample():
+    msg = Odometry()
+    msg.header.stamp = conv.time_msg(START_NS)
+    msg.pose.pose.position.z = 1.5
+    msg.pose.pose.orientation.w = 1.0
+    msg.twist.twist.linear.x = 25.0
+    msg.twist.twist.angular.y = -0.1
+    sample = conv.odometry_sample(msg)
+    assert sample.stamp == pytest.approx(START_NS * 1e-9, abs=1e-6)
+    assert sample.position == (0.0, 0.0, 1.5) and sample.orientation == (0.0, 0.0, 0.0, 1.0)
+    assert sample.linear == (25.0, 0.0, 0.0) and sample.angular == (0.0, -0.1, 0.0)
