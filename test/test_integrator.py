@@ -1,0 +1,157 @@
+"""The time stepper: prescribed rigid motion, convergence, the paper's steel plate (no vent)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from plate_impact_ros.solver import ImpactProblem, self_similar, solve, SolverSettings
+from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.hydro import HydroModel
+from plate_impact_ros.solver.integrator import Stepper
+
+PHYSICAL_STOPS = ('alpha_negative', 'leading_edge_wetted')
+
+
+def test_prescribed_constant_velocity_reproduces_self_similar_solution():
+    # A very heavy rigid plate (mu = 1e12, no gravity) moves at constant velocity: the full
+    # stepper (wake marching, d2 ODE, pressure) must give d2 = c t and F = (F/t) t.
+    problem = ImpactProblem(gravity=0.0)
+    settings = SolverSettings(modes=2, ventilation=False, t_end=0.35, dt=2e-3)
+    stepper = Stepper(problem, settings, settings.dt)
+    stepper.model = HydroModel(1e12, problem.theta, 0.0, 2, settings.chebyshev_nodes,
+                               settings.wake_gauss)
+    solution = integrate(stepper)
+    similar = self_similar(problem.chi)
+    assert solution.stop_reason == 't_end'
+    assert solution.d2[-1] < solution.t[-1] + 1.0          # still inside the plate
+    late = solution.t > 1e-3
+    # the self-similar state is exactly representable (phibar_x = B, A = a x linear, d2'
+    # constant): what remains is wake quadrature at the start (8e-8 at t = 1e-6, decaying)
+    assert np.abs(solution.d2[late] / solution.t[late] - similar.c).max() < 1e-8
+    assert np.abs(solution.force[late] / solution.t[late] / similar.force_per_t - 1).max() < 1e-8
+    assert np.abs(solution.moment[late] / solution.t[late] ** 2
+                  / similar.moment_per_t2 - 1).max() < 1e-8
+    assert np.abs(solution.e[late] * np.sqrt(solution.t[late])
+                  / similar.e_sqrt_t - 1).max() < 1e-8
+    assert np.all(solution.d1 == solution.t)
+
+
+def _observed_orders(values):
+    values = np.asarray(values)
+    differences = np.abs(np.diff(values, axis=0))
+    return np.log2(differences[:-1] / differences[1:])
+
+
+def test_time_step_convergence_is_second_order_fast():
+    # Heun is second order: differences between dt, dt/2, dt/4 shrink ~4x (M = 3)
+    results = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        sol = solve(ImpactProblem(), SolverSettings(modes=3, ventilation=False, t_end=0.3,
+                                                    dt=dt))
+        assert sol.stop_reason == 't_end' and abs(sol.t[-1] - 0.3) < 1e-12
+        results.append([sol.c2[-1], sol.force[-1], sol.sigma_mid[-1],
+                        sol.trailing_edge_depth[-1]])
+    orders = _observed_orders(results)[0]
+    # observed 1.77, 1.88, 1.86, 1.92 (docs/validation.md); second order within [1.6, 2.4]
+    assert np.all((orders > 1.6) & (orders < 2.4)), orders
+
+
+@pytest.mark.slow
+def test_time_step_convergence_elastic_m10():
+    results = []
+    for steps in (20, 40, 80, 160):
+        sol = solve(ImpactProblem(), SolverSettings(modes=10, ventilation=False, t_end=0.3,
+                                                    steps_per_period=steps))
+        results.append([sol.c2[-1], sol.force[-1], sol.sigma_mid[-1],
+                        sol.trailing_edge_depth[-1], sol.alpha[-1]])
+    orders = _observed_orders(results)
+    # the last pair is in the asymptotic range: second order
+    assert np.all((orders[-1, :4] > 1.6) & (orders[-1, :4] < 2.5)), orders
+
+
+@pytest.mark.slow
+def test_mode_convergence_non_ventilated():
+    values = {}
+    for modes in (4, 6, 8, 10, 12):
+        sol = solve(ImpactProblem(), SolverSettings(modes=modes, ventilation=False,
+                                                    t_end=0.3, dt=1e-4))
+        values[modes] = (sol.c2[-1], np.abs(sol.sigma_mid).max(), sol.trailing_edge_depth[-1])
+    # successive differences decrease with M
+    diffs = [np.abs(np.subtract(values[m + 2], values[m])) for m in (4, 6, 8, 10)]
+    assert np.all(diffs[-1] < diffs[0])
+
+
+@pytest.fixture(scope='module')
+def steel_rigid():
+    return solve(ImpactProblem(), SolverSettings(modes=2, ventilation=False),
+                 pressure_times=(0.20, 0.39))
+
+
+@pytest.fixture(scope='module')
+def steel_elastic():
+    return solve(ImpactProblem(), SolverSettings(modes=10, ventilation=False),
+                 pressure_times=(0.20, 0.39))
+
+
+def test_steel_rigid_non_ventilated_runs_to_physical_stop(steel_rigid):
+    sol = steel_rigid
+    assert sol.stop_reason in PHYSICAL_STOPS, sol.message
+    # the paper's runs end near t = 0.42-0.47 (Figs. 2-5); our value is in docs/validation.md
+    assert 0.40 < sol.stop_time < 0.50
+    assert np.all(sol.d1 == sol.t) and set(sol.regime) == {'trailing_edge'}
+    # only its time derivative is integrated: eq. (18) itself must stay satisfied
+    assert np.abs(sol.residual18).max() < 1e-4
+    assert np.all(sol.sigma_max < 1e-6)         # a rigid plate does not bend
+    assert np.all(np.diff(sol.d2) > 0)           # Wagner: the contact point advances
+    assert np.all(sol.alpha <= sol.alpha[0]) and sol.alpha[-1] < 0.1 * sol.alpha[0]
+    assert len(sol.pressure_snapshots) == 2
+    for snap in sol.pressure_snapshots:
+        # the non-ventilated plate has a sub-atmospheric zone behind mid-plate (paper, ref. 7)
+        assert snap['p'].min() < 0.0 < snap['p'].max()
+
+
+def test_steel_elastic_non_ventilated_runs_to_physical_stop(steel_elastic, steel_rigid):
+    sol = steel_elastic
+    assert sol.stop_reason in PHYSICAL_STOPS, sol.message
+    assert 0.40 < sol.stop_time < 0.50
+    assert np.abs(sol.residual18).max() < 1e-4
+    peak = sol.sigma_max.max()
+    # Fig. 5(a) dash-dotted: non-ventilated elastic bending stress of order 100-200 MPa
+    assert 80e6 < peak < 300e6
+    # the elastic modes stay small compared with the rigid motion (max_t |a_k| decays)
+    amplitude = np.abs(sol.a).max(axis=0)
+    assert np.all(amplitude[3:] < amplitude[2])
+    # contact point of the elastic plate close to the rigid one (high rigidity, Fig. 4a)
+    common = min(len(sol.t), len(steel_rigid.t))
+    t_common = np.linspace(0.05, 0.4, 8)
+    c2_e = np.interp(t_common, sol.t, sol.c2)
+    c2_r = np.interp(t_common, steel_rigid.t, steel_rigid.c2)
+    assert common > 0 and np.abs(c2_e - c2_r).max() < 0.05
+
+
+def test_plate_state_and_si_outputs(steel_elastic):
+    sol = steel_elastic
+    i = len(sol.t) // 2
+    s = np.linspace(0.0, 1.0, 101)
+    state = sol.plate_state(i, s)
+    groups = sol.groups
+    assert np.allclose(state['stress'][50], sol.sigma_mid[i], rtol=1e-12)
+    assert np.abs(state['stress']).max() <= sol.sigma_max[i] * (1 + 1e-9) + 1.0
+    wet = state['wetted']
+    assert wet.any() and not wet.all()
+    assert np.all(state['pressure'][~wet] == 0.0)
+    assert np.allclose(sol.force_per_span, sol.force * groups['force_scale'])
+    assert np.allclose(sol.alpha, 2 * math.sqrt(3) * groups['eps'] * sol.a[:, 1])
+    assert np.allclose(sol.physical_time, sol.t * sol.time_scale)
+    # the pressure at arbitrary points (eq. 15 from the Chebyshev series) integrates, by
+    # adaptive QUADPACK with the 1/sqrt(d2 - x) weight, to the modal force f_0 of the stepper
+    d1, d2 = sol.d1[i], sol.d2[i]
+
+    def integrand(x):
+        return sol.pressure(i, np.array([x]))[0] * math.sqrt(max(d2 - x, 0.0))
+
+    integral = quad(integrand, d1, d2, weight='alg', wvar=(0.0, -0.5), epsabs=1e-11,
+                    epsrel=1e-10)[0]
+    assert abs(integral - sol.force[i]) < 1e-8 * abs(sol.force[i])
