@@ -1,0 +1,54 @@
+"""``plate-impact selfsimilar`` and ``plate-impact solve`` as subprocesses, output read back."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run(*args):
+    return subprocess.run([sys.executable, '-m', 'plate_impact_ros', *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_selfsimilar_prints_json():
+    result = run('selfsimilar', '--chi', '1')
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    # model.md table, chi = 1: c = 2.5750185370, P = 3 exactly
+    assert abs(data['c'] - 2.5750185370) < 1e-9
+    assert abs(data['pressure_coefficient'] - 3.0) < 1e-12
+    for key in ('B', 'a', 'force_per_t'):
+        assert key in data
+
+
+def test_solve_writes_contract_json(tmp_path):
+    out = tmp_path / 'solution.json'
+    config = ROOT / 'config' / 'steel_plate.yaml'
+    result = run('solve', '--config', str(config), '--set', 'solver.modes=2',
+                 '--set', 'solver.ventilation=false', '--output', str(out))
+    assert result.returncode == 0, result.stderr
+    assert 'peak force' in result.stderr and 'MPa' in result.stderr
+    data = json.loads(out.read_text())
+    for name in ('t', 'd1', 'd2', 'c1', 'c2', 'force', 'force_per_span', 'moment', 'alpha',
+                 'trailing_edge_depth', 'a', 'sigma_mid', 'sigma_max', 'sigma_max_position'):
+        assert name in data and len(data[name]) == len(data['t'])
+    assert data['stop_reason'] in ('alpha_negative', 'leading_edge_wetted')
+    assert data['parameters']['solver.modes'] == 2
+    assert data['parameters']['plate.length'] == 2.5
+    assert abs(data['groups']['mu'] - 0.16) < 1e-12
+    assert len(data['a'][0]) == 2
+
+
+def test_bad_parameter_is_one_line_error_and_nothing_written(tmp_path):
+    out = tmp_path / 'never.json'
+    result = run('solve', '--set', 'plate.thickness=-0.1', '--output', str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'plate.thickness' in lines[0] and 'range' in lines[0]
+    assert not out.exists()
+    result = run('solve', '--set', 'solver.dt=0.005', '--output', str(out))
+    assert result.returncode == 2 and 'solver.dt' in result.stderr
+    assert 'T_9' in result.stderr and not out.exists()
