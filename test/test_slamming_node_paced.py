@@ -1,0 +1,125 @@
+"""The slamming node with sim time and paced publishing, a solver failure, hull wrench, bag.
+
+Same in-process harness as test_slamming_node.py (real rclpy context, real topics).
+"""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+from test_slamming_node import (BASE_NS, direct_solution, harness, MOUNT, odometry_msg,
+                                values_of)
+
+from plate_impact_ros import conversions as conv
+
+pytestmark = pytest.mark.ros
+__all__ = ['harness']  # the fixture, re-used
+
+T0_NS = 100 * 10 ** 9  # sim time at the trigger
+
+
+def publish_clock(h, ns):
+    h.clock.publish(Clock(clock=conv.time_msg(ns)))
+    assert h.wait_for(lambda: h.node.get_clock().now().nanoseconds == ns), 'clock not taken'
+
+
+def test_paced_publishing_follows_the_sim_clock_and_reports_lag(harness):
+    h = harness(**{'use_sim_time': True, 'publish.mode': 'paced',
+                   'impact.source': 'parameters'})
+    h.clock = h.probe.create_publisher(Clock, '/clock', 10)
+    publish_clock(h, T0_NS)
+    response = h.call(h.trigger, Trigger.Request())
+    assert response.success, response.message
+    reference = direct_solution()
+    stamps = np.rint(reference.physical_time * 1e9).astype(np.int64) + T0_NS
+    # the clock stands still at T0: every sample lies after T0, so nothing may appear
+    time.sleep(1.0)
+    assert h.messages('wrench') == []
+    # 4 ms of sim time later exactly the samples stamped up to then appear
+    publish_clock(h, T0_NS + 4_000_000)
+    due = int(np.count_nonzero(stamps <= T0_NS + 4_000_000))
+    assert 0 < due < len(stamps)
+    assert h.wait_for(lambda: len(h.messages('wrench')) >= due)
+    time.sleep(0.5)
+    wrenches = h.messages('wrench')
+    assert len(wrenches) == due
+    assert all(conv.stamp_ns(w.header.stamp) <= T0_NS + 4_000_000 for w in wrenches)
+    # a jump to T0 + 1 s releases the rest, all late; the first of them the most
+    publish_clock(h, T0_NS + 10 ** 9)
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    wrenches = h.messages('wrench')
+    assert [conv.stamp_ns(w.header.stamp) for w in wrenches] == stamps.tolist()
+    values = values_of(h.impact_statuses()[0])
+    assert values['publish_mode'] == 'paced'
+    expected_lag = (T0_NS + 10 ** 9 - stamps[due]) * 1e-9
+    # the lag is measured on the sim clock, which stands at T0 + 1 s while the rest goes out
+    assert float(values['publish_lag_max']) == pytest.approx(expected_lag, abs=1e-9)
+
+
+def test_solver_failure_is_reported_and_the_node_carries_on(harness):
+    # a plate nearly parallel to the water (0.15 deg) hitting it slowly forward and fast down:
+    # every condition is inside the parameter table, but chi = V/(eps U) ~ 8e4 is far
+    # outside the solver's range, so solve() raises
+    h = harness(**{'plate.inclination_deg': 0.15})
+    now = h.node.get_clock().now().nanoseconds
+    h.odometry.publish(odometry_msg(now, 5.0, forward=0.2, descent=40.0))
+    assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) == 1)
+    response = h.call(h.trigger, Trigger.Request())
+    assert response.success, response.message
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    status = h.impact_statuses()[0]
+    assert status.level == b'\x02' and 'solver raised' in status.message
+    assert 'chi' in status.message
+    assert h.messages('wrench') == []
+    # the node carries on: the next impact (from the parameters) is solved and published
+    h.node.set_parameters([Parameter('impact.source', value='parameters')])
+    assert h.call(h.trigger, Trigger.Request()).success
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 2)
+    assert h.impact_statuses()[1].level == b'\x00'
+    assert h.node.counts()['failed_impacts'] == 1
+    assert h.wait_for(lambda: len(h.messages('wrench')) == len(direct_solution().t))
+
+
+def test_touchdown_recorded_to_a_bag_read_back_by_rosbags(harness, tmp_path):
+    h = harness(**{'record.enabled': True, 'record.directory': str(tmp_path),
+                   'output.hull_wrench': True})
+    recorder = h.node.recorder_
+    assert h.wait_for(lambda: '/odometry' in recorder.recorded_topics)
+    for k in range(21):
+        t = 0.01 * k
+        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
+        time.sleep(0.005)
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    n = len(direct_solution().t)
+    assert h.wait_for(lambda: len(h.messages('wrench')) == n)
+    time.sleep(0.3)
+    bag = h.node.stop_recording()
+    assert bag is not None and bag.startswith(str(tmp_path))
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    counts, hull = {}, []
+    with Reader(bag) as reader:
+        for connection, _time, raw in reader.messages():
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+            if connection.topic == '/slamming/wrench_hull':
+                hull.append(typestore.deserialize_cdr(raw, connection.msgtype))
+    # every sample of the burst is in the bag (back-pressure), and the odometry that led to it
+    for topic in ('/slamming/wrench', '/slamming/wrench_hull', '/slamming/stress',
+                  '/slamming/separation_point', '/slamming/turnover_point',
+                  '/slamming/markers'):
+        assert counts.get(topic) == n, (topic, counts)
+    assert counts['/odometry'] == 21
+    assert counts['/slamming/impact_summary'] == 1
+    # the hull wrench: the plate force turned by the inclination (8 deg), in base_link
+    plate = h.messages('wrench')
+    b = math.radians(MOUNT['plate.inclination_deg'])
+    assert all(w.header.frame_id == 'base_link' for w in hull)
+    np.testing.assert_allclose([w.wrench.force.z for w in hull],
+                               [w.wrench.force.z * math.cos(b) for w in plate], rtol=1e-12)
+    np.testing.assert_allclose([w.wrench.force.x for w in hull],
+                               [-w.wrench.force.z * math.sin(b) for w in plate], rtol=1e-12)
