@@ -1,0 +1,266 @@
+"""Replay publishes a bag's bytes in order, with the recorded spacing and QoS (real rclpy).
+
+Timing tolerance: each message's arrival, measured from the first one with the rmw receive
+timestamp, must lie within SPACING_TOLERANCE of the recorded log-time offset divided by the
+rate. The player sleeps in steps of at most 5 ms and loopback delivery plus executor wake-up
+add a few ms of jitter on a shared 2-core machine; 15 ms bounds the sum and is still below
+the smallest recorded gap (20 ms), so a wrong spacing cannot pass.
+"""
+
+import threading
+import time
+from types import SimpleNamespace
+
+from geometry_msgs.msg import WrenchStamped
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from plate_impact_ros.cli import main as cli_main
+from plate_impact_ros.io import qos as qos_io
+from plate_impact_ros.io.bag_reader import BagFormatError
+from plate_impact_ros.io.bag_writer import BagWriter
+from plate_impact_ros.io.player import BagPlayer, offer_qos, PlaybackError
+from plate_impact_ros.io.recorder import TopicRecorder
+from test_bag_support import cdr, mcap_messages, T0, text, wrench
+
+pytestmark = pytest.mark.ros
+SPACING_TOLERANCE = 0.015  # s, see the module docstring
+TIMEOUT = 15.0  # s: discovery and delivery bound on a loaded machine
+WRENCH = 'geometry_msgs/msg/WrenchStamped'
+STRING = 'std_msgs/msg/String'
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@pytest.fixture
+def ros():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def node(name, **kwargs):
+        created = rclpy.create_node(name, context=context, **kwargs)
+        executor.add_node(created)
+        nodes.append(created)
+        return created
+
+    def spin_until(condition, what, timeout=TIMEOUT):
+        deadline = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
+            executor.spin_once(timeout_sec=0.002)
+
+    def spin_for(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.002)
+
+    yield SimpleNamespace(node=node, spin_until=spin_until, spin_for=spin_for)
+    executor.shutdown()
+    for created in nodes:
+        created.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def _listen(node, topic, msg_type=WrenchStamped, qos=100):
+    """Subscribe raw; return the list that collects (bytes, rmw receive time in ns)."""
+    got = []
+    node.create_subscription(msg_type, topic, lambda data, info: got.append(
+        (data, info['received_timestamp'])), qos, raw=True)
+    return got
+
+
+def _play(ros, player, done_when, what):
+    """Run ``player.play()`` in a thread while spinning; return the number it published."""
+    result = {}
+    thread = threading.Thread(target=lambda: result.setdefault('count', player.play()))
+    thread.start()
+    try:
+        ros.spin_until(lambda: done_when() and not thread.is_alive(), what)
+    finally:
+        player.stop()
+        thread.join(timeout=TIMEOUT)
+    return result['count']
+
+
+def _wait_matched(ros, player, topics):
+    ros.spin_until(lambda: all(player.publishers[t].get_subscription_count() >= 1
+                               for t in topics), 'the listener to match the player')
+
+
+def _synthetic_bag(path, offsets_ms, topic='/replay/a', other=None):
+    """Write wrenches at ``offsets_ms`` after T0 (and strings on ``other`` in between)."""
+    with BagWriter(path) as bag:
+        bag.add_topic(topic, WRENCH, [qos_io.profile_to_dict(QoSProfile(depth=10))])
+        if other:
+            bag.add_topic(other, STRING)
+        for i, offset in enumerate(offsets_ms):
+            bag.write(topic, cdr(wrench(i)), T0 + offset * 1_000_000)
+            if other:
+                bag.write(other, cdr(text(i)), T0 + offset * 1_000_000 + 1)
+    return [(r[1], r[2]) for r in mcap_messages(path / f'{path.name}_0.mcap') if r[0] == topic]
+
+
+def _assert_spacing(received, recorded, rate):
+    got = [(t - received[0][1]) * 1e-9 for _d, t in received]
+    want = [(t - recorded[0][1]) * 1e-9 / rate for _d, t in recorded]
+    worst = max(abs(g - w) for g, w in zip(got, want))
+    assert worst <= SPACING_TOLERANCE, f'spacing off by {worst * 1e3:.1f} ms: {got} vs {want}'
+
+
+def test_record_then_replay_gives_same_bytes_order_and_spacing(ros, tmp_path):
+    talker = ros.node('talker')
+    publisher = talker.create_publisher(WrenchStamped, '/slam/wrench', 10)
+    recorder = TopicRecorder(ros.node('recorder'), tmp_path / 'rec', topics=['/slam/wrench'])
+    ros.spin_until(lambda: publisher.get_subscription_count() == 1, 'the recorder')
+    gaps = [0.0, 0.02, 0.02, 0.06, 0.02, 0.1, 0.02, 0.02, 0.04, 0.02, 0.02, 0.08]
+    for i, gap in enumerate(gaps):
+        ros.spin_for(gap)
+        publisher.publish(wrench(i))
+    ros.spin_until(lambda: recorder.message_count == len(gaps), 'the recording')
+    recorder.close()
+    recorded = [(r[1], r[2]) for r in mcap_messages(tmp_path / 'rec' / 'rec_0.mcap')]
+
+    listener = ros.node('listener')
+    got = _listen(listener, '/slam/wrench')
+    player = BagPlayer(ros.node('player'), tmp_path / 'rec')
+    _wait_matched(ros, player, ['/slam/wrench'])
+    count = _play(ros, player, lambda: len(got) == len(gaps), 'the replayed messages')
+    player.close()
+    assert count == len(gaps)
+    assert [d for d, _t in got] == [d for d, _t in recorded]  # same bytes, same order
+    _assert_spacing(got, recorded, rate=1.0)
+
+
+def test_rate_and_topic_selection(ros, tmp_path):
+    recorded = _synthetic_bag(tmp_path / 'bag', [0, 100, 200, 300, 400, 500],
+                              other='/replay/b')
+    listener = ros.node('listener')
+    got_a = _listen(listener, '/replay/a')
+    got_b = _listen(listener, '/replay/b', String)
+    player = BagPlayer(ros.node('player'), tmp_path / 'bag', rate=2.0, topics=['/replay/a'])
+    assert list(player.publishers) == ['/replay/a']
+    _wait_matched(ros, player, ['/replay/a'])
+    _play(ros, player, lambda: len(got_a) == 6, 'six messages')
+    ros.spin_for(0.1)
+    player.close()
+    assert [d for d, _t in got_a] == [d for d, _t in recorded]
+    _assert_spacing(got_a, recorded, rate=2.0)  # 50 ms apart instead of 100 ms
+    assert got_b == []
+
+
+def test_start_offset_skips_the_beginning(ros, tmp_path):
+    recorded = _synthetic_bag(tmp_path / 'bag', [0, 100, 200, 300, 400, 500])
+    got = _listen(ros.node('listener'), '/replay/a')
+    player = BagPlayer(ros.node('player'), tmp_path / 'bag', start_offset=0.25)
+    _wait_matched(ros, player, ['/replay/a'])
+    start = time.time_ns()
+    _play(ros, player, lambda: len(got) == 3, 'the last three messages')
+    player.close()
+    assert [d for d, _t in got] == [d for d, _t in recorded[3:]]
+    # the first one (300 ms) comes 50 ms after the start point (250 ms)
+    assert abs((got[0][1] - start) * 1e-9 - 0.05) <= SPACING_TOLERANCE + 0.005
+    _assert_spacing(got, recorded[3:], rate=1.0)
+
+
+def test_loop_repeats_the_bag(ros, tmp_path):
+    recorded = _synthetic_bag(tmp_path / 'bag', [0, 20, 40])
+    got = _listen(ros.node('listener'), '/replay/a')
+    player = BagPlayer(ros.node('player'), tmp_path / 'bag', loop=True)
+    _wait_matched(ros, player, ['/replay/a'])
+    thread = threading.Thread(target=player.play)
+    thread.start()
+    try:
+        ros.spin_until(lambda: len(got) >= 7, 'seven messages (more than two passes)')
+    finally:
+        player.stop()
+        thread.join(timeout=TIMEOUT)
+    player.close()
+    assert not thread.is_alive()
+    data = [d for d, _t in recorded]
+    assert [d for d, _t in got[:6]] == data + data
+    assert got[6][0] == data[0]
+
+
+def test_clock_is_published_with_bag_time(ros, tmp_path):
+    _synthetic_bag(tmp_path / 'bag', [0, 100, 200, 300])
+    clocks = []
+    listener = ros.node('listener')
+    listener.create_subscription(Clock, '/clock', clocks.append, 100)
+    player = BagPlayer(ros.node('player'), tmp_path / 'bag', clock_frequency=50.0)
+    ros.spin_until(lambda: player._clock_publisher.get_subscription_count() == 1,
+                   'the /clock listener')
+    _play(ros, player, lambda: True, 'the playback')
+    ros.spin_for(0.1)
+    player.close()
+    times = [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks]
+    # 0.3 s at 50 Hz is 15 ticks; allow for scheduling losses on a loaded machine
+    assert len(times) >= 10
+    assert times == sorted(times)
+    assert T0 <= times[0] <= T0 + 25_000_000  # the first tick at (or near) the bag start
+    assert T0 + 250_000_000 <= times[-1] <= T0 + 325_000_000  # the last near the end (300 ms)
+
+
+def test_recorded_qos_is_offered_again(ros, tmp_path):
+    latched = qos_io.profile_to_dict(LATCHED)
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/replay/latched', STRING, [latched])
+        bag.add_topic('/replay/mixed', STRING,
+                      [latched, qos_io.profile_to_dict(qos_profile_sensor_data)])
+        for i in range(3):
+            bag.write('/replay/latched', cdr(text(i)), T0 + i * 1000)
+    player = BagPlayer(ros.node('player'), tmp_path / 'bag')
+    player.play()
+    # a subscriber that joins after the playback still gets the latched messages
+    late = _listen(ros.node('late'), '/replay/latched', String,
+                   QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    ros.spin_until(lambda: len(late) == 3, 'the latched messages')
+    assert [d for d, _t in late] == [r[1] for r in mcap_messages(tmp_path / 'bag' / 'bag_0.mcap')]
+    info = ros.node('probe').get_publishers_info_by_topic('/replay/mixed')
+    # offers that disagree fall back to the default (reliable, volatile)
+    assert [int(i.qos_profile.durability) for i in info] == [int(DurabilityPolicy.VOLATILE)]
+    player.close()
+    assert offer_qos([latched]).depth == 10  # history: keep last 10, as rosbag2 re-offers
+
+
+def test_bad_options_are_refused_with_the_option_name(ros, tmp_path):
+    _synthetic_bag(tmp_path / 'bag', [0, 100])
+    node = ros.node('player')
+    for kwargs, match in [({'rate': 0}, '--rate'), ({'start_offset': -1}, '--start-offset'),
+                          ({'start_offset': 5}, '--start-offset 5 s is not before the end'),
+                          ({'topics': ['/nope']}, r"--topics \['/nope'\] not in the bag"),
+                          ({'clock_frequency': -1}, '--clock')]:
+        with pytest.raises(PlaybackError, match=match):
+            BagPlayer(node, tmp_path / 'bag', **kwargs)
+
+
+def test_replay_command_gives_clear_errors(tmp_path, capsys):
+    foreign = tmp_path / 'photo.jpg'
+    foreign.write_bytes(b'\xff\xd8\xff\xe0 not a bag')
+    assert cli_main(['replay', str(foreign)]) == 1
+    assert 'is not an MCAP file' in capsys.readouterr().err
+    assert cli_main(['replay', str(tmp_path / 'missing')]) == 1
+    assert 'does not exist' in capsys.readouterr().err
+    _synthetic_bag(tmp_path / 'bag', [0, 100, 200])
+    path = tmp_path / 'bag' / 'bag_0.mcap'
+    data = bytearray(path.read_bytes())
+    data[len(data) // 3] ^= 0xFF  # inside the (only) chunk
+    path.write_bytes(bytes(data))
+    assert cli_main(['replay', str(tmp_path / 'bag')]) == 1
+    assert 'corrupted' in capsys.readouterr().err
+
+
+def test_corrupted_bag_raises_during_play(ros, tmp_path):
+    _synthetic_bag(tmp_path / 'bag', [0, 100])
+    path = tmp_path / 'bag' / 'bag_0.mcap'
+    data = bytearray(path.read_bytes())
+    data[len(data) // 3] ^= 0xFF
+    path.write_bytes(bytes(data))
+    player = BagPlayer(ros.node('player'), tmp_path / 'bag')
+    with pytest.raises(BagFormatError, match='corrupted'):
+        player.play()
+    player.close()
