@@ -195,8 +195,11 @@ def _print_summary(result, out):
         out(f'demo: no impact solved within the time limit ({result["elapsed"]:.1f} s)')
         return
     values = {kv.key: kv.value for kv in status.values}
-    ratio = float(values['yield_ratio'])
     level = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}[status.level[0]]
+    if 'yield_ratio' not in values:   # the solver raised: nothing computed
+        out(f'demo: impact not solved ({level}): {status.message}')
+        return
+    ratio = float(values['yield_ratio'])
     out(f"demo: touchdown detected: eps = {float(values['eps_deg']):.3f} deg, "
         f"U = {float(values['U']):.3f} m/s, V = {float(values['V']):.3f} m/s "
         f"(source {values['source']})")

@@ -15,6 +15,9 @@ def register(subparsers):
                                          '(default: the package\'s config/steel_plate.yaml)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='set a node parameter (repeatable), e.g. --set solver.modes=3')
+    parser.add_argument('--record-dir', default='demo_bags', metavar='DIR',
+                        help='parent directory of the recorded bag (default ./demo_bags)')
+    parser.add_argument('--no-record', action='store_true', help='do not record a bag')
     parser.add_argument('--timeout', type=float, default=50.0,
                         help='wall-clock limit for touchdown and solve [s] (default 50)')
     parser.set_defaults(func=run)
@@ -34,6 +37,7 @@ def run(args):
     except parameters.ParameterError as error:
         print(f'plate-impact demo: {error}')
         return 2
-    result = run_demo(config=args.config, extra=extra, timeout=args.timeout)
+    result = run_demo(config=args.config, extra=extra, timeout=args.timeout,
+                      record_directory=None if args.no_record else args.record_dir)
     status = result['status']
     return 0 if status is not None and status.level[0] < 2 else 1

@@ -1,0 +1,82 @@
+"""The node demo (README's main job): scenario, touchdown, solve, topics, bag, summary."""
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from plate_impact_ros import parameters
+from plate_impact_ros.cli import main as cli_main
+from plate_impact_ros.demo import run_demo
+from plate_impact_ros.share import package_file
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_demo_detects_the_paper_case_solves_records_and_summarises(tmp_path):
+    lines = []
+    # M = 3 instead of the file's 10 keeps the test at a few seconds (the paper: M = 3
+    # approximates the mid-plate stress well); everything else is config/steel_plate.yaml
+    result = run_demo(extra={'solver.modes': 3}, out=lines.append, record_directory=tmp_path)
+    status = result['status']
+    assert status is not None and status.level == b'\x00'
+    values = {kv.key: kv.value for kv in status.values}
+    # the scenario's kinematics are exact (level hull, straight-line descent), printed with
+    # 9 significant digits
+    assert values['source'] == 'touchdown'
+    assert float(values['eps_deg']) == pytest.approx(8.0, rel=1e-8)
+    assert float(values['U']) == pytest.approx(25.0, rel=1e-8)
+    assert float(values['V']) == pytest.approx(6.0, rel=1e-8)
+
+    file_values = parameters.read_parameters_file(package_file('config/steel_plate.yaml'))
+    file_values['solver.modes'] = 3
+    reference_values = parameters.resolve(file_values)
+    reference = solve(ImpactProblem.from_parameters(reference_values),
+                      SolverSettings.from_parameters(reference_values))
+    n = len(reference.t)
+    assert values['stop_reason'] == reference.stop_reason == 'alpha_negative'
+    # same problem solved twice: peak values agree to the 9 printed digits
+    assert float(values['peak_force']) == pytest.approx(
+        np.max(np.abs(reference.force_per_span)), rel=1e-8)
+    assert float(values['peak_stress']) == pytest.approx(np.max(reference.sigma_max), rel=1e-8)
+    assert result['wrenches'] == n
+    assert result['bag'] is not None and Path(result['bag']).parent == tmp_path
+    assert (Path(result['bag']) / 'metadata.yaml').is_file()
+    counts = result['bag_counts']
+    for topic in ('/slamming/wrench', '/slamming/stress', '/slamming/markers',
+                  '/slamming/separation_point', '/slamming/turnover_point'):
+        assert counts[topic] == n
+    assert counts['/odometry'] >= 10 and counts['/slamming/impact_summary'] == 1
+    text = '\n'.join(lines)
+    for words in ('touchdown detected: eps = 8.000 deg, U = 25.000 m/s, V = 6.000 m/s',
+                  'peak force', 'of the yield stress 250 MPa (below yield)', 'bag written'):
+        assert words in text
+    assert result['elapsed'] < 30.0
+
+
+def test_demo_rejects_unknown_parameters(capsys):
+    assert cli_main(['demo', '--set', 'plate.colour=red', '--no-record']) == 2
+    assert "unknown node parameter 'plate.colour'" in capsys.readouterr().out
+    assert cli_main(['demo', '--set', 'solver.modes=1', '--no-record']) == 2
+    assert 'solver.modes = 1' in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_make_demo_command_finishes_well_under_a_minute(tmp_path):
+    # exactly what `make demo` runs, with the file's full M = 10 model
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    started = time.monotonic()
+    run = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'demo', '--record-dir',
+                          str(tmp_path)], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=120)
+    elapsed = time.monotonic() - started
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert 'bag written: ' + str(tmp_path) in run.stdout
+    assert 'below yield' in run.stdout
+    assert elapsed < 60.0
