@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import DescribeParameters, SetParameters
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -26,7 +26,8 @@ from std_srvs.srv import Trigger
 
 from plate_impact_ros import conversions as conv
 from plate_impact_ros import parameters
-from plate_impact_ros.slamming_node import SlammingNode, SUMMARY_QOS
+from plate_impact_ros.share import package_file
+from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode, SUMMARY_QOS
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 
 pytestmark = pytest.mark.ros
@@ -308,3 +309,78 @@ def test_a_burst_of_triggers_respects_the_queue_bound(harness):
     assert all('queue full (queue.depth = 1)' in r.message for r in refused)
     time.sleep(0.3)
     assert len(h.impact_statuses()) == 2  # the refused ones are never solved later
+
+
+def test_parameter_changes_apply_from_the_next_impact_only(harness):
+    h = harness(**{'impact.source': 'parameters', 'queue.depth': 1, 'solver.t_end': 0.3,
+                   'solver.dt_max': 1e-3})
+    assert h.call(h.trigger, Trigger.Request()).success
+    # while impact 1 is being solved: a new angle and span, then impact 2
+    result = h.node.set_parameters([Parameter('impact.angle_deg', value=10.0),
+                                    Parameter('plate.span', value=4.0)])
+    assert all(r.successful for r in result)
+    assert h.node.busy
+    assert h.call(h.trigger, Trigger.Request()).success
+    assert h.node.wait_idle(WAIT)
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 2)
+    first, second = (values_of(s) for s in h.impact_statuses())
+    assert float(first['eps_deg']) == 8.0 and float(second['eps_deg']) == 10.0
+    # the first impact keeps the span it was triggered with (2 m), the second has 4 m
+    reference = solve(*problem_and_settings(**{'solver.t_end': 0.3, 'solver.dt_max': 1e-3}))
+    peak = float(np.max(np.abs(reference.force_per_span)))
+    assert float(first['peak_force']) == pytest.approx(2.0 * peak, rel=1e-8)
+    reference = solve(*problem_and_settings(**{'solver.t_end': 0.3, 'solver.dt_max': 1e-3,
+                                               'impact.angle_deg': 10.0}))
+    peak = float(np.max(np.abs(reference.force_per_span)))
+    assert float(second['peak_force']) == pytest.approx(4.0 * peak, rel=1e-8)
+
+
+def problem_and_settings(**overrides):
+    values = parameters.resolve(dict(CHEAP, **overrides))
+    return ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values)
+
+
+def test_parameter_descriptors_over_the_describe_service(harness):
+    h = harness()
+    client = h.probe.create_client(DescribeParameters, 'slamming_node/describe_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    names = sorted(parameters.IMPACT_PARAMETERS) + ['plate.span', 'water.level',
+                                                    'queue.depth', 'publish.mode']
+    descriptors = h.call(client, DescribeParameters.Request(names=names)).descriptors
+    for name, descriptor in zip(names, descriptors):
+        spec = ALL_PARAMETERS[name]
+        assert descriptor.name == name and descriptor.description == spec.describe()
+        if spec.unit:
+            assert f'[{spec.unit}]' in descriptor.description
+        if spec.type is float:
+            (fp_range,) = descriptor.floating_point_range
+            assert (fp_range.from_value, fp_range.to_value) == (spec.low, spec.high)
+        elif spec.type is int:
+            (int_range,) = descriptor.integer_range
+            assert (int_range.from_value, int_range.to_value) == (spec.low, spec.high)
+    assert 'burst, paced' in descriptors[-1].additional_constraints
+
+
+def test_steel_plate_yaml_is_a_parameters_file_for_the_node():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        node = SlammingNode(context=context, cli_args=[
+            '--ros-args', '--params-file', str(package_file('config/steel_plate.yaml'))])
+        file_values = parameters.read_parameters_file(package_file('config/steel_plate.yaml'))
+        assert file_values
+        for name, value in file_values.items():
+            assert node.get_parameter(name).value == value, name
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_health_status_is_published_periodically(harness):
+    h = harness(**{'diagnostics.period': 0.1})
+    assert h.wait_for(lambda: len(h.statuses('slamming_node: health')) >= 3, timeout=5.0)
+    status = h.statuses('slamming_node: health')[-1]
+    # no odometry yet with impact.source = kinematics: WARN, saying so
+    assert status.level == DiagnosticStatus.WARN and 'no odometry' in status.message
+    values = values_of(status)
+    assert values['busy'] == 'False' and values['kinematics_age'] == 'inf'
