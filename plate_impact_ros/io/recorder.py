@@ -18,7 +18,7 @@ What it does, as ``ros2 bag record`` (Jazzy) does:
 * subscribes with ``raw=True``: the serialized CDR bytes are written as received, with no
   deserialise/serialise round trip;
 * requests RELIABLE only if every publisher offers it and TRANSIENT_LOCAL only if every
-  publisher offers it (``Rosbag2QoS::adapt_request_to_offers``), depth 10;
+  publisher offers it (``Rosbag2QoS::adapt_request_to_offers``), keep last 100 (rosbag2: 10);
 * writes the publishers' offered QoS (``get_publishers_info_by_topic``) as
   ``offered_qos_profiles``, the RIHS01 type hash and the ``ros2msg`` definition;
 * ``log_time`` is the receive time: the node clock (``/clock``) when ``use_sim_time`` is
@@ -53,7 +53,10 @@ from plate_impact_ros.io.msgdefs import message_class, TypeNotInstalledError
 
 EXCLUDED_IN_ALL_MODE = ('/rosout', '/parameter_events')
 DEFAULT_DISCOVERY_PERIOD = 0.1  # s between graph queries for new topics
-REQUEST_DEPTH = 10  # rosbag2's default subscription depth
+# Subscription depth. rosbag2 uses 10; history does not affect QoS compatibility, and a deeper
+# queue lets a burst (the node publishes an impact's time series at once) wait for the
+# executor instead of being dropped.
+REQUEST_DEPTH = 100
 
 
 def bag_path_in(directory, prefix='impact'):
@@ -74,7 +77,7 @@ def request_qos(offered):
     """Return the QoS to subscribe with, given the publishers' offered profiles (v9 maps).
 
     ``Rosbag2QoS::adapt_request_to_offers``: reliable if all offers are reliable (else best
-    effort), transient local if all are (else volatile), keep last 10.
+    effort), transient local if all are (else volatile); keep last :data:`REQUEST_DEPTH`.
     """
     reliable = bool(offered) and all(p['reliability'] == 'reliable' for p in offered)
     latched = bool(offered) and all(p['durability'] == 'transient_local' for p in offered)
