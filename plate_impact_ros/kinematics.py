@@ -296,13 +296,18 @@ class TouchdownDetector:
     def update(self, kinematics):
         """Feed one valid sample; return a :class:`Touchdown` at a downward crossing or None.
 
-        The first sample only arms the detector (when it is above the water). A crossing
+        The first sample only arms the detector (when it is above the water), and so does a
+        sample whose stamp is not later than the previous one's. A crossing
         between two samples is located by linear interpolation of the trailing-edge height;
         eps, U, V and the stamp are interpolated to it. A crossing outside the theory's
         range (:func:`impact_reason`) is still returned, with its ``reason`` set.
         """
         height = float(kinematics.trailing_edge[2]) - self.water_level
         previous, self._previous = self._previous, kinematics
+        if previous is not None and kinematics.stamp <= previous.stamp:
+            # time went backwards or stood still (a looped bag, a simulator reset, a
+            # duplicate): no crossing can be located; start again from this sample
+            previous = None
         if height >= self.rearm_height or (previous is None and height > 0.0):
             self._armed = True
         if previous is None or not self._armed or height > 0.0:

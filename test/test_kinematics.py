@@ -157,3 +157,14 @@ def test_start_under_water_is_not_a_touchdown_and_bad_crossing_has_reason():
             for t in (0.0, 0.01, 0.02, 0.03)]
     events = [e for k in kins if (e := detector.update(k)) is not None]
     assert len(events) == 1 and 'no forward speed' in events[0].reason
+
+
+def test_time_going_backwards_restarts_the_detector():
+    detector = K.TouchdownDetector(water_level=0.0, rearm_height=0.05)
+    above = K.plate_kinematics(sample(stamp=5.0, position=(0, 0, 1.5)), MOUNT)   # te +0.5 m
+    below = K.plate_kinematics(sample(stamp=1.0, position=(0, 0, 0.5)), MOUNT)   # te -0.5 m
+    assert detector.update(above) is None
+    # a looped bag: the next sample is older; no crossing may be interpolated across it
+    assert detector.update(below) is None
+    again = K.plate_kinematics(sample(stamp=1.1, position=(0, 0, 0.4)), MOUNT)
+    assert detector.update(again) is None    # started under water: not armed
