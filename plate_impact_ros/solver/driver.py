@@ -180,7 +180,8 @@ def integrate(stepper, pressure_times=(), warnings=()):
                 raise NumericalFailure(f'step limit {settings.max_steps} reached at t = {t:.6g}')
     except NumericalFailure as failure:
         stop_reason, message, stop_time = 'numerical_failure', str(failure), t
-    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as failure:
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
+            ValueError) as failure:
         stop_reason, stop_time = 'numerical_failure', t
         message = f'{type(failure).__name__} at t = {t:.6g}: {failure}'
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,

@@ -42,6 +42,8 @@ WAGNER_REAR = 'wagner_rear'
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
+ROOT_TOL = 1e-12          # tolerance on u = sqrt(d1 - d1_low) of the Brillouin-Villat root
+SECANT_ITERATIONS = 8
 
 
 class NumericalFailure(RuntimeError):
@@ -61,6 +63,7 @@ class Stepper:
         self.wake = Wake()
         self.events = []
         self.switches = []
+        self._slope = None        # dE/du at the last Brillouin-Villat root
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -113,6 +116,10 @@ class Stepper:
             return self.kutta_eval(t, a, ad, d2, low + u * u)
 
         u_small = math.sqrt(1e-12 * max(delta, 1e-300)) + 1e-7
+        if guess is not None and low + 4.0 * u_small ** 2 < guess < low + 0.9 * u_max ** 2:
+            found = self._secant(energy, math.sqrt(guess - low), 4.0 * u_small, u_max)
+            if found is not None:
+                return BRILLOUIN_VILLAT, found
         ev_small = energy(u_small)
         if ev_small.e < 0.0:
             return WAGNER_REAR, None
@@ -158,11 +165,39 @@ class Stepper:
                 if side == 1:
                     lo_e *= 0.5
                 side = 1
-            if hi_u - lo_u < 1e-13 or ev_u.e == 0.0:
+            if hi_u - lo_u < ROOT_TOL * max(1.0, hi_u) or ev_u.e == 0.0:
                 break
         else:
             raise NumericalFailure(f'Brillouin-Villat root did not converge at t = {t:.6g}')
         return BRILLOUIN_VILLAT, best
+
+    def _secant(self, energy, u0, u_low, u_high):
+        """Solve ``E(u) = 0`` by secant iteration from ``u0``.
+
+        Returns the evaluation at the root, or ``None`` unless it converges inside ``(u_low,
+        u_high)`` to a root where ``E`` decreases (the Brillouin-Villat root). The slope
+        at the previous root starts the iteration (one evaluation saved).
+        """
+        u = u0
+        ev = energy(u)
+        slope = self._slope
+        if slope is None:
+            u_prev = u0 * (1.0 - 1e-3)
+            slope = (ev.e - energy(u_prev).e) / (u - u_prev)
+        for _ in range(SECANT_ITERATIONS):
+            if not slope < 0.0:
+                return None
+            step = -ev.e / slope
+            if abs(step) < ROOT_TOL * max(1.0, u) or ev.e == 0.0:
+                self._slope = slope
+                return ev
+            u_new = u + step
+            if not u_low < u_new < u_high:
+                return None
+            ev_new = energy(u_new)
+            slope = (ev_new.e - ev.e) / (u_new - u)
+            u, ev = u_new, ev_new
+        return None
 
     def rear_eval(self, t, a, ad, d2, d1):
         """Evaluate the rear Wagner phase: frozen wake truncated at ``d1`` (ends extrapolated)."""

@@ -65,6 +65,7 @@ class ModeSet:
         # tanh(l/2)^{(-1)^k}: tanh for even k, coth for odd k (eq. 26).
         self._sigma = np.where(sign > 0, np.tanh(lam / 2.0), 1.0 / np.tanh(lam / 2.0))
         self._denominator = sign + np.exp(-lam)
+        self._powers = [lam ** order for order in range(6)]
 
     def values(self, s, derivatives=2):
         """Return ``[psi, psi', ..., psi^(derivatives)]`` at stations ``s``, each ``(len(s), M)``.
@@ -75,22 +76,25 @@ class ModeSet:
         s = np.asarray(s, dtype=float)[:, None]
         n = s.shape[0]
         lam, sign, sigma, den = self._lam, self._sign, self._sigma, self._denominator
-        decay_left = sign * np.exp(-lam * s) / den       # (-1)^k e^{-ls} / D
-        decay_right = np.exp(lam * (s - 1.0)) / den      # e^{l(s-1)} / D
-        cos, sin = np.cos(lam * s), np.sin(lam * s)
+        ls = lam * s
+        decay_left = sign * np.exp(-ls) / den            # (-1)^k e^{-ls} / D
+        decay_right = np.exp(ls - lam) / den             # e^{l(s-1)} / D
+        cos, sin = np.cos(ls), np.sin(ls)
+        even = cos - sigma * sin                         # d^n/ds^n cycles with period 4
+        odd = sin + sigma * cos
         out = []
         for order in range(derivatives + 1):
-            table = np.zeros((n, self.count))
+            table = np.empty((n, self.count))
+            table[:, :2] = 0.0
             if order == 0:
                 table[:, 0] = 1.0
                 table[:, 1] = SQRT3 * (2.0 * s[:, 0] - 1.0)
             elif order == 1:
                 table[:, 1] = 2.0 * SQRT3
-            # d^n/ds^n of cos(ls) - sigma sin(ls): cycle of period 4.
             phase = order % 4
-            trig = {0: cos - sigma * sin, 1: -sin - sigma * cos,
-                    2: -cos + sigma * sin, 3: sin + sigma * cos}[phase]
-            table[:, 2:] = lam ** order * ((-1.0) ** order * decay_left + decay_right + trig)
+            trig = (even, -odd, -even, odd)[phase]
+            exps = decay_right + decay_left if order % 2 == 0 else decay_right - decay_left
+            table[:, 2:] = self._powers[order] * (exps + trig) if order else exps + trig
             out.append(table)
         return out
 

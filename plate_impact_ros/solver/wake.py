@@ -97,39 +97,41 @@ class WakeQuadrature:
         nodes, weights = np.polynomial.legendre.leggauss(points)
         self.unit = 0.5 * (nodes + 1.0)      # on [0, 1]
         self.unit_weights = 0.5 * weights
+        self._weights2 = (2.0 * self.unit_weights)[:, None]
 
     def prepare(self, x, d1, d2):
         """Return the per-segment sample data for nodes ``x`` (ascending, ``x[-1] <= d1``).
 
-        Returns a tuple ``(tau, base_minus, base_plus, gap)`` where, at each Gauss point of
-        each segment, ``tau`` is the local spline coordinate, ``base_minus`` the factor
-        ``(d1-xi)^{-1/2} dxi`` and ``base_plus`` the factor ``(d1-xi)^{1/2} dxi`` (including
-        Gauss weights and Jacobian), and ``gap = d2 - xi``.
+        Returns a tuple ``(tau, base_minus, base_plus, gap)`` of arrays of shape
+        ``(points, segments)``: at each Gauss point of each segment, ``tau`` is the local
+        spline coordinate, ``base_minus`` the factor ``(d1-xi)^{-1/2} dxi`` and ``base_plus``
+        the factor ``(d1-xi)^{1/2} dxi`` (Gauss weights and Jacobian included), and
+        ``gap = d2 - xi``.
         """
-        va = np.sqrt(np.maximum(d1 - x[:-1], 0.0))[:, None]
-        vb = np.sqrt(np.maximum(d1 - x[1:], 0.0))[:, None]
+        root = np.sqrt(np.maximum(d1 - x, 0.0))
+        va, vb = root[:-1], root[1:]
         span = va - vb
-        v = vb + span * self.unit
-        xi = d1 - v * v
-        h = (x[1:] - x[:-1])[:, None]
-        tau = (xi - x[:-1, None]) / h
-        weight = 2.0 * span * self.unit_weights   # dxi = 2 v dv; (d1-xi)^{-1/2} = 1/v
-        base_minus = weight
-        base_plus = weight * v * v
-        gap = d2 - xi
+        v = vb + self.unit[:, None] * span
+        v2 = v * v
+        left = d1 - x[:-1]                          # xi - x_j = (d1 - x_j) - v^2
+        tau = (left - v2) / (x[1:] - x[:-1])
+        base_minus = self._weights2 * span          # dxi = 2 v dv; (d1-xi)^{-1/2} = 1/v
+        base_plus = base_minus * v2
+        gap = (d2 - d1) + v2
         return tau, base_minus, base_plus, gap
 
     @staticmethod
     def hat(tau, factor):
         """Hat weights (one per node) of the sampled integrand ``factor``."""
-        n = tau.shape[0] + 1
-        out = np.zeros(n)
-        right = (factor * tau).sum(axis=1)
-        out[:-1] = factor.sum(axis=1) - right
+        total = factor.sum(axis=0)
+        right = (factor * tau).sum(axis=0)
+        out = np.empty(total.size + 1)
+        out[:-1] = total - right
+        out[-1] = 0.0
         out[1:] += right
         return out
 
     @staticmethod
     def box(factor):
         """Box weights (one per segment) of ``factor``: integrals of piecewise constants."""
-        return factor.sum(axis=1)
+        return factor.sum(axis=0)
