@@ -48,6 +48,8 @@ def add_arguments(parser):
 
 def _install_stop_handlers(stop):
     previous = {}
+    if threading.current_thread() is not threading.main_thread():
+        return previous  # Python delivers signals to the main thread only
     for number in (signal.SIGINT, signal.SIGTERM):
         previous[number] = signal.signal(number, lambda *_: stop.set())
     return previous

@@ -11,6 +11,7 @@ corrupted, an option out of range), 2 bad arguments.
 import argparse
 import signal
 import sys
+import threading
 import time
 
 NODE_NAME = 'replay'
@@ -56,8 +57,9 @@ def run(options, ros_args=None):
         player = BagPlayer(node, options.bag, rate=options.rate, loop=options.loop,
                            topics=options.topics, start_offset=options.start_offset,
                            clock_frequency=options.clock)
-        for number in (signal.SIGINT, signal.SIGTERM):
-            previous[number] = signal.signal(number, lambda *_: player.stop())
+        if threading.current_thread() is threading.main_thread():  # signals: main thread only
+            for number in (signal.SIGINT, signal.SIGTERM):
+                previous[number] = signal.signal(number, lambda *_: player.stop())
         time.sleep(options.delay)
         count = player.play()
         node.get_logger().info(f'published {count} messages from {options.bag}')

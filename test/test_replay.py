@@ -238,6 +238,24 @@ def test_bad_options_are_refused_with_the_option_name(ros, tmp_path):
             BagPlayer(node, tmp_path / 'bag', **kwargs)
 
 
+def test_replay_command_plays_a_bag(ros, tmp_path):
+    """``plate-impact replay`` (the replay node, in its own context) reaches a subscriber."""
+    recorded = _synthetic_bag(tmp_path / 'bag', [0, 30, 60, 90])
+    got = _listen(ros.node('listener'), '/replay/a')
+    codes = []
+    # --delay leaves the player's publisher time to be discovered before the first message
+    thread = threading.Thread(target=lambda: codes.append(cli_main(
+        ['replay', str(tmp_path / 'bag'), '--delay', '1.5', '--clock', '20'])))
+    thread.start()
+    try:
+        ros.spin_until(lambda: len(got) == 4 and not thread.is_alive(), 'the replayed bag')
+    finally:
+        thread.join(timeout=TIMEOUT)
+    assert codes == [0]
+    assert [d for d, _t in got] == [d for d, _t in recorded]
+    _assert_spacing(got, recorded, rate=1.0)
+
+
 def test_replay_command_gives_clear_errors(tmp_path, capsys):
     foreign = tmp_path / 'photo.jpg'
     foreign.write_bytes(b'\xff\xd8\xff\xe0 not a bag')
