@@ -101,7 +101,8 @@ def count_bag(path):
     return counts
 
 
-def run_demo(config=None, extra=None, timeout=50.0, out=print, record_directory='demo_bags'):
+def run_demo(config=None, extra=None, timeout=50.0, out=print,
+             record_directory='out/demo_bags'):
     """Run scenario + slamming node until the impact is solved; return a result dict.
 
     Parameters

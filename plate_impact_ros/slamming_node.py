@@ -92,8 +92,9 @@ NODE_PARAMETERS = {spec.name: spec for spec in (
     ParameterSpec('record.enabled', bool, False,
                   description='record record.topics into a new MCAP bag (rosbag2 layout) '
                               'from now until it is set false or the node stops'),
-    ParameterSpec('record.directory', str, 'bags',
-                  description='parent directory of the recorded bags (impact_<UTC time>)'),
+    ParameterSpec('record.directory', str, '.',
+                  description='parent directory of the recorded bags (impact_<UTC time>); '
+                              'default the working directory, as ros2 bag record'),
 )}
 
 CHOICES = {'impact.source': ('kinematics', 'parameters'), 'publish.mode': ('burst', 'paced')}

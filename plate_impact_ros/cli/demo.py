@@ -15,8 +15,8 @@ def register(subparsers):
                                          '(default: the package\'s config/steel_plate.yaml)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='set a node parameter (repeatable), e.g. --set solver.modes=3')
-    parser.add_argument('--record-dir', default='demo_bags', metavar='DIR',
-                        help='parent directory of the recorded bag (default ./demo_bags)')
+    parser.add_argument('--record-dir', default='out/demo_bags', metavar='DIR',
+                        help='parent directory of the recorded bag (default out/demo_bags)')
     parser.add_argument('--no-record', action='store_true', help='do not record a bag')
     parser.add_argument('--timeout', type=float, default=50.0,
                         help='wall-clock limit for touchdown and solve [s] (default 50)')
