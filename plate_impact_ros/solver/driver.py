@@ -12,13 +12,14 @@ import time
 
 import numpy as np
 
-from plate_impact_ros.solver import checks
+from plate_impact_ros.solver import checks, free_surface
 from plate_impact_ros.solver.integrator import (
     BRILLOUIN_VILLAT, EVENT_REFINEMENT, NumericalFailure, Stepper, TRAILING_EDGE,
     WAGNER_REAR, check_evaluation, start_state)
 from plate_impact_ros.solver.solution import Solution
 
 SNAPSHOT_POINTS = 101
+CHECK_INTERVAL = 0.01     # nondimensional time between checks of eq. (11) and the dry plate
 LANDING_TOL = 1e-12
 
 
@@ -81,7 +82,7 @@ def _interpolate(t0, f0, t1, f1):
     return t0 + (t1 - t0) * f0 / (f0 - f1)
 
 
-def solve(problem, settings, pressure_times=()):
+def solve(problem, settings, pressure_times=(), free_surface_times=()):
     """Solve one impact (eqs. 30-31 with 17-19, 21, 23); return a ``Solution``.
 
     Parameters
@@ -93,21 +94,24 @@ def solve(problem, settings, pressure_times=()):
     pressure_times : sequence of float
         Nondimensional times at which the pressure distribution is stored (the stepper
         lands on them exactly).
+    free_surface_times : sequence of float
+        Nondimensional times at which the free-surface elevation is output on a grid.
 
     Returns
     -------
     Solution
     """
     step = checks.nominal_step(problem, settings)
-    for value in pressure_times:
+    for value in tuple(pressure_times) + tuple(free_surface_times):
         if not (math.isfinite(value) and 0.0 < value <= settings.t_end):
             raise checks.SolverInputError(
                 f'pressure time {value}: valid range is (0, solver.t_end = {settings.t_end}]')
     warnings = checks.theory_warnings(problem)
-    return integrate(Stepper(problem, settings, step), pressure_times, warnings)
+    return integrate(Stepper(problem, settings, step), pressure_times, warnings,
+                     free_surface_times)
 
 
-def integrate(stepper, pressure_times=(), warnings=()):
+def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     """Run a prepared ``Stepper`` from the self-similar start; return the ``Solution``.
 
     ``solve`` is the public entry; tests use this directly with a modified stepper (for
@@ -117,8 +121,12 @@ def integrate(stepper, pressure_times=(), warnings=()):
     clock = time.perf_counter()
     recorder = _Recorder()
     snapshots = []
-    targets = sorted(set(float(v) for v in pressure_times if v > settings.t_start))
+    pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
+    surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
+    targets = sorted(pressure_set | surface_set)
     targets.append(settings.t_end)
+    surfaces, violations = [], []
+    next_check = CHECK_INTERVAL
     stop_reason, message, stop_time = None, '', math.nan
     try:
         t, ev, _similar = start_state(stepper)
@@ -170,8 +178,26 @@ def integrate(stepper, pressure_times=(), warnings=()):
                 recorder.pop()
                 break
             if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
-                snapshots.append(_snapshot(stepper.model, ev))
+                if targets[0] in pressure_set:
+                    snapshots.append(_snapshot(stepper.model, ev))
+                if targets[0] in surface_set:
+                    surfaces.append(free_surface.profile(stepper, ev))
                 targets.pop(0)
+            if regime == WAGNER_REAR and ev.c1 < 0.0:
+                violations.append({'t': t, 'x': ev.d1, 'value': ev.c1,
+                                   'where': 'separation_pressure'})   # eq. (12)
+            if t >= next_check:
+                next_check = t + CHECK_INTERVAL
+                found = free_surface.contact_check(stepper, ev)
+                violations.extend(found)
+                ahead = [item for item in found if item['where'] == 'ahead']
+                if ahead:     # eq. (11) violations behind d1 are reported, not stopped on
+                    first = ahead[0]
+                    stop_reason, stop_time = 'free_surface_contact', t
+                    message = (f'free surface touches the dry plate {first["where"]} the '
+                               f'wetted part at t = {t:.5f}, x = {first["x"]:.4f} (gap '
+                               f'{first["gap"]:.2e})')
+                    break
             if t >= settings.t_end - LANDING_TOL:
                 stop_reason, stop_time = 't_end', t
                 message = f'end time t_end = {settings.t_end} reached'
@@ -185,7 +211,8 @@ def integrate(stepper, pressure_times=(), warnings=()):
         stop_reason, stop_time = 'numerical_failure', t
         message = f'{type(failure).__name__} at t = {t:.6g}: {failure}'
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
-              'step_nominal': step, 'switches': stepper.switches}
+              'step_nominal': step, 'switches': stepper.switches,
+              'free_surface': surfaces, 'violations': violations}
     samples = recorder.arrays(settings.modes)
     extras.update(_ventilation_outputs(samples, stepper.switches))
     return Solution(problem, settings, stepper.model, samples, stop_reason, message,

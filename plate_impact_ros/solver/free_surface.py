@@ -1,0 +1,153 @@
+"""Free-surface elevation from the displacement potential (paper section 3.1, eqs. 11, 22).
+
+With ``Phi = int_0^t phi d tau`` the elevation is ``eta = Phi_y`` on ``y = 0`` outside the
+wetted interval. The mixed problem for ``Phi`` is that of eqs. (13)-(14) with ``phibar_x ->
+Phi_x = t phibar_x + A`` in the wake and ``omega_t -> omega`` on the plate (model.md 1.4); the
+same Riemann-Hilbert solution ``h = w g``, ``g(z) = sqrt((z - d1)(z - d2)) ~ z``, gives outside
+``[d1, d2]``::
+
+    eta(x, t) = K_Phi(x) / (pi g(x)),   g(x) = sign(x - d2) sqrt(|(x - d1)(x - d2)|),
+    K_Phi(x) = int_0^{d1} sqrt((d1-xi)(d2-xi)) Phi_x / (xi - x) dxi
+             + int_{d1}^{d2} G(xi) omega(xi, t) / (xi - x) dxi
+
+(a principal value in the wake when ``0 < x < d1``). Checked: for the flat plate this is the
+classical ``phi_y = V (|x| / sqrt(x^2 - c^2) - 1)``; eqs. (17)-(18) make ``eta`` finite and
+equal to ``omega`` at ``d1`` and ``d2``; near ``d1`` the gap follows eq. (22).
+
+The plate integral subtracts ``omega(z)``: ``int sqrt(1-eta^2) f / (eta - z) = int sqrt(1-eta^2)
+(f(eta) - f(z)) / (eta - z) + f(z) (-pi (z - sign(z) sqrt(z^2 - 1)))`` for ``|z| > 1``, the
+first part by Gauss-Chebyshev (smooth integrand). The wake integral uses the spline product
+integration of ``wake.py``, with the same subtraction for the principal value.
+"""
+
+import math
+
+import numpy as np
+
+
+def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
+    """Return ``eta(x, t)`` (units of eps L) at points ``x`` outside ``[d1, d2]``.
+
+    Parameters
+    ----------
+    model : HydroModel
+        Modes and quadrature rules.
+    t : float
+        Time.
+    a : array (M,)
+        Principal coordinates.
+    d1, d2 : float
+        Wetted interval.
+    wx, wphi, wa : arrays
+        Wake nodes ending at ``d1`` with ``phibar_x`` and ``A``.
+    x : array
+        Points with ``x < d1`` or ``x > d2`` (``x != 0``).
+
+    Returns
+    -------
+    array
+        ``eta`` at ``x``.
+    """
+    x = np.asarray(x, dtype=float)
+    rule, quad = model.rule, model.quad
+    m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
+    nodes = m + r * rule.y
+    omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
+    omega_x = model.modes.values(x - t, derivatives=0)[0] @ a
+    z = (x - m) / r
+    # plate part: r * int sqrt(1-eta^2) omega / (eta - z) d eta
+    difference = (omega_nodes[None, :] - omega_x[:, None]) / (rule.y[None, :] - z[:, None])
+    regular = difference @ (rule.w_root * rule.root)          # (pi/N) sum (1 - y^2) f
+    singular = -math.pi * (z - np.sign(z) * np.sqrt(z * z - 1.0))
+    plate = r * (regular + omega_x * singular)
+    # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
+    big_phi = t * wphi + wa
+    tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
+    behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
+    dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
+    xi = d2 - gap
+    spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
+    f_xi = np.sqrt(behind * gap) * spline
+    wake = np.empty_like(x)
+    for i, xv in enumerate(x):
+        if 0.0 < xv < d1:
+            # principal value: int (F(xi) - F(x))/(xi - x) + F(x) ln((d1 - x)/x)
+            f_x = math.sqrt((d1 - xv) * (d2 - xv)) * float(np.interp(xv, wx, big_phi))
+            with np.errstate(divide='ignore', invalid='ignore'):
+                ratio = np.where(xi != xv, (f_xi - f_x) / (xi - xv), 0.0)
+            wake[i] = float((ratio * dxi).sum()) + f_x * math.log((d1 - xv) / xv)
+        else:
+            wake[i] = float((f_xi * dxi / (xi - xv)).sum())
+    g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
+    return (wake + plate) / (math.pi * g)
+
+
+# Points and tolerance of the along-the-way checks of eq. (11) (units of eps L). The gap
+# omega - eta vanishes like (d1 - x)^{5/2} at a Brillouin-Villat point (eq. 22 with E = 0),
+# below the resolution of the wake spline within a few node spacings of d1: points closer
+# than CHECK_MARGIN (fraction of the dry length) to the contact points are not checked, and
+# only a gap below -CHECK_TOLERANCE counts as contact.
+CHECK_POINTS = 24
+CHECK_MARGIN = 0.02
+CHECK_TOLERANCE = 1e-4
+
+
+def wake_arrays(stepper, ev):
+    """Return the wake nodes ``(x, phibar_x, A)`` ending at ``ev.d1`` for an evaluation."""
+    wake = stepper.wake
+    n = wake.count
+    xs = wake.x[:n]
+    keep = int(np.searchsorted(xs, ev.d1 - 1e-13, side='left'))
+    phi_end, a_end = wake.values_at(ev.d1)
+    if ev.kind == 'kutta' and ev.phi_new is not None:
+        phi_end, a_end = ev.phi_new, ev.a_new
+    return (np.append(xs[:keep], ev.d1), np.append(wake.phi[:keep], phi_end),
+            np.append(wake.big_a[:keep], a_end))
+
+
+def profile(stepper, ev, behind=60, ahead=60, reach=0.4):
+    """Free surface on a grid at an evaluation: ``{'t', 'x', 'eta', 'omega', 'd1', 'd2'}``.
+
+    The grid covers the wake ``0 < x < d1`` and ``d2 < x < t + 1 + reach`` (Fig. 6).
+    """
+    model = stepper.model
+    wx, wphi, wa = wake_arrays(stepper, ev)
+    u = (np.arange(behind) + 0.5) / behind
+    v = (np.arange(ahead) + 0.5) / ahead
+    x = np.concatenate([ev.d1 * u, ev.d2 + (ev.t + 1.0 + reach - ev.d2) * v ** 2])
+    eta = elevation(model, ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa, x)
+    omega = model.modes.values(x - ev.t, derivatives=0)[0] @ ev.a
+    on_plate = (x >= ev.t) & (x <= ev.t + 1.0)
+    return {'t': ev.t, 'x': x, 'eta': eta, 'omega': np.where(on_plate, omega, np.nan),
+            'd1': ev.d1, 'd2': ev.d2}
+
+
+def contact_check(stepper, ev):
+    """Check eq. (11) behind ``d1`` and the dry plate ahead of ``d2``.
+
+    Returns a list of violations ``{'t', 'x', 'gap', 'where'}`` (``gap = omega - eta`` below
+    ``-CHECK_TOLERANCE``; ``where`` is ``'behind'`` for eq. 11 on ``t < x < d1`` or ``'ahead'``
+    for ``d2 < x < t + 1``), the worst point of each side.
+    """
+    model = stepper.model
+    t, d1, d2 = ev.t, ev.d1, ev.d2
+    wx, wphi, wa = wake_arrays(stepper, ev)
+    found = []
+    sides = []
+    if d1 - t > 1e-6:
+        span = d1 - t
+        sides.append(('behind', t + span * np.linspace(0.0, 1.0 - CHECK_MARGIN, CHECK_POINTS)))
+    span = t + 1.0 - d2
+    if span > 1e-6:
+        sides.append(('ahead', d2 + span * np.linspace(CHECK_MARGIN, 1.0, CHECK_POINTS)))
+    for where, x in sides:
+        x = x[(x > 0.0) & (x != d1)]
+        if x.size == 0:
+            continue
+        eta = elevation(model, t, ev.a, d1, d2, wx, wphi, wa, x)
+        gap = model.modes.values(x - t, derivatives=0)[0] @ ev.a - eta
+        worst = int(np.argmin(gap))
+        if gap[worst] < -CHECK_TOLERANCE:
+            found.append({'t': t, 'x': float(x[worst]), 'gap': float(gap[worst]),
+                          'where': where})
+    return found
