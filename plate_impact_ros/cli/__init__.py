@@ -13,6 +13,7 @@ from plate_impact_ros import __version__
 COMMAND_MODULES = (
     'bag',
     'demo',
+    'reproduce',
     'solve',
 )
 

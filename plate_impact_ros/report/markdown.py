@@ -1,0 +1,116 @@
+"""``report.md``: the figures, the table of the paper's numbers and the parameters used.
+
+The text contains nothing that changes between two runs of the same code (no wall times, no
+dates), so the report is reproducible byte for byte; the header names the git commit of the
+package that produced it.
+"""
+
+from plate_impact_ros.report.table import markdown_table
+
+PHYSICAL = (('plate.length', 'L', 'm', 1.0), ('plate.thickness', 'h', 'm', 1.0),
+            ('plate.density', 'rho_S', 'kg/m^3', 1.0),
+            ('plate.flexural_rigidity', 'D', 'MN m', 1e-6),
+            ('plate.poisson_ratio', 'nu', '', 1.0), ('water.density', 'rho_F', 'kg/m^3', 1.0),
+            ('impact.horizontal_speed', 'U', 'm/s', 1.0),
+            ('impact.vertical_speed', 'V', 'm/s', 1.0), ('gravity', 'g', 'm/s^2', 1.0),
+            ('plate.yield_stress', 'yield stress', 'MPa', 1e-6))
+
+
+def _parameters(runs):
+    first = next(iter(runs.values())).solution.problem.to_parameters()
+    lines = ['| parameter | symbol | value | unit |', '|---|---|---|---|']
+    for name, symbol, unit, scale in PHYSICAL:
+        lines.append(f'| `{name}` | {symbol} | {first[name] * scale:g} | {unit} |')
+    return '\n'.join(lines)
+
+
+def _cases(runs):
+    lines = ['| case | eps [deg] | M | ventilation | mu | theta | kappa | chi | time step | '
+             'steps | stop |', '|---|---|---|---|---|---|---|---|---|---|---|']
+    for run in runs.values():
+        sol = run.solution
+        g = sol.groups
+        st = sol.settings
+        step = getattr(sol, 'step_nominal', None)
+        steps = getattr(sol, 'steps', None)
+        lines.append(
+            f'| {run.case.label} | {sol.problem.angle_deg:g} | {st.modes} | '
+            f'{"yes" if st.ventilation else "no"} | {g["mu"]:.4f} | {g["theta"]:.5f} | '
+            f'{g["kappa"]:.4f} | {g["chi"]:.4f} | '
+            f'{"-" if step is None else f"{step:.3g}"} | {"-" if steps is None else steps} | '
+            f'{sol.stop_reason} at t = {sol.stop_time:.4f} |')
+    return '\n'.join(lines)
+
+
+def _settings(runs):
+    st = next(iter(runs.values())).solution.settings
+    return (f'Solver settings common to all cases: t_end = {st.t_end:g}, dt_max = {st.dt_max:g}, '
+            f'steps_per_period = {st.steps_per_period:g}, dt = {st.dt:g} (0 = automatic: '
+            f'min(dt_max, T_(M-1) / steps_per_period)), chebyshev_nodes = '
+            f'{st.chebyshev_nodes}, wake_gauss = {st.wake_gauss}, t_start = {st.t_start:g}.')
+
+
+def render(runs, rows, claims, figures, revision, command):
+    """Return the text of ``report.md``.
+
+    Parameters
+    ----------
+    runs : dict
+        ``{case name: Run}``.
+    rows : list of table.Row
+        The paper-vs-package table.
+    claims : list of claims.Claim
+        The qualitative statements checked.
+    figures : list of figures.Figure
+        The PNG files written next to the report.
+    revision : str
+        Git commit (and state) of the package that produced the report.
+    command : str
+        The command line that produced it.
+
+    Returns
+    -------
+    str
+    """
+    unavailable = sorted({note for run in runs.values() for note in run.unavailable}
+                         | {note for fig in figures for note in fig.notes}
+                         | {row.note for row in rows if row.note.startswith('not available')})
+    out = [
+        '# Reproduction of Reinhard, Korobkin & Cooker (2012), Figs. 2-6',
+        '',
+        f'Produced by `{command}` from `plate_impact_ros` at git commit {revision}. '
+        'Every number and curve below comes from `plate_impact_ros.solver.solve` runs of the '
+        'cases listed under "Parameters"; the paper\'s values are quoted from its text.',
+        '',
+        'Variables are the paper\'s nondimensional ones: lengths in units of the plate length '
+        'L, time in L/U, pressure in eps rho_F U^2, force per span in eps rho_F U^2 L, plate '
+        'deflection in eps L; the captions give the SI values of the scales. Time axes are '
+        'shaded by the regime of the ventilated elastic 8 deg run: blue = Brillouin–Villat '
+        'separation ahead of the trailing edge, orange = rear Wagner condition, unshaded = '
+        'separation at the trailing edge.',
+        '',
+        '## The paper\'s numbers and the package\'s',
+        '',
+        markdown_table(rows),
+        '',
+        'Difference = package - paper (relative to the paper in brackets).',
+        '',
+        '## The paper\'s qualitative statements',
+        '',
+        '| statement | package | holds |',
+        '|---|---|---|',
+    ]
+    for claim in claims:
+        cells = [claim.statement, claim.evidence, 'yes' if claim.holds else 'NO']
+        out.append('| ' + ' | '.join(cell.replace('|', '\\|') for cell in cells) + ' |')
+    if unavailable:
+        out += ['', '## Not available from this solver version', '']
+        out += [f'- {note}' for note in unavailable]
+    out += ['', '## Figures', '']
+    for fig in figures:
+        out += [f'### {fig.title}', '', f'![{fig.title}]({fig.name})', '', fig.caption, '']
+        out += [f'*Note: {note}*\n' for note in fig.notes]
+    out += ['## Parameters', '', 'The paper\'s steel plate (water density 1000 kg/m^3, not '
+            'stated in the paper, reproduces its nondimensional groups):', '',
+            _parameters(runs), '', _cases(runs), '', _settings(runs), '']
+    return '\n'.join(out)

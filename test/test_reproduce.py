@@ -1,0 +1,153 @@
+"""plate-impact reproduce at reduced resolution: files, table from the solver, determinism."""
+
+import json
+import math
+import os
+import re
+
+import numpy as np
+from PIL import Image
+import pytest
+
+from plate_impact_ros import parameters
+from plate_impact_ros.cli import main
+from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
+
+# Reduced settings: 4 modes, 10 steps per shortest period, coarse dt_max. The paper's
+# snapshot times 0.20, 0.37, 0.39 stay below t_end; every run reaches a physical stop.
+QUICK = {'solver.steps_per_period': '10', 'solver.dt_max': '0.004', 'solver.t_end': '0.45'}
+MODES = 4
+FIGURES = ('fig2a_pressure.png', 'fig2b_force.png', 'fig3a_penetration.png',
+           'fig3b_angle.png', 'fig4a_contact_points.png', 'fig4b_mode_maxima.png',
+           'fig5a_max_stress.png', 'fig5b_mid_stress.png', 'fig6_free_surface.png')
+
+
+def _reproduce(directory, jobs):
+    argv = ['reproduce', '--output', str(directory), '--elastic-modes', str(MODES),
+            '--jobs', str(jobs)]
+    for name, value in QUICK.items():
+        argv += ['--set', f'{name}={value}']
+    return main(argv)
+
+
+@pytest.fixture(scope='module')
+def report_dir(tmp_path_factory):
+    directory = tmp_path_factory.mktemp('report')
+    assert _reproduce(directory, jobs=2) == 0
+    return directory
+
+
+@pytest.fixture(scope='module')
+def direct():
+    """Solve the ventilated elastic 8 deg case here directly with the same settings."""
+    overrides = dict(QUICK, **{'impact.angle_deg': 8.0, 'solver.modes': MODES,
+                               'solver.ventilation': True})
+    values = parameters.resolve(overrides)
+    return solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values),
+                 pressure_times=(0.20, 0.37, 0.39))
+
+
+def _table(report_dir):
+    with open(report_dir / 'table.json', encoding='utf-8') as stream:
+        return {row['key']: row for row in json.load(stream)}
+
+
+def _markdown_row(text, quantity, case):
+    for line in text.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip('|').split(' | ')]
+        if len(cells) == 6 and cells[0] == quantity and cells[1] == case:
+            return cells
+    raise AssertionError(f'no table row {quantity!r} / {case!r} in report.md')
+
+
+def test_every_figure_is_a_readable_png_embedded_in_the_report(report_dir):
+    text = (report_dir / 'report.md').read_text(encoding='utf-8')
+    embedded = re.findall(r'!\[[^\]]*\]\(([^)]+)\)', text)
+    assert sorted(embedded) == sorted(FIGURES)
+    for name in FIGURES:
+        with Image.open(report_dir / name) as image:
+            assert image.format == 'PNG'
+            assert image.size[0] >= 600 and image.size[1] >= 400
+            pixels = np.asarray(image.convert('L'), dtype=float)
+        # a drawn figure: a white background with dark lines, not a blank canvas
+        assert pixels.max() == 255.0 and pixels.min() < 100.0
+        assert np.mean(pixels < 200.0) > 0.005
+
+
+def test_report_has_the_table_claims_and_parameters(report_dir):
+    text = (report_dir / 'report.md').read_text(encoding='utf-8')
+    for heading in ('## The paper\'s numbers and the package\'s',
+                    '## The paper\'s qualitative statements', '## Parameters'):
+        assert heading in text
+    assert re.search(r'git commit `[0-9a-f]{40}`', text)
+    rows = _table(report_dir)
+    for key in ('t0_rigid', 't0_elastic', 'switches', 'wetted_length', 'decay_exponent',
+                'stress_8', 'stress_55'):
+        assert key in rows
+    # the paper's side and the differences
+    assert rows['t0_rigid']['paper'] == 0.09 and rows['t0_elastic']['paper'] == 0.16
+    assert rows['stress_55']['paper'] == 250.0
+    assert rows['t0_elastic']['difference'] == pytest.approx(
+        rows['t0_elastic']['package'] - 0.16, abs=1e-15)
+
+
+def test_table_numbers_are_the_solvers(report_dir, direct):
+    rows = _table(report_dir)
+    text = (report_dir / 'report.md').read_text(encoding='utf-8')
+    # t0 from an independent direct solve with the same reduced settings: the same
+    # deterministic computation, so equal to round-off (1e-12)
+    assert direct.t0_separation == pytest.approx(rows['t0_elastic']['package'], abs=1e-12)
+    cells = _markdown_row(text, 'separation leaves the trailing edge, t0',
+                          f'ventilated elastic (M = {MODES})')
+    assert cells[3] == f'{direct.t0_separation:.4f}'
+    # mode-decay exponent recomputed here from the direct solution: max over 0 < t <= 0.42
+    # of |a_k| for k = 2..M-1, least-squares slope in log-log
+    inside = direct.t <= 0.42 + 1e-12
+    maxima = np.abs(direct.a[inside]).max(axis=0)
+    ks = np.arange(2, MODES)
+    slope = np.polyfit(np.log(ks), np.log(maxima[ks]), 1)[0]
+    assert rows['decay_exponent']['package'] == pytest.approx(slope, rel=1e-12)
+    # largest wetted length up to t = 0.42
+    wetted = (direct.d2 - direct.d1)[inside].max()
+    assert rows['wetted_length']['package'] == pytest.approx(wetted, rel=1e-12)
+    # switches: entries into the rear Wagner condition after t0 up to 0.42
+    entries = [s for s in direct.switches
+               if direct.t0_separation < s['t'] <= 0.42 and s['to'] == 'wagner_rear']
+    assert rows['switches']['package'] == len(entries)
+
+
+def test_report_is_deterministic(report_dir, tmp_path):
+    # one worker instead of two: the same bytes
+    assert _reproduce(tmp_path, jobs=1) == 0
+    for name in ('table.json',) + FIGURES:
+        assert (tmp_path / name).read_bytes() == (report_dir / name).read_bytes(), name
+    # report.md quotes its command line, which names the output directory
+    first = (report_dir / 'report.md').read_text(encoding='utf-8')
+    second = (tmp_path / 'report.md').read_text(encoding='utf-8')
+    assert second.replace(str(tmp_path), str(report_dir)) == first
+
+
+@pytest.mark.parametrize('argv, words', [
+    (['--set', 'impact.angle_deg=5'], ('impact.angle_deg', 'solver.t_end')),
+    (['--set', 'solver.dt_max=1'], ('solver.dt_max', 'range')),
+    (['--elastic-modes', '2'], ('elastic modes', '[4, 40]')),
+    (['--jobs', '0'], ('--jobs', '[1, 64]')),
+])
+def test_bad_options_name_the_option(tmp_path, capsys, argv, words):
+    out = tmp_path / 'out'
+    assert main(['reproduce', '--output', str(out)] + argv) == 2
+    error = capsys.readouterr().err
+    assert error.count('\n') == 1
+    for word in words:
+        assert word in error
+    assert not os.path.exists(out / 'report.md')
+
+
+def test_unknown_solver_outputs_are_reported_not_invented(report_dir):
+    rows = _table(report_dir)
+    for row in rows.values():
+        # every number of the table is either computed (finite) or explicitly unavailable
+        if row['package'] is None:
+            assert row['note'].startswith('not available')
+        else:
+            assert math.isfinite(row['package'])
