@@ -29,8 +29,11 @@
   <!-- rosdep key of the foxglove mcap Python library (with zstd support) -->
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
+  <!-- plate-impact reproduce (figures of the reproduction report, Agg backend) -->
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pil</test_depend>
   <test_depend>python3-flake8</test_depend>
   <test_depend>python3-flake8-docstrings</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
