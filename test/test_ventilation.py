@@ -1,0 +1,148 @@
+"""Early water detachment (issue 4): regimes, switches, the paper's steel-plate findings."""
+
+import numpy as np
+import pytest
+
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.free_surface import elevation, wake_arrays
+from plate_impact_ros.solver.integrator import Stepper
+
+
+@pytest.fixture(scope='module')
+def rigid():
+    return solve(ImpactProblem(), SolverSettings(modes=2), pressure_times=(0.20, 0.39))
+
+
+@pytest.fixture(scope='module')
+def elastic():
+    return solve(ImpactProblem(), SolverSettings(modes=10), pressure_times=(0.20, 0.39),
+                 free_surface_times=(0.37,))
+
+
+@pytest.fixture(scope='module')
+def elastic_no_vent():
+    return solve(ImpactProblem(), SolverSettings(modes=10, ventilation=False))
+
+
+def rear_entries(sol, after):
+    return [s for s in sol.switches if s['to'] == 'wagner_rear' and s['t'] >= after]
+
+
+def test_rigid_separation_leaves_trailing_edge_near_0_09(rigid):
+    # paper Fig. 4(a): t0 = 0.09 for the rigid plate (read to +-0.01 from the text)
+    assert abs(rigid.t0_separation - 0.09) < 0.01
+    # rigid plates keep d1' > 0: one switch, trailing edge -> Brillouin-Villat, no rear phase
+    assert [(s['from'], s['to']) for s in rigid.switches] == [
+        ('trailing_edge', 'brillouin_villat')]
+    assert np.all(np.diff(rigid.d1) > 0)
+    assert rigid.stop_reason == 'alpha_negative'
+    assert abs(rigid.stop_time - 0.42) < 0.03           # runs end near t = 0.42
+
+
+def test_elastic_separation_lasting_departure_near_0_16(elastic):
+    assert elastic.stop_reason == 'alpha_negative', elastic.message
+    # paper: t0 = 0.16 for the elastic plate (M = 10)
+    assert abs(elastic.t0_separation - 0.16) < 0.01
+    # several switches to the rear Wagner condition and back between t0 and 0.42 (paper:
+    # nine; we find six, docs/validation.md): at least three, each returning except a last
+    entries = rear_entries(elastic, elastic.t0_separation)
+    assert len(entries) >= 3
+    returns = [s for s in elastic.switches if s['from'] == 'wagner_rear'
+               and s['t'] >= elastic.t0_separation]
+    assert len(returns) >= len(entries) - 1
+    for switch in elastic.switches:
+        assert switch['resolution'] <= elastic.step_nominal / 32    # located events
+    regimes = set(elastic.regime)
+    assert regimes == {'trailing_edge', 'brillouin_villat', 'wagner_rear'}
+
+
+def test_wetted_length_below_one_third(elastic):
+    mask = elastic.t <= 0.42
+    assert (elastic.d2 - elastic.d1)[mask].max() < 1.0 / 3.0
+
+
+def test_principal_coordinates_decay_fast(elastic):
+    amplitude = np.abs(elastic.a).max(axis=0)
+    k = np.arange(2, 10)
+    slope = np.polyfit(np.log(k), np.log(amplitude[2:]), 1)[0]
+    # paper: O(k^-5) over the first 8 elastic modes; we find k^-4.4 (docs/validation.md):
+    # asserted as a decay faster than k^-3.5 and not faster than k^-6
+    assert -6.0 < slope < -3.5
+
+
+def test_ventilated_versus_non_ventilated(elastic, elastic_no_vent):
+    times = np.array([0.2, 0.25, 0.3])
+    force_v = np.interp(times, elastic.t, elastic.force)
+    force_n = np.interp(times, elastic_no_vent.t, elastic_no_vent.force)
+    # no suction on the ventilated plate: higher force once d1 > t (true to t = 0.33 here;
+    # later the rigid motions diverge, see docs/validation.md)
+    assert np.all(force_v > force_n)
+    late = np.array([0.3, 0.35, 0.4])
+    # its angle decays faster and its trailing edge rises faster (Fig. 3)
+    assert np.all(np.interp(late, elastic.t, elastic.alpha)
+                  < np.interp(late, elastic_no_vent.t, elastic_no_vent.alpha))
+    assert np.all(np.interp(late, elastic.t, elastic.trailing_edge_depth)
+                  > np.interp(late, elastic_no_vent.t, elastic_no_vent.trailing_edge_depth))
+    # its bending stress is lower (Fig. 5a)
+    assert elastic.sigma_max.max() < elastic_no_vent.sigma_max.max()
+
+
+def test_no_suction_in_brillouin_villat_phases(elastic, rigid):
+    for sol in (elastic, rigid):
+        for snap in sol.pressure_snapshots:
+            i = int(np.argmin(np.abs(sol.t - snap['t'])))
+            assert sol.regime[i] == 'brillouin_villat'
+            # p >= 0 on the wetted part (Chebyshev rounding ~1e-6 of p_max ~ 300)
+            assert snap['p'].min() > -1e-6 * snap['p'].max()
+
+
+def test_free_surface_below_plate_at_0_37(elastic):
+    surface = elastic.free_surface[0]
+    x, gap = surface['x'], surface['omega'] - surface['eta']
+    behind = (x > surface['t']) & (x < surface['d1'])
+    ahead = (x > surface['d2']) & (x < surface['t'] + 1.0)
+    assert behind.any() and ahead.any()
+    # eq. (11) (Fig. 6): the free surface stays below the plate behind the separation point
+    assert gap[behind].min() > 0.0 and gap[ahead].min() > 0.0
+
+
+def test_eq22_gap_asymptotics_at_trailing_edge():
+    # trailing-edge phase, rigid plate, t = 0.05: omega - eta = 4 E (d1-x)^{3/2} / (3 d1'^2)
+    # with d1' = 1; fitted with half-integer powers 3/2, 5/2, 7/2 on 5e-4 < d1 - x < 5e-3
+    # (ratio to 4E/3 found: 0.99993, the same with dt = 5e-5)
+    problem = ImpactProblem()
+    settings = SolverSettings(modes=2, ventilation=False, t_end=0.05, dt=2e-4)
+    stepper = Stepper(problem, settings, settings.dt)
+    sol = integrate(stepper)
+    t, a, d1, d2, e = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1], sol.e[-1]
+    wx, wphi, wa = wake_arrays(stepper, _last(stepper, sol))
+    distance = np.geomspace(5e-4, 5e-3, 10)
+    x = d1 - distance
+    eta = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x)
+    omega = stepper.model.modes.values(x - t, derivatives=0)[0] @ a
+    design = np.column_stack([distance ** 1.5, distance ** 2.5, distance ** 3.5])
+    coef = np.linalg.lstsq(design, omega - eta, rcond=None)[0]
+    assert e < 0.0
+    # 0.5 %: the sign of E (eq. 21 as corrected) and the factor 4/3 of eq. (22) are tested
+    assert abs(coef[0] - 4.0 * e / 3.0) < 0.005 * abs(4.0 * e / 3.0)
+
+
+def _last(stepper, sol):
+    i = len(sol.t) - 1
+    return stepper.kutta_eval(sol.t[i], sol.a[i], sol.a_dot[i], sol.d2[i], sol.d1[i])
+
+
+def test_free_surface_meets_plate_at_contact_points(elastic):
+    surface = elastic.free_surface[0]
+    x, eta, omega = surface['x'], surface['eta'], surface['omega']
+    ahead = x > surface['d2']
+    i = int(np.argmin(x[ahead]))
+    # eta(d2 + e) -> omega(d2) like sqrt(e): the first grid point is 2e-4 ahead
+    assert abs(eta[ahead][i] - omega[ahead][i]) < 0.01
+
+
+def test_ventilation_false_keeps_trailing_edge_model(elastic_no_vent):
+    assert set(elastic_no_vent.regime) == {'trailing_edge'}
+    assert np.all(elastic_no_vent.d1 == elastic_no_vent.t)
+    assert elastic_no_vent.switches == []
