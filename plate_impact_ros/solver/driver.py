@@ -76,6 +76,24 @@ def _snapshot(model, ev):
             'd2': ev.d2}
 
 
+def _record_suction(violations, ev):
+    """Record a negative rear singular pressure (eq. 12 violated) as one episode.
+
+    Consecutive steps extend the episode (``t_end``) and keep its worst ``value`` (the
+    coefficient ``d1' K(d1) / (pi delta)``) and ``relative`` (to the forward coefficient).
+    """
+    relative = ev.c1 / ev.c2 if ev.c2 else math.nan
+    last = violations[-1] if violations else None
+    if last and last['where'] == 'separation_pressure' and last.get('open'):
+        last['t_end'] = ev.t
+        if ev.c1 < last['value']:
+            last.update(value=float(ev.c1), relative=float(relative), x=float(ev.d1))
+        return
+    violations.append({'t': ev.t, 't_end': ev.t, 'x': float(ev.d1), 'value': float(ev.c1),
+                       'relative': float(relative), 'where': 'separation_pressure',
+                       'open': True})
+
+
 def _interpolate(t0, f0, t1, f1):
     if f1 == f0:
         return t1
@@ -184,8 +202,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                     surfaces.append(free_surface.profile(stepper, ev))
                 targets.pop(0)
             if regime == WAGNER_REAR and ev.c1 < 0.0:
-                violations.append({'t': t, 'x': ev.d1, 'value': ev.c1,
-                                   'where': 'separation_pressure'})   # eq. (12)
+                _record_suction(violations, ev)                          # eq. (12)
+            if violations and violations[-1].get('open') and not (
+                    regime == WAGNER_REAR and ev.c1 < 0.0):
+                violations[-1]['open'] = False
             if t >= next_check:
                 next_check = t + CHECK_INTERVAL
                 found = free_surface.contact_check(stepper, ev)
@@ -210,6 +230,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             ValueError) as failure:
         stop_reason, stop_time = 'numerical_failure', t
         message = f'{type(failure).__name__} at t = {t:.6g}: {failure}'
+    for item in violations:
+        item.pop('open', None)
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
               'step_nominal': step, 'switches': stepper.switches,
               'free_surface': surfaces, 'violations': violations}
@@ -220,16 +242,18 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
 
 
 def _ventilation_outputs(samples, switches):
+    """Return ``t0_separation`` and ``wetted_length_max``.
+
+    ``t0_separation`` is the last departure from the trailing edge (the paper's t0), NaN if
+    the separation point never left it for good.
+    """
     regimes = samples['regime']
-    t = samples['t']
     t0 = math.nan
-    for i in range(len(regimes) - 1, -1, -1):
-        if regimes[i] == TRAILING_EDGE:
-            if i + 1 < len(regimes):
-                t0 = float(t[i + 1])
-            break
-    else:
-        t0 = float(t[0]) if len(t) else math.nan
+    departures = [s['t'] for s in switches if s['from'] == TRAILING_EDGE]
+    if departures and regimes and regimes[-1] != TRAILING_EDGE:
+        returns = [s['t'] for s in switches if s['to'] == TRAILING_EDGE]
+        if not returns or departures[-1] > returns[-1]:
+            t0 = float(departures[-1])
     wetted = samples['d2'] - samples['d1']
     return {'t0_separation': t0,
             'wetted_length_max': float(wetted.max()) if wetted.size else math.nan}
@@ -249,9 +273,13 @@ def _advance(stepper, t, ev, regime, dt, step, rate):
             if ev_new.d1 <= t1:
                 regime_new = 'to_edge'
             elif ev_new.dd1 > 0.0:
-                regime_new = 'try_kutta'
+                # d1' turns positive: an event; already creeping (d1' > 0 with no root
+                # ahead, model.md open question): retry the Kutta phase at every step
+                regime_new = 'try_kutta' if ev.dd1 <= 0.0 else 'creep'
         else:
             regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
+        if regime_new == 'creep':
+            return _try_kutta(stepper, t + dt, ev_new, dt)
         if regime_new == regime:
             return ev_new, regime_new, dt
         if dt > dt_event:
@@ -279,12 +307,21 @@ def _advance(stepper, t, ev, regime, dt, step, rate):
                 raise NumericalFailure(f'no consistent separation point at t = {t1:.6g}')
             return ev_k, kind, dt
         if regime_new == 'try_kutta':
-            saved = stepper.wake.copy()
-            stepper.wake.truncate(ev_new.d1)
-            kind, ev_k = stepper.brillouin_villat_root(
-                t1, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1, None)
-            if ev_k is not None:
-                return ev_k, BRILLOUIN_VILLAT, dt
-            stepper.wake = saved
-            return ev_new, WAGNER_REAR, dt
+            return _try_kutta(stepper, t1, ev_new, dt)
         return ev_new, regime_new, dt
+
+
+def _try_kutta(stepper, t1, ev_rear, dt):
+    """At ``d1' > 0`` in the rear phase: Kutta + E = 0 ahead of ``d1`` (the paper's jump).
+
+    Returns the Brillouin-Villat evaluation if a root exists ahead of ``d1``, otherwise the
+    rear evaluation (the "creep" rule: the rear Wagner condition continues with ``d1' > 0``).
+    """
+    saved = stepper.wake.copy()
+    stepper.wake.truncate(ev_rear.d1)
+    _kind, ev_k = stepper.brillouin_villat_root(
+        t1, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1, None)
+    if ev_k is not None:
+        return ev_k, BRILLOUIN_VILLAT, dt
+    stepper.wake = saved
+    return ev_rear, WAGNER_REAR, dt
