@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plate_impact_ros.report import metrics
-from plate_impact_ros.report.cases import PRESSURE_TIMES
+from plate_impact_ros.report.cases import FREE_SURFACE_TIME, PRESSURE_TIMES
 
 
 @dataclass
@@ -113,6 +113,31 @@ def _few_modes(m10, m3):
                  abs(peak3 - peak10) <= 0.2 * peak10)
 
 
+def _below_plate(vent):
+    t = FREE_SURFACE_TIME
+    surfaces = [item for item in metrics.output(vent, 'free_surface')
+                if abs(item['t'] - t) < 1e-9]
+    if not surfaces:
+        raise metrics.Unavailable(f'the solver\'s free_surface has no profile at t = {t}')
+    item = surfaces[0]
+    x, eta, omega = (np.asarray(item[key], float) for key in ('x', 'eta', 'omega'))
+    behind = (x >= item['t']) & (x < item['d1'])
+    gap = omega[behind] - eta[behind]
+    found = [v for v in metrics.output(vent, 'violations') if v.get('where') == 'behind']
+    if gap.size == 0:
+        evidence = f'no dry plate behind d1 at t = {t}'
+    else:
+        evidence = (f'min (omega - eta) on t <= x < d1 at t = {t}: {gap.min():.2e} eps L '
+                    f'({gap.size} points of the solver\'s profile)')
+    evidence += (f'. Over the whole run the solver reports {len(found)} eq. (11) '
+                 f'violation(s) behind d1' + ''.join(
+                     f'; t = {v["t"]:.4f}, x = {v["x"]:.4f}, gap {v["gap"]:.1e}'
+                     for v in found))
+    return Claim(f'the free surface stays below the plate between the trailing edge and the '
+                 f'separation point, eq. (11), at t = {t} (Fig. 6)', evidence,
+                 gap.size == 0 or gap.min() >= 0.0)
+
+
 def paper_claims(runs):
     """Return the list of ``Claim`` judged on the runs (``{case name: Run}``)."""
     sol = {name: run.solution for name, run in runs.items()}
@@ -126,6 +151,7 @@ def paper_claims(runs):
         ('pressure sign', lambda: _pressure_sign(sol['vent_elastic'], sol['nonvent_elastic'])),
         ('rigid separation point', lambda: _rigid_forward(sol['vent_rigid'])),
         ('M = 3 stress', lambda: _few_modes(sol['vent_elastic'], sol['vent_elastic_m3'])),
+        ('eq. (11) at t = 0.37', lambda: _below_plate(sol['vent_elastic'])),
     ]
     claims = []
     for topic, check in checks:

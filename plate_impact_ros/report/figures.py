@@ -279,22 +279,23 @@ def fig5b(runs, directory):
 def _free_surface_curves(solution, t):
     """Return ``[(x, eta), ...]`` of the solver's free surface at time ``t`` (units of L, eps L).
 
-    Raises ``metrics.Unavailable`` if the solver gives none or in a form not recognised.
+    The solver's profile (``{'t', 'x', 'eta', 'd1', 'd2', ...}``) is split into the wake
+    ``x < d1`` and the part ahead of ``d2``. Raises ``metrics.Unavailable`` if the solver gives
+    none at ``t`` or in a form not recognised.
     """
     surfaces = metrics.output(solution, 'free_surface')
     if isinstance(surfaces, dict):
         surfaces = [surfaces]
     for item in surfaces:
         if isinstance(item, dict) and abs(float(item.get('t', np.nan)) - t) < 1e-9:
-            if 'x' in item and 'eta' in item:
-                return [(np.asarray(item['x'], float), np.asarray(item['eta'], float))]
-            parts = [(np.asarray(part['x'], float), np.asarray(part['eta'], float))
-                     for key, part in item.items()
-                     if isinstance(part, dict) and 'x' in part and 'eta' in part]
-            if parts:
-                return parts
-            raise metrics.Unavailable(
-                f'free_surface at t = {t} has keys {sorted(item)} (no x/eta arrays)')
+            if 'x' not in item or 'eta' not in item:
+                raise metrics.Unavailable(
+                    f'free_surface at t = {t} has keys {sorted(item)} (no x/eta arrays)')
+            x, eta = np.asarray(item['x'], float), np.asarray(item['eta'], float)
+            if 'd1' in item and 'd2' in item:
+                return [(x[x <= item['d1']], eta[x <= item['d1']]),
+                        (x[x >= item['d2']], eta[x >= item['d2']])]
+            return [(x, eta)]
     raise metrics.Unavailable(f'free_surface has no entry at t = {t}')
 
 
