@@ -26,7 +26,6 @@ import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
-from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
@@ -110,12 +109,12 @@ RECORD_TOPICS = ('odometry', 'impact_trigger', 'slamming/wrench', 'slamming/wren
 RESULTS_QOS = QoSProfile(depth=10)  # RELIABLE, VOLATILE, KEEP_LAST 10
 SUMMARY_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: longest wait for reliable subscribers to acknowledge a history's worth of samples; a
-#: subscriber slower than this loses samples (counted as ack_timeouts in the health status)
-ACK_TIMEOUT = Duration(seconds=0.5)
+#: longest wait for the node's own recorder to catch up with a burst; beyond it the burst
+#: goes on (counted as recorder_timeouts in the health status)
+RECORDER_TIMEOUT = 0.5  # s
 
-#: samples published between two back-pressure waits: half the history depth, so that no
-#: reliable reader's KEEP_LAST history (depth 10) can overflow between waits
+#: samples published between two waits for the recorder: half its subscriptions' depth (10),
+#: so that none of its KEEP_LAST histories can overflow between waits
 RECORDER_BATCH = RESULTS_QOS.depth // 2
 
 
@@ -532,10 +531,9 @@ class SlammingNode(Node):
                 lag = max(lag, (clock.now().nanoseconds - int(stamps[i])) * 1e-9)
             sent += 1
             if sent % RECORDER_BATCH == 0:
-                # back-pressure: a burst longer than the history depth waits until the
-                # reliable subscribers have acknowledged and the node's own recorder has
-                # written what was sent, instead of overwriting samples in the histories
-                self._wait_acked()
+                # back-pressure for the node's own recorder: its subscriptions keep 10
+                # messages and are served by this node's executor, so a burst waits until
+                # it has written what was sent instead of overwriting its histories
                 self._wait_recorded(recorder, recorded + sent * per_sample)
         if paced and lag > 0.0:
             self.get_logger().warning(
@@ -543,23 +541,16 @@ class SlammingNode(Node):
         return lag
 
     def _wait_recorded(self, recorder, target):
-        """Wait (at most ACK_TIMEOUT) until ``recorder`` has written ``target`` messages."""
+        """Wait (at most RECORDER_TIMEOUT) until ``recorder`` has written ``target`` messages."""
         if recorder is None or recorder is not self.recorder_:
             return
-        deadline = time.monotonic() + ACK_TIMEOUT.nanoseconds * 1e-9
+        deadline = time.monotonic() + RECORDER_TIMEOUT
         while recorder.message_count < target and not self._closing:
             if time.monotonic() > deadline:
                 with self._lock:
                     self._counts['recorder_timeouts'] += 1
                 return
             time.sleep(0.001)
-
-    def _wait_acked(self):
-        for publisher in (self.wrench_pub_, self.hull_wrench_pub_, self.separation_pub_,
-                          self.turnover_pub_, self.stress_pub_, self.markers_pub_):
-            if not publisher.wait_for_all_acked(ACK_TIMEOUT):
-                with self._lock:
-                    self._counts['ack_timeouts'] += 1
 
     # --- diagnostics -------------------------------------------------------------------
     def _publish_impact_status(self, status):
@@ -593,7 +584,7 @@ class SlammingNode(Node):
                   'queue_depth': self._value('queue.depth'), 'last_publish_lag': lag}
         for key in ('odometry_samples', 'rejected_samples', 'rejected_impacts',
                     'refused_triggers', 'accepted_impacts', 'solved_impacts', 'failed_impacts',
-                    'ack_timeouts', 'recorder_timeouts'):
+                    'recorder_timeouts'):
             values[key] = counts.get(key, 0)
         values['last_rejection'] = rejection or 'none'
         level, message = DiagnosticStatus.OK, 'solving' if busy else 'idle'

@@ -6,6 +6,10 @@ whole file stays within a few tens of seconds.
 """
 
 import math
+import os
+import signal
+import subprocess
+import sys
 import threading
 import time
 
@@ -384,3 +388,50 @@ def test_health_status_is_published_periodically(harness):
     assert status.level == DiagnosticStatus.WARN and 'no odometry' in status.message
     values = values_of(status)
     assert values['busy'] == 'False' and values['kinematics_age'] == 'inf'
+
+
+def test_console_script_main_serves_and_stops_cleanly_on_sigint():
+    # `ros2 run plate_impact_ros slamming_node` runs main(); here the same module as a process
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'plate_impact_ros.slamming_node', '--ros-args',
+         '-r', '__ns:=/main_test', '-p', 'impact.source:=parameters',
+         '-p', 'solver.modes:=2', '-p', 'solver.t_end:=0.05', '-p', 'solver.dt_max:=0.005'],
+        env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'),
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        probe = rclpy.create_node('main_probe', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(probe)
+        wrenches = []
+        probe.create_subscription(WrenchStamped, '/main_test/slamming/wrench', wrenches.append,
+                                  1000)
+        client = probe.create_client(Trigger, '/main_test/trigger_impact')
+        assert client.wait_for_service(timeout_sec=WAIT), 'the node process did not come up'
+        # a volatile topic only delivers once matched: wait for the process's publisher
+        deadline = time.monotonic() + WAIT
+        while probe.count_publishers('/main_test/slamming/wrench') < 1 and \
+                time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)  # the publisher side matches the subscription a little later
+        future = client.call_async(Trigger.Request())
+        executor.spin_until_future_complete(future, timeout_sec=WAIT)
+        assert future.result().success, future.result().message
+        n = len(direct_solution_with(**{'solver.t_end': 0.05, 'solver.dt_max': 0.005}).t)
+        deadline = time.monotonic() + WAIT
+        while len(wrenches) < n and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert len(wrenches) == n
+        executor.shutdown()
+        probe.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+        process.send_signal(signal.SIGINT)
+        output, _ = process.communicate(timeout=WAIT)
+    assert process.returncode == 0, output
+    assert 'Traceback' not in output, output
+
+
+def direct_solution_with(**overrides):
+    return solve(*problem_and_settings(**dict({'solver.modes': 2}, **overrides)))
