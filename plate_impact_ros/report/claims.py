@@ -15,11 +15,14 @@ from plate_impact_ros.report.cases import FREE_SURFACE_TIME, PRESSURE_TIMES
 
 @dataclass
 class Claim:
-    """A statement of the paper, the evidence from the package and whether it holds."""
+    """A statement of the paper, the evidence from the package and whether it holds.
+
+    ``holds`` is None when the solver output needed to judge it is missing.
+    """
 
     statement: str
     evidence: str
-    holds: bool
+    holds: object      # True, False, or None (not available)
 
 
 def _common(sol_a, sol_b, attr, mask=None):
@@ -158,5 +161,5 @@ def paper_claims(runs):
         try:
             claims.append(check())
         except metrics.Unavailable as missing:
-            claims.append(Claim(topic, f'not available: {missing}', False))
+            claims.append(Claim(topic, f'not available: {missing}', None))
     return claims

@@ -101,10 +101,11 @@ def render(runs, rows, claims, figures, revision, command):
         '|---|---|---|',
     ]
     for claim in claims:
-        cells = [claim.statement, claim.evidence, 'yes' if claim.holds else 'NO']
+        verdict = {True: 'yes', False: 'NO', None: 'not available'}[claim.holds]
+        cells = [claim.statement, claim.evidence, verdict]
         out.append('| ' + ' | '.join(cell.replace('|', '\\|') for cell in cells) + ' |')
     if unavailable:
-        out += ['', '## Not available from this solver version', '']
+        out += ['', '## Not available in this report', '']
         out += [f'- {note}' for note in unavailable]
     out += ['', '## Figures', '']
     for fig in figures:
