@@ -25,6 +25,7 @@ CHI_RANGE = (0.1, 10.0)       # chi = V / (eps U) is assumed O(1)
 MIN_FROUDE = 3.0              # U / sqrt(g L) "assumed large" (section 2)
 MAX_ANGLE_DEG = 15.0          # small-angle expansion in eps
 MAX_THICKNESS_RATIO = 0.1     # thin plate, Euler beam (h / L << 1)
+MAX_CHI = 1000.0              # the self-similar start is solved for 0 <= chi <= 1000
 
 
 def _check_spec(name, value):
@@ -91,6 +92,17 @@ def nominal_step(problem, settings):
             f'{step:.3g}, more than the limit {settings.max_steps}: valid range is '
             f'(0, {settings.max_steps * step:.4g}] for these modes and step')
     return step
+
+
+def check_groups(problem):
+    """Raise ``SolverInputError`` if the groups are outside what the solver can start from."""
+    chi = problem.chi
+    if not chi <= MAX_CHI:
+        raise SolverInputError(
+            f'impact.vertical_speed = {problem.vertical_speed:g} m/s gives chi = V/(eps U) = '
+            f'{chi:.4g} with impact.angle_deg = {problem.angle_deg:g} and '
+            f'impact.horizontal_speed = {problem.horizontal_speed:g}: valid range of chi is '
+            f'(0, {MAX_CHI:g}]')
 
 
 def theory_warnings(problem):

@@ -119,6 +119,7 @@ def solve(problem, settings, pressure_times=(), free_surface_times=()):
     -------
     Solution
     """
+    checks.check_groups(problem)
     step = checks.nominal_step(problem, settings)
     for value in tuple(pressure_times) + tuple(free_surface_times):
         if not (math.isfinite(value) and 0.0 < value <= settings.t_end):

@@ -1,0 +1,58 @@
+"""Solver input validation (errors naming parameter and range) and theory warnings."""
+
+import pytest
+
+from plate_impact_ros import parameters
+from plate_impact_ros.solver import (
+    ImpactProblem, solve, SolverInputError, SolverSettings)
+
+
+@pytest.mark.parametrize('field, value, name', [
+    ('plate_length', -1.0, 'plate.length'), ('plate_thickness', 0.0, 'plate.thickness'),
+    ('plate_density', 0.0, 'plate.density'), ('water_density', -5.0, 'water.density'),
+    ('flexural_rigidity', 0.0, 'plate.flexural_rigidity'),
+    ('horizontal_speed', 0.0, 'impact.horizontal_speed'),
+    ('vertical_speed', -1.0, 'impact.vertical_speed'), ('angle_deg', 35.0, 'impact.angle_deg'),
+])
+def test_bad_physical_input_names_parameter_and_range(field, value, name):
+    with pytest.raises(SolverInputError) as error:
+        ImpactProblem(**{field: value})
+    assert name in str(error.value) and 'range' in str(error.value)
+
+
+def test_bad_settings():
+    with pytest.raises(SolverInputError, match='solver.modes.*range'):
+        SolverSettings(modes=1)
+    with pytest.raises(SolverInputError, match='solver.steps_per_period.*range'):
+        SolverSettings(steps_per_period=5)
+    # a fixed step that cannot resolve T_9 = 0.00726 (M = 10, steel plate): nothing computed
+    with pytest.raises(SolverInputError, match=r'solver\.dt.*T_9.*valid range'):
+        solve(ImpactProblem(), SolverSettings(modes=10, dt=1e-3))
+    with pytest.raises(SolverInputError, match='chi'):
+        solve(ImpactProblem(angle_deg=0.1, horizontal_speed=0.1, vertical_speed=50.0),
+              SolverSettings(modes=2))
+    with pytest.raises(SolverInputError, match='pressure time'):
+        solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.1), pressure_times=(0.2,))
+
+
+def test_from_parameters_uses_the_table_names():
+    values = parameters.resolve({'impact.angle_deg': '5.5', 'solver.modes': '3',
+                                 'solver.ventilation': 'false'})
+    problem = ImpactProblem.from_parameters(values)
+    settings = SolverSettings.from_parameters(values)
+    assert problem.angle_deg == 5.5 and settings.modes == 3 and settings.ventilation is False
+    # model.md 3.1: chi(5.5 deg) = 2.500179469662, kappa = 0.408779343290
+    assert abs(problem.chi - 2.500179469662) < 1e-11
+    assert abs(problem.kappa - 0.408779343290) < 1e-11
+    assert abs(problem.mu - 0.16) < 1e-15 and abs(problem.theta - 0.23552) < 1e-15
+    assert abs(problem.stress_scale / 192.8770e6 - 1.0) < 1e-6
+
+
+def test_doubtful_theory_gives_warnings_not_errors():
+    low_froude = ImpactProblem(horizontal_speed=3.0, vertical_speed=0.5)
+    sol = solve(low_froude, SolverSettings(modes=2, ventilation=False, t_end=0.02))
+    assert any('Froude' in text for text in sol.warnings)
+    far_chi = ImpactProblem(vertical_speed=0.01)
+    sol = solve(far_chi, SolverSettings(modes=2, ventilation=False, t_end=0.02))
+    assert any('chi' in text for text in sol.warnings)
+    assert solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.02)).warnings == []
