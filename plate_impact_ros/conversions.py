@@ -233,9 +233,9 @@ def marker_array_msg(solution, i, stamp, frame_id, length, stations):
 
     Namespaces: ``plate`` (the plate's bent shape, grey line), ``wetted`` (the wetted part
     between separation and turnover point, blue), ``contacts`` (the two points, spheres),
-    and ``free_surface`` when the solution carries one (``Solution.free_surface`` with
-    arrays ``x`` in units of L along the plate from the trailing edge and ``eta`` [m] of
-    height relative to the plate's end chord are drawn as given).
+    and ``free_surface`` (id 0 behind the separation point, id 1 ahead of the turnover
+    point) at the samples for which the solver computed a free-surface profile
+    (:func:`free_surface_profile`). All heights are relative to the plate's end chord.
     """
     stations = np.asarray(stations, dtype=float)
     state = plate_profile(solution, i, stations)
@@ -264,14 +264,39 @@ def marker_array_msg(solution, i, stamp, frame_id, length, stations):
         contacts.points.append(Point(x=c * length, y=0.0, z=z))
         contacts.colors.append(color)
     markers.append(contacts)
-    surface = getattr(solution, 'free_surface', None)
-    if isinstance(surface, dict) and 'x' in surface and 'eta' in surface:
-        xs = np.asarray(surface['x'], dtype=float)
-        etas = np.asarray(surface['eta'], dtype=float)
-        if xs.ndim == 1 and xs.shape == etas.shape and xs.size >= 2:
-            markers.append(_line_marker('free_surface', zip(xs * length, etas), stamp,
-                                        frame_id, width, _color(0.0, 0.7, 0.9, 0.8)))
+    profile = free_surface_profile(solution, i)
+    if profile is not None:
+        # heights relative to the same end chord as the plate, so that the drawn gap between
+        # plate and water is the true one (a vertical shear, exact in the linear theory)
+        s_fs = np.asarray(profile['x'], dtype=float) - float(solution.t[i])
+        eta = float(solution.groups['deflection_scale']) * np.asarray(profile['eta'], float)
+        deflection = state['deflection']
+        chord = deflection[0] + (deflection[-1] - deflection[0]) * (
+            (s_fs - stations[0]) / (stations[-1] - stations[0]))
+        z_fs = eta - chord
+        for k, part in enumerate((s_fs < c1, s_fs > c2)):
+            keep = part & np.isfinite(z_fs)
+            if np.count_nonzero(keep) >= 2:
+                marker = _line_marker('free_surface', zip(s_fs[keep] * length, z_fs[keep]),
+                                      stamp, frame_id, width, _color(0.0, 0.7, 0.9, 0.8))
+                marker.id = k
+                markers.append(marker)
     return MarkerArray(markers=markers)
+
+
+def free_surface_profile(solution, i):
+    """Return the solver's free-surface profile at sample ``i``, or None.
+
+    ``Solution.free_surface`` is a list of profiles ``{'t', 'x', 'eta', ...}`` (x in units of
+    L in the water-fixed frame, eta in units of eps L) at the requested
+    ``free_surface_times``; the solver lands a sample on each of them.
+    """
+    profiles = getattr(solution, 'free_surface', None) or []
+    t = float(solution.t[i])
+    for profile in profiles:
+        if abs(float(profile['t']) - t) <= 1e-12 * max(1.0, abs(t)):
+            return profile
+    return None
 
 
 def key_values(values):

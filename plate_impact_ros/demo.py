@@ -27,6 +27,9 @@ from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode, SUMMARY
 #: the scenario's defaults: the paper's steel-plate impact (Figs. 2-6)
 ANGLE_DEG, FORWARD_SPEED, DESCENT_SPEED = 8.0, 25.0, 6.0
 
+#: free-surface profiles for the markers every 0.05 L/U (5 ms at the paper's case)
+FREE_SURFACE_INTERVAL = 0.05
+
 #: trailing edge of the plate in the hull frame of the scenario [m]
 TRAILING_EDGE = (-2.0, 0.0, -0.5)
 
@@ -80,6 +83,7 @@ def node_overrides(config=None, angle_deg=ANGLE_DEG, extra=None):
     values = parameters.read_parameters_file(
         config or package_file('config/steel_plate.yaml'), 'slamming_node')
     values.update({'plate.inclination_deg': angle_deg,
+                   'publish.free_surface_interval': FREE_SURFACE_INTERVAL,
                    'plate.trailing_edge_x': TRAILING_EDGE[0],
                    'plate.trailing_edge_y': TRAILING_EDGE[1],
                    'plate.trailing_edge_z': TRAILING_EDGE[2],

@@ -84,6 +84,10 @@ NODE_PARAMETERS = {spec.name: spec for spec in (
                   'plate stations of slamming/stress and slamming/markers'),
     ParameterSpec('publish.every', int, 1, 1, 10000, '',
                   'publish every n-th solver sample (the last one always)'),
+    ParameterSpec('publish.free_surface_interval', float, 0.0, 0.0, 10.0, 'L/U',
+                  'free-surface profile in slamming/markers every this much nondimensional '
+                  'time (0: none); the solver lands a sample on each, so the time grid '
+                  'differs slightly from a run without'),
     ParameterSpec('diagnostics.period', float, 1.0, 0.01, 3600.0, 's',
                   'period of the node health status on /diagnostics'),
     ParameterSpec('diagnostics.yield_warn_fraction', float, conv.YIELD_WARN_FRACTION, 0.0,
@@ -130,6 +134,14 @@ def descriptor(spec):
         desc.integer_range = [IntegerRange(
             from_value=int(spec.low), to_value=int(spec.high), step=1)]
     return desc
+
+
+def free_surface_times(interval, t_end):
+    """Nondimensional times ``interval, 2 interval, ... <= t_end`` (none for 0)."""
+    if interval <= 0.0:
+        return ()
+    count = int(math.floor(t_end / interval + 1e-9))
+    return tuple(interval * k for k in range(1, count + 1) if interval * k <= t_end)
 
 
 @dataclass
@@ -456,8 +468,10 @@ class SlammingNode(Node):
         name = f'slamming_node: impact {job.number}'
         started = time.monotonic()
         try:
-            solution = solve(ImpactProblem.from_parameters(impact_values),
-                             SolverSettings.from_parameters(impact_values))
+            settings = SolverSettings.from_parameters(impact_values)
+            solution = solve(ImpactProblem.from_parameters(impact_values), settings,
+                             free_surface_times=free_surface_times(
+                                 job.values['publish.free_surface_interval'], settings.t_end))
         except Exception as error:
             wall = time.monotonic() - started
             with self._lock:

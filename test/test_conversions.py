@@ -200,3 +200,31 @@ def test_odometry_sample():
     assert sample.stamp == pytest.approx(START_NS * 1e-9, abs=1e-6)
     assert sample.position == (0.0, 0.0, 1.5) and sample.orientation == (0.0, 0.0, 0.0, 1.0)
     assert sample.linear == (25.0, 0.0, 0.0) and sample.angular == (0.0, -0.1, 0.0)
+
+
+def test_free_surface_markers_join_the_plate_at_the_contact_points():
+    values = parameters.resolve({'solver.t_end': 0.15, 'solver.dt_max': 2e-3,
+                                 'solver.modes': 3})
+    solution = solve(ImpactProblem.from_parameters(values),
+                     SolverSettings.from_parameters(values), free_surface_times=(0.1,))
+    (i,) = [k for k in range(len(solution.t))
+            if conv.free_surface_profile(solution, k) is not None]
+    assert solution.t[i] == pytest.approx(0.1, abs=1e-6)
+    assert conv.free_surface_profile(solution, i - 1) is None
+    stations = np.linspace(0.0, 1.0, 41)
+    msg = conv.marker_array_msg(solution, i, conv.time_msg(0), 'plate', 2.5, stations)
+    surfaces = [m for m in msg.markers if m.ns == 'free_surface']
+    assert [m.id for m in surfaces] == [0, 1]
+    behind, ahead = ([(p.x, p.z) for p in m.points] for m in surfaces)
+    c1, c2 = solution.c1[i] * 2.5, solution.c2[i] * 2.5
+    assert max(x for x, _ in behind) < c1 < c2 < min(x for x, _ in ahead)
+    # the water meets the plate at both contact points (eta -> omega, like sqrt(distance)):
+    # the grid point nearest each contact point lies within 2 mm of the plate's shape there
+    # (measured 0.04 mm behind, 1.1 mm ahead, where the grid point is 0.2 mm from d2 and the
+    # square root is steep; the surface heights span 0.6 m)
+    plate = [(p.x, p.z) for p in msg.markers[0].points]
+    z_plate = np.interp([c1, c2], [x for x, _ in plate], [z for _, z in plate])
+    nearest_behind = max(behind)
+    nearest_ahead = min(ahead)
+    assert abs(nearest_behind[1] - z_plate[0]) < 2e-3
+    assert abs(nearest_ahead[1] - z_plate[1]) < 2e-3

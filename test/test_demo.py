@@ -8,11 +8,14 @@ import time
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
 
 from plate_impact_ros import parameters
 from plate_impact_ros.cli import main as cli_main
-from plate_impact_ros.demo import run_demo
+from plate_impact_ros.demo import FREE_SURFACE_INTERVAL, run_demo
 from plate_impact_ros.share import package_file
+from plate_impact_ros.slamming_node import free_surface_times
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 
 pytestmark = pytest.mark.ros
@@ -37,8 +40,11 @@ def test_demo_detects_the_paper_case_solves_records_and_summarises(tmp_path):
     file_values = parameters.read_parameters_file(package_file('config/steel_plate.yaml'))
     file_values['solver.modes'] = 3
     reference_values = parameters.resolve(file_values)
-    reference = solve(ImpactProblem.from_parameters(reference_values),
-                      SolverSettings.from_parameters(reference_values))
+    settings = SolverSettings.from_parameters(reference_values)
+    reference = solve(ImpactProblem.from_parameters(reference_values), settings,
+                      free_surface_times=free_surface_times(FREE_SURFACE_INTERVAL,
+                                                            settings.t_end))
+    assert len(reference.free_surface) == 8   # 0.05 ... 0.40 before the stop near 0.42
     n = len(reference.t)
     assert values['stop_reason'] == reference.stop_reason == 'alpha_negative'
     # same problem solved twice: peak values agree to the 9 printed digits
@@ -53,6 +59,19 @@ def test_demo_detects_the_paper_case_solves_records_and_summarises(tmp_path):
                   '/slamming/separation_point', '/slamming/turnover_point'):
         assert counts[topic] == n
     assert counts['/odometry'] >= 10 and counts['/slamming/impact_summary'] == 1
+    # the markers carry the free surface (behind and ahead of the wetted part) exactly at
+    # the 8 samples with a solver profile; read back with rosbags
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with_surface = 0
+    with Reader(result['bag']) as reader:
+        connections = [c for c in reader.connections if c.topic == '/slamming/markers']
+        for connection, _time, raw in reader.messages(connections=connections):
+            markers = typestore.deserialize_cdr(raw, connection.msgtype).markers
+            ids = sorted(m.id for m in markers if m.ns == 'free_surface')
+            if ids:
+                assert ids == [0, 1]
+                with_surface += 1
+    assert with_surface == 8
     text = '\n'.join(lines)
     for words in ('touchdown detected: eps = 8.000 deg, U = 25.000 m/s, V = 6.000 m/s',
                   'peak force', 'of the yield stress 250 MPa (below yield)', 'bag written'):
