@@ -47,6 +47,19 @@ def direct():
                  pressure_times=(0.20, 0.37, 0.39))
 
 
+def test_half_step_column_is_a_run_with_half_the_step(report_dir):
+    # the "half step" value of t0 (elastic) from a direct solve with dt_max / 2 and twice
+    # the steps per period (the solver's step is min(dt_max, T_(M-1) / steps_per_period))
+    overrides = {'solver.t_end': QUICK['solver.t_end'], 'impact.angle_deg': 8.0,
+                 'solver.dt_max': 0.002, 'solver.steps_per_period': 20.0,
+                 'solver.modes': MODES, 'solver.ventilation': True}
+    values = parameters.resolve(overrides)
+    half = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
+    rows = _table(report_dir)
+    assert rows['t0_elastic']['package_half'] == pytest.approx(half.t0_separation, abs=1e-12)
+    assert half.step_nominal == pytest.approx(0.002)
+
+
 def _table(report_dir):
     with open(report_dir / 'table.json', encoding='utf-8') as stream:
         return {row['key']: row for row in json.load(stream)}
@@ -55,7 +68,7 @@ def _table(report_dir):
 def _markdown_row(text, quantity, case):
     for line in text.splitlines():
         cells = [cell.strip() for cell in line.strip().strip('|').split(' | ')]
-        if len(cells) == 6 and cells[0] == quantity and cells[1] == case:
+        if len(cells) == 7 and cells[0] == quantity and cells[1] == case:
             return cells
     raise AssertionError(f'no table row {quantity!r} / {case!r} in report.md')
 

@@ -14,7 +14,12 @@ case                       eps    M   ventilation  used in
 ``vent_elastic_55``        5.5    10  yes          Fig. 5a; peak stress 5.5 deg
 ``nonvent_elastic_55``     5.5    10  no           Fig. 5a
 ``vent_elastic_m3``        8 deg  3   yes          Fig. 5b
+``vent_elastic_half``      8 deg  10  yes          table: half time step
+``vent_rigid_half``        8 deg  2   yes          table: half time step
 =========================  =====  ==  ===========  ==========================
+
+The two ``_half`` cases repeat a case with half the time step (``half_step``), so that the
+table shows how much of each difference to the paper is time discretisation.
 
 ``PAPER`` holds what the paper states in its text, with the sentence it comes from.
 """
@@ -42,6 +47,7 @@ class Case:
     overrides: dict = field(default_factory=dict)
     pressure_times: tuple = ()
     free_surface_times: tuple = ()
+    twin_of: str = ''
 
     def values(self):
         """Return the complete checked parameter set (``parameters.resolve``)."""
@@ -121,11 +127,30 @@ def paper_cases(settings=None, elastic_modes=PAPER_ELASTIC_MODES):
                           'solver.ventilation': ventilation})
         return Case(name, label, overrides, tuple(times), tuple(surface_times))
 
+    vent = case('vent_elastic', f'ventilated elastic (M = {m})', 8.0, m, True, snapshot, surface)
+    rigid = case('vent_rigid', 'ventilated rigid (M = 2)', 8.0, 2, True)
     return [
-        case('vent_elastic', f'ventilated elastic (M = {m})', 8.0, m, True, snapshot, surface),
-        case('vent_rigid', 'ventilated rigid (M = 2)', 8.0, 2, True),
+        vent,
+        rigid,
         case('nonvent_elastic', f'non-ventilated elastic (M = {m})', 8.0, m, False, snapshot),
         case('vent_elastic_55', f'ventilated elastic, 5.5 deg (M = {m})', 5.5, m, True),
         case('nonvent_elastic_55', f'non-ventilated elastic, 5.5 deg (M = {m})', 5.5, m, False),
         case('vent_elastic_m3', 'ventilated elastic (M = 3)', 8.0, 3, True),
+        half_step(vent),
+        half_step(rigid),
     ]
+
+
+def half_step(case):
+    """Return ``case`` with half its time step (``<name>_half``, no snapshots).
+
+    The solver's step is ``dt`` if set, else ``min(dt_max, T_(M-1) / steps_per_period)``
+    (``solver.checks.nominal_step``): halving ``dt`` and ``dt_max`` and doubling
+    ``steps_per_period`` halves it in every case.
+    """
+    values = case.values()
+    overrides = dict(case.overrides)
+    overrides.update({'solver.dt': values['solver.dt'] / 2.0,
+                      'solver.dt_max': values['solver.dt_max'] / 2.0,
+                      'solver.steps_per_period': values['solver.steps_per_period'] * 2.0})
+    return Case(case.name + '_half', case.label + ', half step', overrides, twin_of=case.name)

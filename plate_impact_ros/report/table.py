@@ -25,6 +25,7 @@ class Row:
     unit: str
     digits: int
     note: str = ''
+    package_half: float = None
 
     @property
     def difference(self):
@@ -34,7 +35,7 @@ class Row:
         return self.package - self.paper
 
     def cells(self):
-        """Return the Markdown cells: quantity, case, paper, package, difference, note."""
+        """Return the Markdown cells: quantity, case, paper, package, difference, half, note."""
         package = 'not available' if self.package is None else _number(self.package, self.digits)
         diff = self.difference
         if diff is None:
@@ -43,7 +44,8 @@ class Row:
             diff_text = f'{diff:+.{self.digits}f}'
             if self.paper:
                 diff_text += f' ({diff / abs(self.paper):+.0%})'
-        return [self.quantity, self.case, self.paper_text, package, diff_text, self.note]
+        half = '–' if self.package_half is None else _number(self.package_half, self.digits)
+        return [self.quantity, self.case, self.paper_text, package, diff_text, half, self.note]
 
     def to_dict(self):
         """Return the row as a JSON-ready dict (with the difference)."""
@@ -63,15 +65,21 @@ def _paper_text(key, fmt='{:g}', prefix=''):
     return 'not stated' if value is None else prefix + fmt.format(value)
 
 
-def _row(key, quantity, run, unit, digits, compute, paper_key=None, paper_text=None):
-    """Build a row; ``compute(solution)`` returns ``(value, note)`` or raises Unavailable."""
+def _row(key, quantity, run, unit, digits, compute, paper_key=None, paper_text=None,
+         half=None):
+    """Build a row; ``compute(solution)`` returns ``(value, note)`` or raises Unavailable.
+
+    ``half`` is the same case with half the time step (``cases.half_step``), if run.
+    """
     paper = PAPER[paper_key or key]
     try:
         value, note = compute(run.solution)
+        value_half = compute(half.solution)[0] if half is not None else None
     except metrics.Unavailable as missing:
-        value, note = None, f'not available: {missing}'
+        value, value_half, note = None, None, f'not available: {missing}'
     return Row(key, quantity, run.case.label, paper.value,
-               paper_text or _paper_text(paper_key or key), value, unit, digits, note)
+               paper_text or _paper_text(paper_key or key), value, unit, digits, note,
+               value_half)
 
 
 def _t0(solution):
@@ -133,20 +141,25 @@ def paper_table(runs):
     """
     vent, rigid, nonvent = runs['vent_elastic'], runs['vent_rigid'], runs['nonvent_elastic']
     vent55, nonvent55 = runs['vent_elastic_55'], runs['nonvent_elastic_55']
+    vent_half, rigid_half = runs.get('vent_elastic_half'), runs.get('vent_rigid_half')
     stress_ref = 'not stated (Fig. 5a, axis to 200)'
     return [
-        _row('t0_rigid', 'separation leaves the trailing edge, t0', rigid, 'L/U', 4, _t0),
-        _row('t0_elastic', 'separation leaves the trailing edge, t0', vent, 'L/U', 4, _t0),
+        _row('t0_rigid', 'separation leaves the trailing edge, t0', rigid, 'L/U', 4, _t0,
+             half=rigid_half),
+        _row('t0_elastic', 'separation leaves the trailing edge, t0', vent, 'L/U', 4, _t0,
+             half=vent_half),
         _row('switches', 'changes to the rear Wagner condition and back, t0 < t <= 0.42',
-             vent, '', 0, _switches),
+             vent, '', 0, _switches, half=vent_half),
         _row('wetted_length', 'largest wetted length d2 - d1, t <= 0.42', vent, 'L', 4,
-             _wetted, paper_text='< 0.3333'),
+             _wetted, paper_text='< 0.3333', half=vent_half),
         _row('wetted_length_rigid', 'largest wetted length d2 - d1, t <= 0.42', rigid, 'L', 4,
-             _wetted, paper_key='wetted_length', paper_text='< 0.3333'),
-        _row('decay_exponent', 'mode-decay exponent of max_t |a_k|', vent, '', 2, _decay),
-        _row('stop_time', 'end of the computation (alpha < 0)', vent, 'L/U', 4, _stop),
+             _wetted, paper_key='wetted_length', paper_text='< 0.3333', half=rigid_half),
+        _row('decay_exponent', 'mode-decay exponent of max_t |a_k|', vent, '', 2, _decay,
+             half=vent_half),
+        _row('stop_time', 'end of the computation (alpha < 0)', vent, 'L/U', 4, _stop,
+             half=vent_half),
         _row('stress_8', 'peak bending stress sigma_max, 8 deg [MPa]', vent, 'MPa', 1,
-             _stress, paper_text=stress_ref),
+             _stress, paper_text=stress_ref, half=vent_half),
         _row('stress_8_nonvent', 'peak bending stress sigma_max, 8 deg [MPa]', nonvent, 'MPa',
              1, _stress, paper_key='stress_8', paper_text=stress_ref + ', above ventilated'),
         _row('stress_55', 'peak bending stress sigma_max, 5.5 deg [MPa]', vent55, 'MPa', 1,
@@ -158,7 +171,8 @@ def paper_table(runs):
 
 def markdown_table(rows):
     """Return the rows as a Markdown table (header included)."""
-    header = ['quantity', 'case', 'paper', 'package', 'difference', 'how obtained']
+    header = ['quantity', 'case', 'paper', 'package', 'difference', 'package, half step',
+              'how obtained']
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     for row in rows:
         cells = [str(cell).replace('|', '\\|') for cell in row.cells()]
