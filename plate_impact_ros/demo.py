@@ -217,6 +217,10 @@ def _print_summary(result, out):
         f"{float(values['peak_stress_position']):.2f}, {100 * ratio:.1f} % of the yield "
         f"stress {float(values['yield_stress']) / 1e6:.0f} MPa "
         f"({'below' if ratio < 1 else 'ABOVE'} yield); status {level}")
+    t0 = values.get('t0_separation', 'none')
+    if t0 not in ('none', 'nan'):
+        out(f"demo: water separates from the trailing edge at t0 = {float(t0):.4f} L/U; "
+            f"{values.get('switches', '0')} regime switches")
     out(f"demo: {result['wrenches']} wrench messages received on slamming/wrench")
     if result['bag']:
         counts = result['bag_counts']
