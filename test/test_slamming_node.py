@@ -435,3 +435,22 @@ def test_console_script_main_serves_and_stops_cleanly_on_sigint():
 
 def direct_solution_with(**overrides):
     return solve(*problem_and_settings(**dict({'solver.modes': 2}, **overrides)))
+
+
+def test_touchdown_outside_the_theory_is_reported_and_not_solved(harness):
+    # the plate mounted at 25 deg: the trailing edge crosses the water going down and
+    # forward, but the angle is beyond the small-angle theory (20 deg)
+    h = harness(**{'plate.inclination_deg': 25.0})
+    for k in range(21):
+        t = 0.01 * k
+        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
+        time.sleep(0.005)
+    assert h.wait_for(lambda: h.statuses('slamming_node: touchdown'))
+    status = h.statuses('slamming_node: touchdown')[0]
+    assert status.level == DiagnosticStatus.ERROR
+    assert 'touchdown not solved: angle too large' in status.message
+    assert float(values_of(status)['eps_deg']) == pytest.approx(25.0, rel=1e-8)
+    time.sleep(0.3)
+    counts = h.node.counts()
+    assert counts['rejected_impacts'] == 1 and counts.get('accepted_impacts', 0) == 0
+    assert not h.impact_statuses() and not h.messages('wrench')
