@@ -146,3 +146,25 @@ def test_ventilation_false_keeps_trailing_edge_model(elastic_no_vent):
     assert set(elastic_no_vent.regime) == {'trailing_edge'}
     assert np.all(elastic_no_vent.d1 == elastic_no_vent.t)
     assert elastic_no_vent.switches == []
+
+
+@pytest.mark.slow
+def test_t0_and_switch_times_converge_in_time_step():
+    runs = [solve(ImpactProblem(), SolverSettings(modes=10, steps_per_period=spp))
+            for spp in (40, 80, 160)]
+    t0 = [sol.t0_separation for sol in runs]
+    # measured 0.16396, 0.16389, 0.16388 (docs/validation.md)
+    assert abs(t0[1] - t0[2]) < abs(t0[0] - t0[1]) + 1e-6 and abs(t0[0] - t0[2]) < 2e-4
+    counts = [len(sol.switches) for sol in runs]
+    assert counts[0] == counts[1] == counts[2]
+    for a, b in zip(runs[1].switches, runs[2].switches):
+        assert (a['from'], a['to']) == (b['from'], b['to']) and abs(a['t'] - b['t']) < 1e-3
+
+
+@pytest.mark.slow
+def test_t0_converges_in_modes():
+    t0 = {m: solve(ImpactProblem(), SolverSettings(modes=m, dt=1.8e-4)).t0_separation
+          for m in (6, 8, 10, 12)}
+    # measured 0.16545, 0.16437, 0.16396, 0.16369: differences shrink with M
+    diffs = [abs(t0[m + 2] - t0[m]) for m in (6, 8, 10)]
+    assert diffs[2] < diffs[0] and max(diffs) < 2e-3
