@@ -44,10 +44,26 @@ def _force(vent, nonvent):
         return Claim('ventilated force higher than non-ventilated once d1 > t',
                      'no detached samples', False)
     share = float(np.mean(fv >= fn))
+    lower = ', '.join(f'{start:.3f}..{stop:.3f}' for start, stop in _runs(t, fv < fn))
     return Claim('ventilated elastic plate: higher vertical force than the non-ventilated one '
                  'as soon as d1 > t (Fig. 2b)',
                  f'F_vent >= F_nonvent at {share:.0%} of the {t.size} detached samples '
-                 f'(t = {t[0]:.3f}..{t[-1]:.3f})', share >= 0.95)
+                 f'(t = {t[0]:.3f}..{t[-1]:.3f}); lower for t in {lower or "none"} '
+                 f'(judged: at least 95 %)', share >= 0.95)
+
+
+def _runs(t, flags, shortest=0.002):
+    """Return ``[(t_first, t_last), ...]`` of the runs of True in ``flags`` (>= ``shortest``)."""
+    runs, start = [], None
+    for i, flag in enumerate(flags):
+        if flag and start is None:
+            start = i
+        if start is not None and (not flag or i == len(flags) - 1):
+            stop = i if flag else i - 1
+            if t[stop] - t[start] >= shortest:
+                runs.append((float(t[start]), float(t[stop])))
+            start = None
+    return runs
 
 
 def _at_common_end(vent, nonvent, attr):
