@@ -520,8 +520,16 @@ class SlammingNode(Node):
         clock = self.get_clock()
         lag, sent = 0.0, 0
         recorder = self.recorder_
-        recorded = 0 if recorder is None else recorder.message_count
-        per_sample = 6 if values['output.hull_wrench'] else 5
+        per_sample_topics = [self.wrench_pub_, self.separation_pub_, self.turnover_pub_,
+                             self.stress_pub_, self.markers_pub_]
+        if values['output.hull_wrench']:
+            per_sample_topics.append(self.hull_wrench_pub_)
+        if recorder is not None:
+            being_recorded = set(recorder.recorded_topics)
+            per_sample = sum(p.topic_name in being_recorded for p in per_sample_topics)
+            recorded = recorder.message_count
+            if per_sample == 0:
+                recorder = None
         for i in indices:
             if self._closing:
                 break
@@ -548,23 +556,32 @@ class SlammingNode(Node):
                 # back-pressure for the node's own recorder: its subscriptions keep 10
                 # messages and are served by this node's executor, so a burst waits until
                 # it has written what was sent instead of overwriting its histories
-                self._wait_recorded(recorder, recorded + sent * per_sample)
+                if recorder is not None and not self._wait_recorded(
+                        recorder, recorded + sent * per_sample):
+                    recorder = None   # it cannot keep up: no more waiting in this burst
         if paced and lag > 0.0:
             self.get_logger().warning(
                 f'impact {job.number}: paced publishing lagged the clock by up to {lag:.3f} s')
         return lag
 
     def _wait_recorded(self, recorder, target):
-        """Wait (at most RECORDER_TIMEOUT) until ``recorder`` has written ``target`` messages."""
-        if recorder is None or recorder is not self.recorder_:
-            return
+        """Wait (at most RECORDER_TIMEOUT) until ``recorder`` has written ``target`` messages.
+
+        Returns False (and counts a recorder timeout) if it did not, True otherwise.
+        """
+        if recorder is not self.recorder_:
+            return False   # recording was stopped meanwhile
         deadline = time.monotonic() + RECORDER_TIMEOUT
         while recorder.message_count < target and not self._closing:
             if time.monotonic() > deadline:
                 with self._lock:
                     self._counts['recorder_timeouts'] += 1
-                return
+                self.get_logger().warning(
+                    f'the recorder is {target - recorder.message_count} messages behind '
+                    f'after {RECORDER_TIMEOUT} s; the rest of this burst is not waited for')
+                return False
             time.sleep(0.001)
+        return True
 
     # --- diagnostics -------------------------------------------------------------------
     def _publish_impact_status(self, status):

@@ -123,3 +123,19 @@ def test_touchdown_recorded_to_a_bag_read_back_by_rosbags(harness, tmp_path):
                                [w.wrench.force.z * math.cos(b) for w in plate], rtol=1e-12)
     np.testing.assert_allclose([w.wrench.force.x for w in hull],
                                [-w.wrench.force.z * math.sin(b) for w in plate], rtol=1e-12)
+
+
+def test_recording_a_subset_of_topics_keeps_every_sample_without_timeouts(harness, tmp_path):
+    h = harness(**{'record.enabled': True, 'record.directory': str(tmp_path),
+                   'record.topics': ['slamming/wrench'], 'impact.source': 'parameters'})
+    recorder = h.node.recorder_
+    assert h.wait_for(lambda: '/slamming/wrench' in recorder.recorded_topics)
+    assert h.call(h.trigger, Trigger.Request()).success
+    n = len(direct_solution().t)
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    bag = h.node.stop_recording()
+    with Reader(bag) as reader:
+        topics = [connection.topic for connection, _t, _raw in reader.messages()]
+    assert topics == ['/slamming/wrench'] * n
+    # the wait counts only recorded topics: with one of five recorded it never times out
+    assert h.node.counts().get('recorder_timeouts', 0) == 0
