@@ -13,6 +13,7 @@ import multiprocessing
 import time
 
 from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
+from plate_impact_ros.solver.checks import nominal_step
 
 
 @dataclass
@@ -52,6 +53,15 @@ def run_case(case):
     return Run(case, solution, time.perf_counter() - clock, tuple(unavailable))
 
 
+def _cost(case):
+    """Rough relative cost of a case, for the submission order: modes x steps^2 (the wake)."""
+    values = case.values()
+    problem = ImpactProblem.from_parameters(values)
+    settings = SolverSettings.from_parameters(values)
+    steps = settings.t_end / nominal_step(problem, settings)
+    return settings.modes * steps * steps * (2.0 if settings.ventilation else 1.0)
+
+
 def _describe(run):
     sol = run.solution
     return (f'{run.case.label}: {sol.stop_reason} at t = {sol.stop_time:.4f}, '
@@ -86,10 +96,17 @@ def run_cases(cases, jobs=2, progress=None):
     else:
         context = multiprocessing.get_context('spawn')
         with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            futures = {pool.submit(run_case, case): case for case in cases}
+            # the most expensive first, so that the workers finish together
+            order = sorted(cases, key=_cost, reverse=True)
+            futures = [pool.submit(run_case, case) for case in order]
             say(f'solving {total} cases in {jobs} worker processes ...')
-            for future in as_completed(futures):
-                run = future.result()
-                done[run.case.name] = run
-                say(f'[{len(done)}/{total}] {_describe(run)}')
+            try:
+                for future in as_completed(futures):
+                    run = future.result()
+                    done[run.case.name] = run
+                    say(f'[{len(done)}/{total}] {_describe(run)}')
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
     return {case.name: done[case.name] for case in cases}
