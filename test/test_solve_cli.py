@@ -52,3 +52,21 @@ def test_bad_parameter_is_one_line_error_and_nothing_written(tmp_path):
     result = run('solve', '--set', 'solver.dt=0.005', '--output', str(out))
     assert result.returncode == 2 and 'solver.dt' in result.stderr
     assert 'T_9' in result.stderr and not out.exists()
+
+
+def test_solve_ventilated_outputs_and_free_surface(tmp_path):
+    out = tmp_path / 'vent.json'
+    result = run('solve', '--set', 'solver.modes=2', '--free-surface-times', '0.3',
+                 '--output', str(out))
+    assert result.returncode == 0, result.stderr
+    data = json.loads(out.read_text())
+    assert len(data['regime']) == len(data['t'])
+    assert set(data['regime']) == {'trailing_edge', 'brillouin_villat'}
+    assert abs(data['t0_separation'] - 0.0931) < 1e-3        # rigid plate, see validation.md
+    assert [(s['from'], s['to']) for s in data['switches']] == [
+        ('trailing_edge', 'brillouin_villat')]
+    assert 0.0 < data['wetted_length_max'] < 1.0
+    surface, = data['free_surface']
+    assert surface['t'] == 0.3 and len(surface['x']) == len(surface['eta'])
+    # NaN (omega off the plate) is written as null, so the file is strict JSON
+    assert None in surface['omega']
