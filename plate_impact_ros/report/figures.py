@@ -81,13 +81,8 @@ def _legend(ax, extra=(), **kwargs):
     ax.legend(handles=handles + list(extra), fontsize=7, **kwargs)
 
 
-def _scales(run):
-    g = run.solution.groups
-    return g
-
-
 def _si_time(runs):
-    g = _scales(runs['vent_elastic'])
+    g = runs['vent_elastic'].solution.groups
     return f't in units of L/U = {g["time_scale"] * 1e3:.0f} ms'
 
 
@@ -126,7 +121,7 @@ def fig2a(runs, directory):
     ax.set_ylim(-3, 8)
     _legend(ax)
     _save(fig, directory, 'fig2a_pressure.png')
-    g = _scales(runs['vent_elastic'])
+    g = runs['vent_elastic'].solution.groups
     caption = (f'Fig. 2(a): pressure along the plate at t = 0.20 (thin) and 0.39 (thick), '
                f'ventilated (solid) and non-ventilated (dash-dotted) elastic plate, 8 deg. '
                f'p = 1 is eps rho_F U^2 = {g["pressure_scale"] / 1e3:.1f} kPa; s = 1 is '
@@ -145,7 +140,7 @@ def fig2b(runs, directory):
     ax.set_ylabel('F')
     _legend(ax, shades, loc='upper left')
     _save(fig, directory, 'fig2b_force.png')
-    g = _scales(runs['vent_elastic'])
+    g = runs['vent_elastic'].solution.groups
     caption = (f'Fig. 2(b): vertical hydrodynamic force. F = 1 is eps rho_F U^2 L = '
                f'{g["force_scale"] / 1e3:.0f} kN per metre span; {_si_time(runs)}.')
     return Figure('fig2b_force.png', 'Fig. 2(b) vertical force', caption)
@@ -155,7 +150,7 @@ def fig3(runs, directory):
     """Fig. 3: (a) trailing-edge penetration eps zeta(0, t); (b) mean angle alpha(t)/eps."""
     files = []
     names = ('vent_elastic', 'vent_rigid', 'nonvent_elastic')
-    g = _scales(runs['vent_elastic'])
+    g = runs['vent_elastic'].solution.groups
     for part, attr, ylabel, scale in (
             ('a', 'trailing_edge_depth', 'εζ(0, t)', 1.0),
             ('b', 'alpha', 'α(t) / ε', 1.0 / g['eps'])):
