@@ -155,3 +155,12 @@ def test_plate_state_and_si_outputs(steel_elastic):
     integral = quad(integrand, d1, d2, weight='alg', wvar=(0.0, -0.5), epsabs=1e-11,
                     epsrel=1e-10)[0]
     assert abs(integral - sol.force[i]) < 1e-8 * abs(sol.force[i])
+
+
+def test_slow_descent_plate_exit_is_a_physical_stop():
+    # V = 1 m/s: d2' falls below the trailing edge's speed 1 and the wetted region closes
+    # (the paper: "for small vertical velocity V, the plate may also exit the fluid")
+    sol = solve(ImpactProblem(vertical_speed=1.0), SolverSettings(modes=2))
+    assert sol.stop_reason == 'plate_exit', sol.message
+    assert (sol.d2 - sol.d1)[-1] < 1e-3 and sol.alpha[-1] > 0.0
+    assert sol.dd2[-1] < 1.0 and sol.stop_time >= sol.t[-1]

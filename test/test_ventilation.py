@@ -168,3 +168,22 @@ def test_t0_converges_in_modes():
     # measured 0.16545, 0.16437, 0.16396, 0.16369: differences shrink with M
     diffs = [abs(t0[m + 2] - t0[m]) for m in (6, 8, 10)]
     assert diffs[2] < diffs[0] and max(diffs) < 2e-3
+
+
+def test_contact_check_detects_plate_below_free_surface_ahead():
+    from plate_impact_ros.solver.free_surface import contact_check
+    problem = ImpactProblem()
+    settings = SolverSettings(modes=2, t_end=0.2)
+    stepper = Stepper(problem, settings, 8.8e-4)
+    sol = integrate(stepper)
+    ev = _last(stepper, sol)
+    assert contact_check(stepper, ev) == []          # the real state: no contact
+    # the same flow with the dry front of the plate tilted below the free surface ahead of
+    # d2 (a_1 negative gives omega < 0 < eta there): reported 'ahead' with its place
+    ev.a = ev.a.copy()
+    ev.a[1] = -0.2
+    ev.a[0] = sol.a[-1][0] + 0.2 * np.sqrt(3.0) * (2 * (ev.d2 - ev.t) - 1) \
+        - sol.a[-1][1] * np.sqrt(3.0) * (2 * (ev.d2 - ev.t) - 1)
+    found = contact_check(stepper, ev)
+    assert [item['where'] for item in found] == ['ahead']
+    assert ev.d2 < found[0]['x'] <= ev.t + 1.0 and found[0]['gap'] < -1e-4

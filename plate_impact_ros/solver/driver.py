@@ -20,6 +20,7 @@ from plate_impact_ros.solver.solution import Solution
 
 SNAPSHOT_POINTS = 101
 CHECK_INTERVAL = 0.01     # nondimensional time between checks of eq. (11) and the dry plate
+EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the plate exits
 LANDING_TOL = 1e-12
 
 
@@ -188,6 +189,13 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
                 message = f'mean angle alpha became negative at t = {stop_time:.5f}'
                 recorder.pop()
+                break
+            shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
+            if ev.d2 - ev.d1 < EXIT_LENGTH and shrink > 0.0:
+                stop_reason = 'plate_exit'
+                stop_time = t + (ev.d2 - ev.d1) / shrink
+                message = (f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
+                           f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
                 break
             if ev.d2 - t >= 1.0:
                 stop_reason = 'leading_edge_wetted'

@@ -23,9 +23,12 @@ state at ``t_start``), landing exactly on requested snapshot times and on ``t_en
 which the regime changes is repeated with half the step until the step is below
 ``dt_nominal / EVENT_REFINEMENT``, which locates the switch time to that accuracy.
 
-Stops: ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches the leading edge),
-``t_end``, or a diagnosed numerical failure; the stop time is interpolated linearly between
-the last two steps.
+Stops (in ``driver``): ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches
+the leading edge), the free surface touching the dry plate ahead of ``d2``
+(``free_surface_contact``), the wetted region closing (``plate_exit``: the plate leaves the
+water, possible for small V as the paper notes), ``t_end``, or a diagnosed numerical failure;
+the stop time is interpolated linearly between the last two steps (extrapolated for the
+exit).
 """
 
 import math
