@@ -11,7 +11,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DISTRO ?= jazzy
 export PYTHONDONTWRITEBYTECODE = 1
 
-.PHONY: demo test test-slow bench lint env clean
+.PHONY: demo test test-slow bench lint bags env clean
 
 env: $(STAMP)
 
@@ -36,6 +36,15 @@ test-slow: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m plate_impact_ros bench
+
+## Regenerate the sample bags in bags/ (commit them after a solver change; a test checks them).
+SAMPLE_BAG_ARGS = --record-dir bags --set publish.every=10
+bags: $(STAMP)
+	rm -rf bags/steel_plate_ventilated bags/steel_plate_non_ventilated
+	$(PY) -m plate_impact_ros demo $(SAMPLE_BAG_ARGS) --set record.name=steel_plate_ventilated \
+		--set solver.ventilation=true
+	$(PY) -m plate_impact_ros demo $(SAMPLE_BAG_ARGS) --set record.name=steel_plate_non_ventilated \
+		--set solver.ventilation=false
 
 lint: $(STAMP)
 	$(PY) -m pytest test -m linter

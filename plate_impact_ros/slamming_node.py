@@ -16,6 +16,7 @@ the kinematics in :mod:`plate_impact_ros.kinematics`, the physics in
 import collections
 from dataclasses import dataclass, field
 import math
+from pathlib import Path
 import threading
 import time
 
@@ -98,6 +99,10 @@ NODE_PARAMETERS = {spec.name: spec for spec in (
     ParameterSpec('record.directory', str, '.',
                   description='parent directory of the recorded bags (impact_<UTC time>); '
                               'default the working directory, as ros2 bag record'),
+    ParameterSpec('record.name', str, '',
+                  description='name of the bag folder in record.directory (like ros2 bag '
+                              'record -o NAME); empty: impact_<UTC time>; an existing bag is '
+                              'never overwritten'),
 )}
 
 CHOICES = {'impact.source': ('kinematics', 'parameters'), 'publish.mode': ('burst', 'paced')}
@@ -264,8 +269,9 @@ class SlammingNode(Node):
         if self._value('record.enabled') and self.recorder_ is None:
             topics = list(self.get_parameter('record.topics').value) or list(RECORD_TOPICS)
             try:
-                self.recorder_ = TopicRecorder(
-                    self, bag_path_in(self._value('record.directory')), topics=topics)
+                directory, name = self._value('record.directory'), self._value('record.name')
+                path = Path(directory).expanduser() / name if name else bag_path_in(directory)
+                self.recorder_ = TopicRecorder(self, path, topics=topics)
             except OSError as error:
                 self.get_logger().error(f'recording not started: {error}')
                 self.publish_status('recording', DiagnosticStatus.ERROR,
