@@ -13,9 +13,11 @@ from plate_impact_ros import parameters
 from plate_impact_ros.cli import main
 from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
 
-# Reduced settings: 4 modes, 10 steps per shortest period, coarse dt_max. The paper's
-# snapshot times 0.20, 0.37, 0.39 stay below t_end; every run reaches a physical stop.
-QUICK = {'solver.steps_per_period': '10', 'solver.dt_max': '0.004', 'solver.t_end': '0.45'}
+# Reduced settings: 4 modes (6 in the "M + 2" twin), 10 steps per shortest period, a coarse
+# dt_max (the step is 0.002 in every case, 0.001 in the half-step twins). The paper's
+# snapshot times 0.20, 0.37, 0.39 stay below t_end; every run reaches a physical stop. (With
+# dt_max = 0.004 the M = 6 twin ends in a numerical failure at t = 0.377: see the report.)
+QUICK = {'solver.steps_per_period': '10', 'solver.dt_max': '0.002', 'solver.t_end': '0.45'}
 MODES = 4
 FIGURES = ('fig2a_pressure.png', 'fig2b_force.png', 'fig3a_penetration.png',
            'fig3b_angle.png', 'fig4a_contact_points.png', 'fig4b_mode_maxima.png',
@@ -51,13 +53,19 @@ def test_half_step_column_is_a_run_with_half_the_step(report_dir):
     # the "half step" value of t0 (elastic) from a direct solve with dt_max / 2 and twice
     # the steps per period (the solver's step is min(dt_max, T_(M-1) / steps_per_period))
     overrides = {'solver.t_end': QUICK['solver.t_end'], 'impact.angle_deg': 8.0,
-                 'solver.dt_max': 0.002, 'solver.steps_per_period': 20.0,
+                 'solver.dt_max': 0.001, 'solver.steps_per_period': 20.0,
                  'solver.modes': MODES, 'solver.ventilation': True}
     values = parameters.resolve(overrides)
     half = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
     rows = _table(report_dir)
     assert rows['t0_elastic']['package_half'] == pytest.approx(half.t0_separation, abs=1e-12)
-    assert half.step_nominal == pytest.approx(0.002)
+    assert half.step_nominal == pytest.approx(0.001)
+    # and the "M + 2" column is a run with two more modes
+    values = parameters.resolve(dict(overrides, **{'solver.dt_max': 0.002,
+                                                   'solver.steps_per_period': 10.0,
+                                                   'solver.modes': MODES + 2}))
+    more = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
+    assert rows['t0_elastic']['package_more'] == pytest.approx(more.t0_separation, abs=1e-12)
 
 
 def _table(report_dir):
@@ -68,7 +76,7 @@ def _table(report_dir):
 def _markdown_row(text, quantity, case):
     for line in text.splitlines():
         cells = [cell.strip() for cell in line.strip().strip('|').split(' | ')]
-        if len(cells) == 7 and cells[0] == quantity and cells[1] == case:
+        if len(cells) == 8 and cells[0] == quantity and cells[1] == case:
             return cells
     raise AssertionError(f'no table row {quantity!r} / {case!r} in report.md')
 

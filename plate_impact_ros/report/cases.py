@@ -16,10 +16,12 @@ case                       eps    M   ventilation  used in
 ``vent_elastic_m3``        8 deg  3   yes          Fig. 5b
 ``vent_elastic_half``      8 deg  10  yes          table: half time step
 ``vent_rigid_half``        8 deg  2   yes          table: half time step
+``vent_elastic_more``      8 deg  12  yes          table: two more modes
 =========================  =====  ==  ===========  ==========================
 
-The two ``_half`` cases repeat a case with half the time step (``half_step``), so that the
-table shows how much of each difference to the paper is time discretisation.
+The two ``_half`` cases repeat a case with half the time step (``half_step``) and
+``vent_elastic_more`` with two more modes (``more_modes``), so that the table shows how much of
+each difference to the paper is discretisation.
 
 ``PAPER`` holds what the paper states in its text, with the sentence it comes from.
 """
@@ -138,7 +140,17 @@ def paper_cases(settings=None, elastic_modes=PAPER_ELASTIC_MODES):
         case('vent_elastic_m3', 'ventilated elastic (M = 3)', 8.0, 3, True),
         half_step(vent),
         half_step(rigid),
+        more_modes(vent),
     ]
+
+
+def more_modes(case, extra=2):
+    """Return ``case`` with ``extra`` more modes (``<name>_more``, no snapshots)."""
+    overrides = dict(case.overrides)
+    modes = case.values()['solver.modes'] + extra
+    overrides['solver.modes'] = modes
+    label = case.label.replace(f'(M = {modes - extra})', f'(M = {modes})')
+    return Case(case.name + '_more', label, overrides, twin_of=case.name)
 
 
 def half_step(case):

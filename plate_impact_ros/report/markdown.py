@@ -94,8 +94,9 @@ def render(runs, rows, claims, figures, revision, command):
         markdown_table(rows),
         '',
         'Difference = package - paper (relative to the paper in brackets). "package, half '
-        'step" is the same quantity from the same case run with half the time step: the '
-        'part of the difference that is time discretisation shows there.',
+        'step" and "package, M + 2" are the same quantity from the same case run with half '
+        'the time step and with two more modes: the part of the difference that is '
+        'discretisation shows there.',
         '',
         '## The paper\'s qualitative statements',
         '',

@@ -26,6 +26,7 @@ class Row:
     digits: int
     note: str = ''
     package_half: float = None
+    package_more: float = None
 
     @property
     def difference(self):
@@ -35,7 +36,7 @@ class Row:
         return self.package - self.paper
 
     def cells(self):
-        """Return the Markdown cells: quantity, case, paper, package, difference, half, note."""
+        """Return the Markdown cells: quantity, case, paper, package, difference, twins, note."""
         package = 'not available' if self.package is None else _number(self.package, self.digits)
         diff = self.difference
         if diff is None:
@@ -44,8 +45,10 @@ class Row:
             diff_text = f'{diff:+.{self.digits}f}'
             if self.paper:
                 diff_text += f' ({diff / abs(self.paper):+.0%})'
-        half = '–' if self.package_half is None else _number(self.package_half, self.digits)
-        return [self.quantity, self.case, self.paper_text, package, diff_text, half, self.note]
+        twins = ['–' if value is None else _number(value, self.digits)
+                 for value in (self.package_half, self.package_more)]
+        return [self.quantity, self.case, self.paper_text, package, diff_text] + twins \
+            + [self.note]
 
     def to_dict(self):
         """Return the row as a JSON-ready dict (with the difference)."""
@@ -66,20 +69,23 @@ def _paper_text(key, fmt='{:g}', prefix=''):
 
 
 def _row(key, quantity, run, unit, digits, compute, paper_key=None, paper_text=None,
-         half=None):
+         half=None, more=None):
     """Build a row; ``compute(solution)`` returns ``(value, note)`` or raises Unavailable.
 
-    ``half`` is the same case with half the time step (``cases.half_step``), if run.
+    ``half`` is the same case with half the time step (``cases.half_step``), ``more`` with
+    two more modes (``cases.more_modes``), if run.
     """
     paper = PAPER[paper_key or key]
     try:
         value, note = compute(run.solution)
         value_half = compute(half.solution)[0] if half is not None else None
+        value_more = compute(more.solution)[0] if more is not None else None
     except metrics.Unavailable as missing:
-        value, value_half, note = None, None, f'not available: {missing}'
+        value, value_half, value_more = None, None, None
+        note = f'not available: {missing}'
     return Row(key, quantity, run.case.label, paper.value,
                paper_text or _paper_text(paper_key or key), value, unit, digits, note,
-               value_half)
+               value_half, value_more)
 
 
 def _t0(solution):
@@ -142,24 +148,25 @@ def paper_table(runs):
     vent, rigid, nonvent = runs['vent_elastic'], runs['vent_rigid'], runs['nonvent_elastic']
     vent55, nonvent55 = runs['vent_elastic_55'], runs['nonvent_elastic_55']
     vent_half, rigid_half = runs.get('vent_elastic_half'), runs.get('vent_rigid_half')
+    twins = {'half': vent_half, 'more': runs.get('vent_elastic_more')}
     stress_ref = 'not stated (Fig. 5a, axis to 200)'
     return [
         _row('t0_rigid', 'separation leaves the trailing edge, t0', rigid, 'L/U', 4, _t0,
              half=rigid_half),
         _row('t0_elastic', 'separation leaves the trailing edge, t0', vent, 'L/U', 4, _t0,
-             half=vent_half),
+             **twins),
         _row('switches', 'changes to the rear Wagner condition and back, t0 < t <= 0.42',
-             vent, '', 0, _switches, half=vent_half),
+             vent, '', 0, _switches, **twins),
         _row('wetted_length', 'largest wetted length d2 - d1, t <= 0.42', vent, 'L', 4,
-             _wetted, paper_text='< 0.3333', half=vent_half),
+             _wetted, paper_text='< 0.3333', **twins),
         _row('wetted_length_rigid', 'largest wetted length d2 - d1, t <= 0.42', rigid, 'L', 4,
              _wetted, paper_key='wetted_length', paper_text='< 0.3333', half=rigid_half),
         _row('decay_exponent', 'mode-decay exponent of max_t |a_k|', vent, '', 2, _decay,
-             half=vent_half),
+             **twins),
         _row('stop_time', 'end of the computation (alpha < 0)', vent, 'L/U', 4, _stop,
-             half=vent_half),
+             **twins),
         _row('stress_8', 'peak bending stress sigma_max, 8 deg [MPa]', vent, 'MPa', 1,
-             _stress, paper_text=stress_ref, half=vent_half),
+             _stress, paper_text=stress_ref, **twins),
         _row('stress_8_nonvent', 'peak bending stress sigma_max, 8 deg [MPa]', nonvent, 'MPa',
              1, _stress, paper_key='stress_8', paper_text=stress_ref + ', above ventilated'),
         _row('stress_55', 'peak bending stress sigma_max, 5.5 deg [MPa]', vent55, 'MPa', 1,
@@ -172,7 +179,7 @@ def paper_table(runs):
 def markdown_table(rows):
     """Return the rows as a Markdown table (header included)."""
     header = ['quantity', 'case', 'paper', 'package', 'difference', 'package, half step',
-              'how obtained']
+              'package, M + 2', 'how obtained']
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     for row in rows:
         cells = [str(cell).replace('|', '\\|') for cell in row.cells()]
