@@ -164,3 +164,13 @@ def test_slow_descent_plate_exit_is_a_physical_stop():
     assert sol.stop_reason == 'plate_exit', sol.message
     assert (sol.d2 - sol.d1)[-1] < 1e-3 and sol.alpha[-1] > 0.0
     assert sol.dd2[-1] < 1.0 and sol.stop_time >= sol.t[-1]
+
+
+def test_wagner_turning_point_is_free_surface_contact():
+    # eps = 10 deg, M = 3: the bent plate meets the free surface ahead over a finite length;
+    # d2' = K(d2)/R2 diverges as R2 -> 0 and then turns negative. Not a numerical failure.
+    sol = solve(ImpactProblem(angle_deg=10.0), SolverSettings(modes=3, ventilation=False))
+    assert sol.stop_reason == 'free_surface_contact', sol.message
+    assert 'diverges' in sol.message
+    assert sol.dd2[-1] > 20.0 and sol.c2[-1] < 1.0 and sol.alpha[-1] > 0.0
+    assert sol.t[-1] <= sol.stop_time < sol.t[-1] + 1e-3

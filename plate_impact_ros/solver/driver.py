@@ -21,6 +21,10 @@ from plate_impact_ros.solver.solution import Solution
 SNAPSHOT_POINTS = 101
 CHECK_INTERVAL = 0.01     # nondimensional time between checks of eq. (11) and the dry plate
 EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the plate exits
+D2_STEP_FRACTION = 0.1    # largest d2 advance per step, as a fraction of d2 - d1
+D2_RATE_LARGE = 20.0      # d2' above this and then non-finite/negative: Wagner turning point
+D2_RATE_DIVERGED = 1e4
+MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
 
 
@@ -158,16 +162,32 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     recorder.add(ev, regime)
     rate = None
     steps = 0
+    previous_dd2, dt_previous = ev.dd2, settings.t_start
     try:
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
-            dt = min(step, settings.start_growth * t)
+            # the forward contact point moves at most D2_STEP_FRACTION of the wetted length
+            dt = min(step, settings.start_growth * t,
+                     D2_STEP_FRACTION * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300))
+            if dt < MIN_STEP:
+                raise NumericalFailure(f'time step {dt:.2e} below {MIN_STEP:g} at t = {t:.6g}')
             remaining = target - t
             pieces = math.ceil(remaining / dt - 1e-9)
             if pieces <= 2:
                 dt = remaining / max(pieces, 1)
             ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate)
+            if ev.dd2 > D2_RATE_LARGE and not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED:
+                # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
+                # dry plate ahead of d2 over a finite length at once
+                stop_reason = 'free_surface_contact'
+                rate_now, rate_before = 1.0 / ev.dd2, 1.0 / previous_dd2
+                stop_time = _interpolate(t - dt_previous, rate_before, t, rate_now)
+                message = (f'forward contact point velocity diverges (d2\' = {ev.dd2:.3g} at '
+                           f'c2 = {ev.d2 - t:.4f}): the free surface meets the dry plate ahead '
+                           f'of d2 at t = {stop_time:.5f}')
+                break
             check_evaluation(ev_new)
+            previous_dd2, dt_previous = ev.dd2, dt
             t_new = ev_new.t
             steps += 1
             if regime_new != regime:
