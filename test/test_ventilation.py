@@ -187,3 +187,20 @@ def test_contact_check_detects_plate_below_free_surface_ahead():
     found = contact_check(stepper, ev)
     assert [item['where'] for item in found] == ['ahead']
     assert ev.d2 < found[0]['x'] <= ev.t + 1.0 and found[0]['gap'] < -1e-4
+
+
+def test_rear_wagner_phases(elastic):
+    sol = elastic
+    rear = np.array([regime == 'wagner_rear' for regime in sol.regime])
+    assert rear.sum() > 50
+    # d1' = K(d1)/S1 < 0 while the wake shrinks; the rear singularity of eq. (15) is weak
+    # (paper: "weakly pronounced due to small |K(d1, t)|"): measured <= 0.2 % of the front one
+    assert np.all(sol.dd1[rear] < 0.0) and np.all(sol.k1[rear] <= 0.0)
+    assert np.all(np.abs(sol.singular_rear[rear]) < 0.01 * sol.singular_front[rear])
+    for switch in sol.switches:
+        i = int(np.searchsorted(sol.t, switch['t'] - 1e-12))
+        jump = sol.d1[min(i + 1, len(sol.t) - 1)] - sol.d1[max(i - 1, 0)]
+        if switch['to'] == 'wagner_rear':
+            assert abs(jump) < 1e-4           # d1 is continuous when the rear phase starts
+        if (switch['from'], switch['to']) == ('wagner_rear', 'brillouin_villat'):
+            assert jump > 0.0                 # the paper's forward jump of d1
