@@ -73,30 +73,27 @@ class ModeSet:
         Eqs. (25)-(26); derivatives with respect to ``s``. ``s`` may lie slightly outside
         [0, 1] (the modes are entire functions).
         """
-        s = np.asarray(s, dtype=float)[:, None]
+        s = np.asarray(s, dtype=float)
         n = s.shape[0]
-        lam, sign, sigma, den = self._lam, self._sign, self._sigma, self._denominator
-        ls = lam * s
-        decay_left = sign * np.exp(-ls) / den            # (-1)^k e^{-ls} / D
-        decay_right = np.exp(ls - lam) / den             # e^{l(s-1)} / D
+        lam = self._lam
+        ls = np.multiply.outer(s, lam)
         cos, sin = np.cos(ls), np.sin(ls)
-        even = cos - sigma * sin                         # d^n/ds^n cycles with period 4
-        odd = sin + sigma * cos
-        out = []
-        for order in range(derivatives + 1):
-            table = np.empty((n, self.count))
-            table[:, :2] = 0.0
-            if order == 0:
-                table[:, 0] = 1.0
-                table[:, 1] = SQRT3 * (2.0 * s[:, 0] - 1.0)
-            elif order == 1:
-                table[:, 1] = 2.0 * SQRT3
-            phase = order % 4
-            trig = (even, -odd, -even, odd)[phase]
-            exps = decay_right + decay_left if order % 2 == 0 else decay_right - decay_left
-            table[:, 2:] = self._powers[order] * (exps + trig) if order else exps + trig
-            out.append(table)
-        return out
+        right = np.exp(ls - lam) / self._denominator                     # e^{l(s-1)} / D
+        left = self._sign * np.exp(-ls) / self._denominator              # (-1)^k e^{-ls} / D
+        even = cos - self._sigma * sin
+        odd = sin + self._sigma * cos
+        orders = derivatives + 1
+        out = np.zeros((orders, n, self.count))
+        # d^o/ds^o: lambda^o [e^{l(s-1)} + (-1)^o (-1)^k e^{-ls}] and the trig cycle of period 4
+        cycle = (even, -odd, -even, odd)
+        for order in range(orders):
+            exps = right + left if order % 2 == 0 else right - left
+            out[order, :, 2:] = self._powers[order] * (exps + cycle[order % 4])
+        out[0, :, 0] = 1.0
+        out[0, :, 1] = SQRT3 * (2.0 * s - 1.0)
+        if orders > 1:
+            out[1, :, 1] = 2.0 * SQRT3
+        return list(out)
 
     def natural_periods(self, mu, theta):
         """Return the dry periods ``T_k = 2 pi lambda_k^-2 (mu/theta)^(1/2)``, k >= 2."""
