@@ -204,3 +204,37 @@ def test_rear_wagner_phases(elastic):
             assert abs(jump) < 1e-4           # d1 is continuous when the rear phase starts
         if (switch['from'], switch['to']) == ('wagner_rear', 'brillouin_villat'):
             assert jump > 0.0                 # the paper's forward jump of d1
+
+
+@pytest.fixture(scope='module')
+def elastic_5_5():
+    return solve(ImpactProblem(angle_deg=5.5), SolverSettings(modes=10))
+
+
+def test_creep_rule_at_5_5_degrees(elastic_5_5):
+    # the open question of model.md: d1' > 0 in a rear phase with no Brillouin-Villat root
+    # ahead. At 5.5 deg the state occurs (7 episodes); the solver neither fails nor loops
+    sol = elastic_5_5
+    assert sol.stop_reason in ('alpha_negative', 'leading_edge_wetted'), sol.message
+    rear = np.array([regime == 'wagner_rear' for regime in sol.regime])
+    creeping = rear & (sol.dd1 > 0.0)
+    assert creeping.sum() > 10
+    assert sol.steps < 5000                  # no collapse of the step while creeping
+    # the price of creeping: a small suction singularity at d1 (eq. 12), reported, at most
+    # 1.6e-4 of the forward singularity (1e-3 asserted)
+    suction = [v for v in sol.violations if v['where'] == 'separation_pressure']
+    assert suction and all(-1e-3 < v['relative'] <= 0.0 for v in suction)
+    # peak stress below the yield stress (the paper: "approaches" 250 MPa; we find 185 MPa)
+    assert 150e6 < sol.sigma_max.max() < 250e6
+
+
+@pytest.mark.slow
+def test_pin_rule_gives_the_same_run_at_5_5_degrees(elastic_5_5):
+    pinned = solve(ImpactProblem(angle_deg=5.5), SolverSettings(modes=10, rear_rule='pin'))
+    assert pinned.stop_reason == elastic_5_5.stop_reason
+    assert abs(pinned.stop_time - elastic_5_5.stop_time) < 1e-3
+    assert abs(pinned.sigma_max.max() / elastic_5_5.sigma_max.max() - 1.0) < 1e-3
+    assert len(pinned.switches) == len(elastic_5_5.switches)
+    # holding d1 violates eq. (17) instead: residual stays below 1e-6 (measured 6.6e-7)
+    held = [v for v in pinned.violations if v['where'] == 'rear_pinned']
+    assert held and max(v['value'] for v in held) < 1e-5

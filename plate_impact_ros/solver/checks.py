@@ -55,6 +55,9 @@ def check_settings(settings):
         raise SolverInputError(f'wake_gauss = {settings.wake_gauss}: valid range is [2, 32]')
     if not 0.0 < settings.t_start <= 1e-3:
         raise SolverInputError(f't_start = {settings.t_start}: valid range is (0, 1e-3]')
+    if settings.rear_rule not in ('creep', 'pin'):
+        raise SolverInputError(
+            f"rear_rule = {settings.rear_rule!r}: valid values are 'creep' and 'pin'")
     if not 0.0 < settings.start_growth <= 0.5:
         raise SolverInputError(
             f'start_growth = {settings.start_growth}: valid range is (0, 0.5]')

@@ -99,6 +99,18 @@ def _record_suction(violations, ev):
                        'open': True})
 
 
+def _record_pinned(violations, ev):
+    """Record a pinned rear phase (rule 'pin') as one episode with its worst eq. (17) residual."""
+    last = violations[-1] if violations else None
+    residual = abs(float(ev.residual17))
+    if last and last['where'] == 'rear_pinned' and last.get('open'):
+        last['t_end'] = ev.t
+        last['value'] = max(last['value'], residual)
+        return
+    violations.append({'t': ev.t, 't_end': ev.t, 'x': float(ev.d1), 'value': residual,
+                       'where': 'rear_pinned', 'open': True})
+
+
 def _interpolate(t0, f0, t1, f1):
     if f1 == f0:
         return t1
@@ -195,6 +207,12 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 t_switch = t if regime_new == WAGNER_REAR else t_new
                 stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
                                          'resolution': dt})
+            if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
+                # pinned and the rear condition moves d1 backwards again: release the pin
+                stepper.pinned = False
+                ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
+            if stepper.pinned and regime_new == WAGNER_REAR:
+                _record_pinned(violations, ev_new)
             if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
                 stepper.commit_kutta(ev_new)
                 rate = (ev_new.d1 - ev.d1) / dt
@@ -233,7 +251,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             if regime == WAGNER_REAR and ev.c1 < 0.0:
                 _record_suction(violations, ev)                          # eq. (12)
             if violations and violations[-1].get('open') and not (
-                    regime == WAGNER_REAR and ev.c1 < 0.0):
+                    regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
                 violations[-1]['open'] = False
             if t >= next_check:
                 next_check = t + CHECK_INTERVAL
@@ -301,10 +319,10 @@ def _advance(stepper, t, ev, regime, dt, step, rate):
             t1 = t + dt
             if ev_new.d1 <= t1:
                 regime_new = 'to_edge'
-            elif ev_new.dd1 > 0.0:
-                # d1' turns positive: an event; already creeping (d1' > 0 with no root
-                # ahead, model.md open question): retry the Kutta phase at every step
-                regime_new = 'try_kutta' if ev.dd1 <= 0.0 else 'creep'
+            elif ev_new.rate_free > 0.0:
+                # d1' turns positive: an event; already creeping or pinned (d1' > 0 with no
+                # root ahead, model.md open question): retry the Kutta phase at every step
+                regime_new = 'try_kutta' if ev.rate_free <= 0.0 else 'creep'
         else:
             regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
         if regime_new == 'creep':
@@ -351,6 +369,10 @@ def _try_kutta(stepper, t1, ev_rear, dt):
     _kind, ev_k = stepper.brillouin_villat_root(
         t1, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1, None)
     if ev_k is not None:
+        stepper.pinned = False
         return ev_k, BRILLOUIN_VILLAT, dt
     stepper.wake = saved
+    if stepper.rear_rule == 'pin' and not stepper.pinned:
+        stepper.pinned = True     # from here d1 is held fixed (evaluated at the step end)
+        ev_rear = stepper.rear_eval(ev_rear.t, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1)
     return ev_rear, WAGNER_REAR, dt

@@ -27,6 +27,7 @@ from plate_impact_ros.solver.wake import WakeQuadrature
 
 KUTTA = 'kutta'
 REAR = 'rear'
+PINNED = 'pinned'     # rear phase with d1 held fixed (rule 'pin' of the open question)
 
 
 class Evaluation:
@@ -34,7 +35,7 @@ class Evaluation:
 
     __slots__ = ('t', 'a', 'ad', 'add', 'd1', 'd2', 'dd1', 'dd2', 'k1', 'k2', 'r2', 's1',
                  'e', 'force', 'moment', 'modal', 'c1', 'c2', 'phi_new', 'a_new',
-                 'residual17', 'residual18', 'omega_tt', 'kind')
+                 'residual17', 'residual18', 'omega_tt', 'kind', 'rate_free')
 
     def __init__(self, **values):
         for name in self.__slots__:
@@ -103,7 +104,8 @@ class HydroModel:
             and (17) - t (19) and written into ``wphi[-1]``, ``wa[-1]``. In the rear Wagner
             phase the arrays are the frozen wake truncated at ``d1``.
         kind : str
-            ``'kutta'`` or ``'rear'``.
+            ``'kutta'``, ``'rear'`` (``d1' = K(d1)/S1``) or ``'pinned'`` (rear phase with
+            ``d1`` held fixed: ``d1' = 0``, no rear singular pressure term).
 
         Returns
         -------
@@ -138,7 +140,7 @@ class HydroModel:
         residual18 = w_pm @ big_phi + r * (rule.w_plus @ omega)       # eq. (18)
         residual17 = w_mp @ big_phi - r * (rule.w_minus @ omega)      # eq. (17)
         if kind == KUTTA:
-            k1, s1, dd1, c1 = 0.0, math.nan, None, 0.0
+            k1, s1, dd1, c1, rate_free = 0.0, math.nan, None, 0.0, None
         else:
             k1 = -(w_mp @ wphi) + r * (rule.w_minus @ omega_t)        # K(d1), eq. (14)
             w_mm = quad.hat(tau, base_minus / root_gap)
@@ -146,7 +148,8 @@ class HydroModel:
             slope = np.diff(big_phi) / np.diff(wx)
             s1 = (math.sqrt(d2 / d1) * big_phi[0] + box @ slope - 0.5 * (w_mm @ big_phi)
                   + (r / delta) * (rule.w_minus @ (omega - (d2 - x) * omega_x)))
-            dd1 = k1 / s1
+            rate_free = k1 / s1                                       # d1' of eq. (17)'
+            dd1 = rate_free if kind == REAR else 0.0
             c1 = dd1 * k1 / (math.pi * delta)
         c2 = dd2 * k2 / (math.pi * delta)
         # modal forces f = f0 - M_add a'' (eq. 30 with the pressure of eq. 15)
@@ -169,7 +172,7 @@ class HydroModel:
         return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
                           k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
                           c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,
-                          residual17=residual17,
+                          residual17=residual17, rate_free=rate_free,
                           omega_tt=omega_tt, kind=kind)
 
     def prescribed_loads(self, t, a, ad, add, d1, d2, dd1, dd2, wx, wphi):

@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from plate_impact_ros.solver.hydro import HydroModel, KUTTA, REAR
+from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.wake import Wake
 
@@ -67,6 +67,8 @@ class Stepper:
         self.events = []
         self.switches = []
         self._slope = None        # dE/du at the last Brillouin-Villat root
+        self.rear_rule = settings.rear_rule
+        self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -212,7 +214,8 @@ class Stepper:
         x = np.append(xs[:keep], d1)
         phi = np.append(wake.phi[:keep], phi_end)
         big_a = np.append(wake.big_a[:keep], a_end)
-        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, REAR)
+        kind = PINNED if self.pinned else REAR
+        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind)
 
     # --- one step ------------------------------------------------------------------------
     def kutta_step(self, t, ev, dt, guess_rate):

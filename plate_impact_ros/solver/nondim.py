@@ -182,6 +182,7 @@ class SolverSettings:
     start_growth: float = 0.05     # geometric start: dt_n <= start_growth * t_n
     stress_stations: int = 401     # stations on [0, 1] for sigma_max
     max_steps: int = 200000
+    rear_rule: str = 'creep'       # rear phase with d1' > 0 and no Brillouin-Villat root ahead
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""
