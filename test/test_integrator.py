@@ -145,15 +145,17 @@ def test_plate_state_and_si_outputs(steel_elastic):
     assert np.allclose(sol.force_per_span, sol.force * groups['force_scale'])
     assert np.allclose(sol.alpha, 2 * math.sqrt(3) * groups['eps'] * sol.a[:, 1])
     assert np.allclose(sol.physical_time, sol.t * sol.time_scale)
-    # the pressure at arbitrary points (eq. 15 from the Chebyshev series) integrates, by
-    # adaptive QUADPACK with the 1/sqrt(d2 - x) weight, to the modal force f_0 of the stepper
+    # the pressure at arbitrary points (eq. 15 from the Chebyshev series) integrates to the
+    # modal force f_0 of the stepper: the d2 singularity c2 sqrt((x-d1)/(d2-x)) exactly
+    # (pi r c2), the rest by adaptive QUADPACK (QAGS never evaluates the end points)
     d1, d2 = sol.d1[i], sol.d2[i]
+    c2 = sol.singular_front[i]
 
-    def integrand(x):
-        return sol.pressure(i, np.array([x]))[0] * math.sqrt(max(d2 - x, 0.0))
+    def regular(x):
+        return sol.pressure(i, np.array([x]))[0] - c2 * math.sqrt((x - d1) / (d2 - x))
 
-    integral = quad(integrand, d1, d2, weight='alg', wvar=(0.0, -0.5), epsabs=1e-11,
-                    epsrel=1e-10)[0]
+    integral = 0.5 * math.pi * (d2 - d1) * c2 + quad(regular, d1, d2, epsabs=1e-11,
+                                                     epsrel=1e-10, limit=200)[0]
     assert abs(integral - sol.force[i]) < 1e-8 * abs(sol.force[i])
 
 

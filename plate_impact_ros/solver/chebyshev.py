@@ -56,6 +56,8 @@ class ChebyshevRule:
         self._u_table = u_table
         # p_reg at the nodes = r * Q @ omega_tt at the nodes.
         self.pressure_operator = -self.root[:, None] * (u_table @ self.integrate)
+        # w_root-weighted operator: int p_reg g dy = r g^T @ weighted_operator @ omega_tt
+        self.weighted_operator = self.w_root[:, None] * self.pressure_operator
 
     def regular_pressure_at(self, omega_tt, r, y):
         """Evaluate ``p_reg`` (eq. 15, third term) at arbitrary ``y`` in [-1, 1].

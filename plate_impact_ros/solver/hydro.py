@@ -39,7 +39,9 @@ class Evaluation:
 
     def __init__(self, **values):
         for name in self.__slots__:
-            setattr(self, name, values.get(name))
+            setattr(self, name, None)
+        for name, value in values.items():
+            setattr(self, name, value)
 
     def derivative(self):
         """Return ``(a', a'', d2', d1')`` for the time stepper."""
@@ -154,12 +156,11 @@ class HydroModel:
         c2 = dd2 * k2 / (math.pi * delta)
         # modal forces f = f0 - M_add a'' (eq. 30 with the pressure of eq. 15)
         singular = r * (c2 * rule.w_plus + c1 * rule.w_minus)
-        q = rule.pressure_operator
-        weighted = (r * r) * (rule.w_root[:, None] * p0)              # (N, M)
-        f0 = p0.T @ singular + weighted.T @ (q @ omega_tt0)
-        m_add = -(weighted.T @ (q @ p0))
-        lhs = self.eye_mu + m_add
-        add = np.linalg.solve(lhs, f0 - self.stiffness * a - self.gravity)
+        # r^2 P^T diag(w_root) Q: the regular pressure's modal projection
+        projector = (r * r) * (p0.T @ rule.weighted_operator)          # (M, N)
+        f0 = p0.T @ singular + projector @ omega_tt0
+        m_add = -(projector @ p0)
+        add = np.linalg.solve(self.eye_mu + m_add, f0 - self.stiffness * a - self.gravity)
         modal = f0 - m_add @ add
         omega_tt = omega_tt0 + p0 @ add
         force = modal[0]
