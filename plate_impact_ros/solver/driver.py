@@ -285,7 +285,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     samples = recorder.arrays(settings.modes)
     extras.update(_ventilation_outputs(samples, stepper.switches))
     return Solution(problem, settings, stepper.model, samples, stop_reason, message,
-                    stop_time, warnings, snapshots, stepper.events, extras)
+                    stop_time, warnings, snapshots, extras)
 
 
 def _ventilation_outputs(samples, switches):

@@ -64,7 +64,6 @@ class Stepper:
                                 settings.chebyshev_nodes, settings.wake_gauss)
         self.ventilation = settings.ventilation
         self.wake = Wake()
-        self.events = []
         self.switches = []
         self._slope = None        # dE/du at the last Brillouin-Villat root
         self.rear_rule = settings.rear_rule

@@ -17,7 +17,7 @@ class Solution:
     """Result of ``solve``; see ``/work/notes/solver_contract.md`` for every attribute."""
 
     def __init__(self, problem, settings, model, samples, stop_reason, message, stop_time,
-                 warnings, pressure_snapshots, events=None, extras=None):
+                 warnings, pressure_snapshots, extras=None):
         self.problem = problem
         self.settings = settings
         self._model = model
@@ -26,7 +26,6 @@ class Solution:
         self.stop_time = stop_time
         self.warnings = list(warnings)
         self.pressure_snapshots = pressure_snapshots
-        self.events = list(events or [])
         groups = problem.groups()
         self.groups = groups
         self.time_scale = groups['time_scale']
@@ -63,7 +62,11 @@ class Solution:
         self.sigma_max = np.abs(stress[np.arange(len(where)), where]) if stress.size \
             else np.zeros(0)
         self.sigma_max_position = stations[where]
-        for name, value in (extras or {}).items():
+        defaults = {'wall_time': 0.0, 'steps': 0, 'step_nominal': math.nan, 'switches': [],
+                    'free_surface': [], 'violations': [], 't0_separation': math.nan,
+                    'wetted_length_max': math.nan}
+        defaults.update(extras or {})
+        for name, value in defaults.items():
             setattr(self, name, value)
 
     def __len__(self):
@@ -149,7 +152,6 @@ class Solution:
             'parameters': self.problem.to_parameters(),
             'settings': self.settings.to_dict(),
             'regime': list(self.regime),
-            'events': list(self.events),
             'pressure_snapshots': [
                 {key: (np.asarray(value).tolist() if not np.isscalar(value) else value)
                  for key, value in snap.items()} for snap in self.pressure_snapshots],
