@@ -6,10 +6,15 @@ Public API (the solver contract)::
     settings = SolverSettings.from_parameters(values)
     sol = solve(problem, settings, pressure_times=(0.20, 0.39))
 
+``solve`` also takes ``free_surface_times``. Stop reasons: ``alpha_negative``,
+``leading_edge_wetted``, ``free_surface_contact``, ``plate_exit``, ``t_end``,
+``numerical_failure`` (``Solution.message`` says why).
+
 Modules: ``nondim`` (groups and scales), ``checks`` (input validation, warnings), ``modes``
 (eqs. 24-29), ``chebyshev`` (quadrature, Hilbert transforms), ``wake`` (splines, product
 integration), ``hydro`` (eqs. 13-21, 30-31), ``selfsimilar`` (the closed-form start),
-``integrator`` (the time stepper and regimes), ``driver`` (``solve``), ``solution``.
+``integrator`` (the time stepper and regimes), ``free_surface`` (eqs. 11, 22, the elevation),
+``driver`` (``solve``: steps, events, stops), ``solution``.
 """
 
 from plate_impact_ros.solver.driver import solve
