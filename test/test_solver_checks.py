@@ -31,7 +31,7 @@ def test_bad_settings():
     with pytest.raises(SolverInputError, match='chi'):
         solve(ImpactProblem(angle_deg=0.1, horizontal_speed=0.1, vertical_speed=50.0),
               SolverSettings(modes=2))
-    with pytest.raises(SolverInputError, match='pressure time'):
+    with pytest.raises(SolverInputError, match='output time'):
         solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.1), pressure_times=(0.2,))
 
 

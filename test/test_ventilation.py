@@ -177,15 +177,15 @@ def test_contact_check_detects_plate_below_free_surface_ahead():
     stepper = Stepper(problem, settings, 8.8e-4)
     sol = integrate(stepper)
     ev = _last(stepper, sol)
-    assert contact_check(stepper, ev) == []          # the real state: no contact
+    assert contact_check(stepper, ev)[0] == []       # the real state: no contact
     # the same flow with the dry front of the plate tilted below the free surface ahead of
     # d2 (a_1 negative gives omega < 0 < eta there): reported 'ahead' with its place
     ev.a = ev.a.copy()
     ev.a[1] = -0.2
     ev.a[0] = sol.a[-1][0] + 0.2 * np.sqrt(3.0) * (2 * (ev.d2 - ev.t) - 1) \
         - sol.a[-1][1] * np.sqrt(3.0) * (2 * (ev.d2 - ev.t) - 1)
-    found = contact_check(stepper, ev)
-    assert [item['where'] for item in found] == ['ahead']
+    found, smallest = contact_check(stepper, ev)
+    assert [item['where'] for item in found] == ['ahead'] and smallest['ahead'] < -1e-4
     assert ev.d2 < found[0]['x'] <= ev.t + 1.0 and found[0]['gap'] < -1e-4
 
 

@@ -141,7 +141,8 @@ def solve(problem, settings, pressure_times=(), free_surface_times=()):
     for value in tuple(pressure_times) + tuple(free_surface_times):
         if not (math.isfinite(value) and 0.0 < value <= settings.t_end):
             raise checks.SolverInputError(
-                f'pressure time {value}: valid range is (0, solver.t_end = {settings.t_end}]')
+                f'output time {value} (pressure or free surface): valid range is '
+                f'(0, solver.t_end = {settings.t_end}]')
     warnings = checks.theory_warnings(problem)
     return integrate(Stepper(problem, settings, step), pressure_times, warnings,
                      free_surface_times)
@@ -163,6 +164,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     targets.append(settings.t_end)
     surfaces, violations = [], []
     next_check = CHECK_INTERVAL
+    last_check = None         # (t, smallest gap ahead of d2) at the previous check
     stop_reason, message, stop_time = None, '', math.nan
     try:
         t, ev, _similar = start_state(stepper)
@@ -255,16 +257,22 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 violations[-1]['open'] = False
             if t >= next_check:
                 next_check = t + CHECK_INTERVAL
-                found = free_surface.contact_check(stepper, ev)
+                found, smallest = free_surface.contact_check(stepper, ev)
                 violations.extend(found)
                 ahead = [item for item in found if item['where'] == 'ahead']
                 if ahead:     # eq. (11) violations behind d1 are reported, not stopped on
                     first = ahead[0]
-                    stop_reason, stop_time = 'free_surface_contact', t
-                    message = (f'free surface touches the dry plate {first["where"]} the '
-                               f'wetted part at t = {t:.5f}, x = {first["x"]:.4f} (gap '
-                               f'{first["gap"]:.2e})')
+                    stop_reason = 'free_surface_contact'
+                    # contact time: the smallest gap ahead interpolated to zero since the
+                    # previous check
+                    stop_time = t
+                    if last_check is not None and last_check[1] > 0.0:
+                        stop_time = _interpolate(last_check[0], last_check[1], t, first['gap'])
+                    message = (f'free surface touches the dry plate ahead of the wetted part '
+                               f'at t = {stop_time:.5f} (checked at t = {t:.5f}: x = '
+                               f'{first["x"]:.4f}, gap {first["gap"]:.2e})')
                     break
+                last_check = (t, smallest.get('ahead', math.inf))
             if t >= settings.t_end - LANDING_TOL:
                 stop_reason, stop_time = 't_end', t
                 message = f'end time t_end = {settings.t_end} reached'

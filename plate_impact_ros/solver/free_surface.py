@@ -125,14 +125,16 @@ def profile(stepper, ev, behind=60, ahead=60, reach=0.4):
 def contact_check(stepper, ev):
     """Check eq. (11) behind ``d1`` and the dry plate ahead of ``d2``.
 
-    Returns a list of violations ``{'t', 'x', 'gap', 'where'}`` (``gap = omega - eta`` below
-    ``-CHECK_TOLERANCE``; ``where`` is ``'behind'`` for eq. 11 on ``t < x < d1`` or ``'ahead'``
-    for ``d2 < x < t + 1``), the worst point of each side.
+    Returns ``(violations, smallest)``: a list of violations ``{'t', 'x', 'gap', 'where'}``
+    (``gap = omega - eta`` below ``-CHECK_TOLERANCE``; ``where`` is ``'behind'`` for eq. 11 on
+    ``t < x < d1`` or ``'ahead'`` for ``d2 < x < t + 1``), the worst point of each side, and
+    ``{side: smallest gap}`` for the sides checked.
     """
     model = stepper.model
     t, d1, d2 = ev.t, ev.d1, ev.d2
     wx, wphi, wa = wake_arrays(stepper, ev)
     found = []
+    smallest = {}
     sides = []
     if d1 - t > 1e-6:
         span = d1 - t
@@ -147,7 +149,8 @@ def contact_check(stepper, ev):
         eta = elevation(model, t, ev.a, d1, d2, wx, wphi, wa, x)
         gap = model.modes.values(x - t, derivatives=0)[0] @ ev.a - eta
         worst = int(np.argmin(gap))
+        smallest[where] = float(gap[worst])
         if gap[worst] < -CHECK_TOLERANCE:
             found.append({'t': t, 'x': float(x[worst]), 'gap': float(gap[worst]),
                           'where': where})
-    return found
+    return found, smallest
