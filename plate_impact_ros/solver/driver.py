@@ -285,6 +285,9 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             ValueError) as failure:
         stop_reason, stop_time = 'numerical_failure', t
         message = f'{type(failure).__name__} at t = {t:.6g}: {failure}'
+    except Exception as failure:  # noqa: B902 - contract: solve never raises once started
+        stop_reason, stop_time = 'numerical_failure', t
+        message = f'internal error ({type(failure).__name__}) at t = {t:.6g}: {failure}'
     for item in violations:
         item.pop('open', None)
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
