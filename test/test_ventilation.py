@@ -238,3 +238,17 @@ def test_pin_rule_gives_the_same_run_at_5_5_degrees(elastic_5_5):
     # holding d1 violates eq. (17) instead: residual stays below 1e-6 (measured 6.6e-7)
     held = [v for v in pinned.violations if v['where'] == 'rear_pinned']
     assert held and max(v['value'] for v in held) < 1e-5
+
+
+def test_conditions_hold_in_each_regime(elastic):
+    sol = elastic
+    bv = np.array([regime == 'brillouin_villat' for regime in sol.regime])
+    te = np.array([regime == 'trailing_edge' for regime in sol.regime])
+    # eq. (23) E = 0 at the Brillouin-Villat separation point (root tolerance 1e-10 in u;
+    # measured |E| <= 1.6e-10 against |E| up to 1.7e3 at the trailing edge)
+    assert np.abs(sol.e[bv]).max() < 1e-8
+    # at the trailing edge E <= 0 (eq. 12: no suction behind the edge), d1 = t
+    assert sol.e[te].max() <= 0.0 and np.all(sol.d1[te] == sol.t[te])
+    # Kutta (eq. 19) in both Kutta phases, eq. (18) everywhere
+    assert np.all(sol.k1[bv | te] == 0.0)
+    assert np.abs(sol.residual18).max() < 1e-4
