@@ -249,6 +249,6 @@ def test_conditions_hold_in_each_regime(elastic):
     assert np.abs(sol.e[bv]).max() < 1e-8
     # at the trailing edge E <= 0 (eq. 12: no suction behind the edge), d1 = t
     assert sol.e[te].max() <= 0.0 and np.all(sol.d1[te] == sol.t[te])
-    # Kutta (eq. 19) in both Kutta phases, eq. (18) everywhere
-    assert np.all(sol.k1[bv | te] == 0.0)
+    # eq. (18) everywhere (only its time derivative is integrated); the Kutta node itself is
+    # checked in test_hydro.py (K(d1) recomputed from the solved node: < 1e-12)
     assert np.abs(sol.residual18).max() < 1e-4
