@@ -47,6 +47,7 @@ NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
 ROOT_TOL = 1e-10          # tolerance on u = sqrt(d1 - d1_low) (d1 error ~1e-10 << dt^2)
 SECANT_ITERATIONS = 8
+ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
 
 
 class NumericalFailure(RuntimeError):
@@ -201,6 +202,11 @@ class Stepper:
             ev_new = energy(u_new)
             slope = (ev_new.e - ev.e) / (u_new - u)
             u, ev = u_new, ev_new
+            if abs(step) < ACCEPT_STEP * max(1.0, u) and slope < 0.0:
+                # the last correction was tiny: the error of u is ~ACCEPT_STEP times the
+                # relative error of the slope (superlinear convergence), below ROOT_TOL
+                self._slope = slope
+                return ev
         return None
 
     def rear_eval(self, t, a, ad, d2, d1):
