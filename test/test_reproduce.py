@@ -142,10 +142,13 @@ def test_report_is_deterministic(report_dir, tmp_path):
     assert _reproduce(tmp_path, jobs=1) == 0
     for name in ('table.json',) + FIGURES:
         assert (tmp_path / name).read_bytes() == (report_dir / name).read_bytes(), name
-    # report.md quotes its command line, which names the output directory
-    first = (report_dir / 'report.md').read_text(encoding='utf-8')
-    second = (tmp_path / 'report.md').read_text(encoding='utf-8')
-    assert second.replace(str(tmp_path), str(report_dir)) == first
+    # report.md: the same apart from its "Produced by" line, which names the output directory
+    # and the git commit (which may move on between the two runs in a shared checkout)
+    def body(directory):
+        text = (directory / 'report.md').read_text(encoding='utf-8')
+        return [line for line in text.splitlines() if not line.startswith('Produced by')]
+    assert body(tmp_path) == body(report_dir)
+    assert len(body(report_dir)) == len((report_dir / 'report.md').read_text().splitlines()) - 1
 
 
 @pytest.mark.parametrize('argv, words', [
