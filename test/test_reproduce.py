@@ -144,6 +144,7 @@ def test_report_is_deterministic(report_dir, tmp_path):
         assert (tmp_path / name).read_bytes() == (report_dir / name).read_bytes(), name
     # report.md: the same apart from its "Produced by" line, which names the output directory
     # and the git commit (which may move on between the two runs in a shared checkout)
+
     def body(directory):
         text = (directory / 'report.md').read_text(encoding='utf-8')
         return [line for line in text.splitlines() if not line.startswith('Produced by')]
