@@ -222,6 +222,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
                     stepper.wake.truncate(ev_new.d1)
                 rate = ev_new.dd1
+            stepper.remember(regime_new, ev_new, regime_new == regime)
             recorder.add(ev_new, regime_new)
             previous, ev, t, regime = ev, ev_new, t_new, regime_new
             if ev.a[1] < 0.0:

@@ -69,6 +69,7 @@ class Stepper:
         self._slope = None        # dE/du at the last Brillouin-Villat root
         self.rear_rule = settings.rear_rule
         self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
+        self.history = []         # (t, d1) of the last accepted Brillouin-Villat samples
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -230,19 +231,50 @@ class Stepper:
         a_p = a + dt * ad
         ad_p = ad + dt * ev.add
         d2_p = d2 + dt * ev.dd2
-        guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
-        regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess)
-        if ev_p is None:
-            return WAGNER_REAR, None
+        history = self.extrapolate_d1(t1)
+        last = self.wake.x[self.wake.count - 1]
+        if history is not None and last + 1e3 * NODE_TOL < history < d2_p:
+            # inside a Brillouin-Villat phase the predictor slope needs d1 only to O(dt^2)
+            # (Heun stays second order): the extrapolated d1 (error O(dt^3)) replaces the
+            # root of E = 0 at the Euler-predicted state; the corrector solves E = 0
+            regime_p, ev_p = BRILLOUIN_VILLAT, self.kutta_eval(t1, a_p, ad_p, d2_p, history)
+            guess_c = history
+        else:
+            guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
+            regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess)
+            if ev_p is None:
+                return WAGNER_REAR, None
+            guess_c = ev_p.d1
         a_c = a + 0.5 * dt * (ad + ev_p.ad)
         ad_c = ad + 0.5 * dt * (ev.add + ev_p.add)
         d2_c = d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2)
-        regime_c, ev_c = self.resolve_kutta(t1, a_c, ad_c, d2_c, ev_p.d1)
+        regime_c, ev_c = self.resolve_kutta(t1, a_c, ad_c, d2_c, guess_c)
         if ev_c is None:
             return WAGNER_REAR, None
         if regime_c != regime_p:
             regime_c = 'mixed'
         return regime_c, ev_c
+
+    def extrapolate_d1(self, t1):
+        """Extrapolate ``d1`` to ``t1`` (quadratic), or return ``None``.
+
+        Uses the last three accepted Brillouin-Villat samples of the current phase.
+        """
+        if len(self.history) < 3:
+            return None
+        (ta, da), (tb, db), (tc, dc) = self.history[-3:]
+        return (da * (t1 - tb) * (t1 - tc) / ((ta - tb) * (ta - tc))
+                + db * (t1 - ta) * (t1 - tc) / ((tb - ta) * (tb - tc))
+                + dc * (t1 - ta) * (t1 - tb) / ((tc - ta) * (tc - tb)))
+
+    def remember(self, regime, ev, continued):
+        """Keep the accepted Brillouin-Villat samples of the current phase."""
+        if regime != BRILLOUIN_VILLAT:
+            self.history = []
+            return
+        if not continued:
+            self.history = []
+        self.history = self.history[-2:] + [(ev.t, ev.d1)]
 
     def rear_step(self, t, ev, dt):
         """Heun step in the rear Wagner phase (``d1`` integrated with ``d1' = K(d1)/S1``)."""
