@@ -101,6 +101,10 @@ def test_report_has_the_table_claims_and_parameters(report_dir):
                     '## The paper\'s qualitative statements', '## Parameters'):
         assert heading in text
     assert re.search(r'git commit `[0-9a-f]{40}`', text)
+    # uncommitted solver files, if any, are named by their paths in the repository
+    dirty = re.search(r'with uncommitted changes to ([^)]*)\)', text)
+    for path in (dirty.group(1).split(', ') if dirty else ()):
+        assert path.startswith('plate_impact_ros/solver/'), path
     rows = _table(report_dir)
     for key in ('t0_rigid', 't0_elastic', 'switches', 'wetted_length', 'decay_exponent',
                 'stress_8', 'stress_55'):

@@ -21,15 +21,16 @@ def source_revision(directory=PACKAGE_DIR):
     """
     def git(*args):
         return subprocess.run(['git', '-C', directory, *args], capture_output=True,
-                              text=True, check=True, timeout=30).stdout.strip()
+                              text=True, check=True, timeout=30).stdout
     try:
-        commit = git('rev-parse', 'HEAD')
+        commit = git('rev-parse', 'HEAD').strip()
         dirty = git('status', '--porcelain', '--', os.path.join(directory, 'solver'))
     except (OSError, subprocess.SubprocessError):
         return 'unknown (not a git checkout)'
     text = f'`{commit}`'
-    if dirty:
-        files = ', '.join(line[3:] for line in dirty.splitlines())
+    lines = [line for line in dirty.splitlines() if line.strip()]
+    if lines:
+        files = ', '.join(line[3:] for line in lines)     # porcelain: 'XY path'
         text += f' (with uncommitted changes to {files})'
     return text
 
