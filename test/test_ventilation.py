@@ -244,8 +244,8 @@ def test_conditions_hold_in_each_regime(elastic):
     sol = elastic
     bv = np.array([regime == 'brillouin_villat' for regime in sol.regime])
     te = np.array([regime == 'trailing_edge' for regime in sol.regime])
-    # eq. (23) E = 0 at the Brillouin-Villat separation point (root tolerance 1e-10 in u;
-    # measured |E| <= 1.6e-10 against |E| up to 1.7e3 at the trailing edge)
+    # eq. (23) E = 0 at the Brillouin-Villat separation point (root tolerance 1e-9 in u;
+    # measured |E| <= 1.9e-9 against |E| up to 1.7e3 at the trailing edge)
     assert np.abs(sol.e[bv]).max() < 1e-8
     # at the trailing edge E <= 0 (eq. 12: no suction behind the edge), d1 = t
     assert sol.e[te].max() <= 0.0 and np.all(sol.d1[te] == sol.t[te])

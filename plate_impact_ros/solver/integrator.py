@@ -45,7 +45,7 @@ WAGNER_REAR = 'wagner_rear'
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
-ROOT_TOL = 1e-10          # tolerance on u = sqrt(d1 - d1_low) (d1 error ~1e-10 << dt^2)
+ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
 ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
 
