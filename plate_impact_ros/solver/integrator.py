@@ -7,7 +7,10 @@ separation point (model.md 3.3).
 Scheme (the paper's "modified Euler", i.e. Heun, second order): predictor ``y* = y_n + dt
 f(y_n)``; the wake node at the new separation point is solved with the predicted state;
 corrector ``y_{n+1} = y_n + dt/2 (f(y_n) + f(y*))``; the node is recomputed with the corrected
-state and committed. ``f(y_{n+1})`` is reused as the next predictor slope.
+state and committed. ``f(y_{n+1})`` is reused as the next predictor slope. Inside a
+Brillouin-Villat phase the predictor stage uses the separation point extrapolated from the
+last three roots (error O(dt^3); the predictor slope needs O(dt^2)) and only the corrector
+solves ``E = 0``.
 
 Regimes (section 3.1 of the paper; ``model.md`` 3.4):
 
