@@ -10,12 +10,9 @@ import signal
 import subprocess
 import sys
 import time
-from types import SimpleNamespace
 
 from geometry_msgs.msg import WrenchStamped
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message
@@ -30,32 +27,6 @@ from test_bag_support import mcap_messages, rosbags_messages, text, wrench
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TIMEOUT = 15.0  # s: upper bound for discovery and delivery on a loaded 2-core machine
-
-
-@pytest.fixture
-def ros():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def node(name, **kwargs):
-        created = rclpy.create_node(name, context=context, **kwargs)
-        executor.add_node(created)
-        nodes.append(created)
-        return created
-
-    def spin_until(condition, what, timeout=TIMEOUT):
-        deadline = time.monotonic() + timeout
-        while not condition():
-            assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
-            executor.spin_once(timeout_sec=0.01)
-
-    yield SimpleNamespace(context=context, executor=executor, node=node, spin_until=spin_until)
-    executor.shutdown()
-    for created in nodes:
-        created.destroy_node()
-    rclpy.shutdown(context=context)
 
 
 def _talker(ros):

@@ -9,12 +9,9 @@ the smallest recorded gap (20 ms), so a wrong spacing cannot pass.
 
 import threading
 import time
-from types import SimpleNamespace
 
 from geometry_msgs.msg import WrenchStamped
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -33,37 +30,6 @@ TIMEOUT = 15.0  # s: discovery and delivery bound on a loaded machine
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
 STRING = 'std_msgs/msg/String'
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-@pytest.fixture
-def ros():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def node(name, **kwargs):
-        created = rclpy.create_node(name, context=context, **kwargs)
-        executor.add_node(created)
-        nodes.append(created)
-        return created
-
-    def spin_until(condition, what, timeout=TIMEOUT):
-        deadline = time.monotonic() + timeout
-        while not condition():
-            assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
-            executor.spin_once(timeout_sec=0.002)
-
-    def spin_for(seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.002)
-
-    yield SimpleNamespace(node=node, spin_until=spin_until, spin_for=spin_for)
-    executor.shutdown()
-    for created in nodes:
-        created.destroy_node()
-    rclpy.shutdown(context=context)
 
 
 def _listen(node, topic, msg_type=WrenchStamped, qos=100):
