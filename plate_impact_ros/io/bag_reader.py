@@ -135,7 +135,7 @@ class _McapFile:
     def messages(self, topics=None, start_time=None):
         try:
             for _schema, channel, message in self._reader.iter_messages(
-                    topics=topics, start_time=start_time, log_time_order=True):
+                    topics=topics, starting_at=start_time, log_time_order=True):
                 yield BagMessage(channel.topic, bytes(message.data), message.log_time,
                                  message.publish_time)
         except READ_ERRORS as error:
