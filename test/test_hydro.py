@@ -235,9 +235,9 @@ def test_wake_hat_weights_against_quadpack(a_exp, b_exp):
             return np.interp(xi, x, f) * (d2 - xi) ** b_exp
         if j == len(x) - 2:     # the segment ending at d1 carries the end singularity
             reference += quad(spline, x[j], x[j + 1], weight='alg', wvar=(0.0, a_exp),
-                              epsabs=1e-15, epsrel=1e-14)[0]
+                              epsabs=1e-15, epsrel=1e-13)[0]
         else:
             reference += quad(lambda xi: spline(xi) * (d1 - xi) ** a_exp, x[j], x[j + 1],
-                              epsabs=1e-15, epsrel=1e-14)[0]
+                              epsabs=1e-15, epsrel=1e-13)[0]
     # 8-point Gauss in v = sqrt(d1 - xi) on each segment: exact to ~1e-14 relative
     assert abs(got - reference) < 1e-12 * abs(reference)
