@@ -6,6 +6,7 @@ subcommands and sets ``func`` on each parser; ``func(args)`` returns the exit co
 
 import argparse
 import importlib
+import os
 import sys
 
 from plate_impact_ros import __version__
@@ -32,7 +33,12 @@ def build_parser():
 
 
 def main(argv=None):
-    """Run ``plate-impact``; return the process exit code."""
+    """Run ``plate-impact``; return the process exit code.
+
+    Commands that start ROS themselves (``demo``, ``replay``) keep DDS discovery on the
+    loopback interface unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is already set.
+    """
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if not getattr(args, 'func', None):
