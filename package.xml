@@ -26,6 +26,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- plate-impact reproduce (figures of the reproduction report) -->
+  <exec_depend>python3-matplotlib</exec_depend>
   <!-- rosdep key of the foxglove mcap Python library (with zstd support) -->
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>

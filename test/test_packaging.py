@@ -15,7 +15,8 @@ ROS_MODULE_KEYS = {'rclpy': 'rclpy', 'ament_index_python': 'ament_index_python',
                    'rosgraph_msgs': 'rosgraph_msgs', 'rcl_interfaces': 'rcl_interfaces',
                    'builtin_interfaces': 'builtin_interfaces'}
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
-               'mcap': 'python3-mcap-pip', 'zstandard': 'python3-zstandard'}
+               'mcap': 'python3-mcap-pip', 'zstandard': 'python3-zstandard',
+               'matplotlib': 'python3-matplotlib'}
 
 
 def _package_xml():
