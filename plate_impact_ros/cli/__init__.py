@@ -13,9 +13,11 @@ from plate_impact_ros import __version__
 
 COMMAND_MODULES = (
     'bag',
+    'bench',
     'demo',
     'reproduce',
     'solve',
+    'sweep',
 )
 
 

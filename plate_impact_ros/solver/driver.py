@@ -292,6 +292,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     for item in violations:
         item.pop('open', None)
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
+              'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
               'step_nominal': step, 'switches': stepper.switches,
               'free_surface': surfaces, 'violations': violations}
     samples = recorder.arrays(settings.modes)

@@ -72,6 +72,7 @@ class HydroModel:
         self.gravity = np.zeros(modes)
         self.gravity[0] = mu * kappa
         self.eye_mu = mu * np.eye(modes)
+        self.evaluations = 0      # calls of ``evaluate`` (cost accounting for the benchmark)
 
     # ------------------------------------------------------------------------------------
     def plate_functions(self, t, a, ad, d1, d2):
@@ -113,6 +114,7 @@ class HydroModel:
         -------
         Evaluation
         """
+        self.evaluations += 1
         rule, quad = self.rule, self.quad
         delta = d2 - d1
         r = 0.5 * delta

@@ -62,7 +62,8 @@ class Solution:
         self.sigma_max = np.abs(stress[np.arange(len(where)), where]) if stress.size \
             else np.zeros(0)
         self.sigma_max_position = stations[where]
-        defaults = {'wall_time': 0.0, 'steps': 0, 'step_nominal': math.nan, 'switches': [],
+        defaults = {'wall_time': 0.0, 'steps': 0, 'evaluations': 0, 'wake_nodes': 0,
+                    'step_nominal': math.nan, 'switches': [],
                     'free_surface': [], 'violations': [], 't0_separation': math.nan,
                     'wetted_length_max': math.nan}
         defaults.update(extras or {})

@@ -1,0 +1,51 @@
+"""``plate-impact bench``: the solver benchmark of ``plate_impact_ros.perf.bench``.
+
+``bench [--quick] [--repeat N] [--reference-factor F] [--sweep-modes M] [--jobs N]
+[--profile]`` prints Markdown tables: the fixed cases (wall time, steps, time per step,
+real-time factor), their accuracy against a high-resolution run, a sweep of impacts, and the
+growth of the cost with M, with the quadrature points and with the length of the impact.
+``--profile`` instead prints the cProfile table of one M = 10 ventilated run.
+"""
+
+import sys
+
+
+def register(subparsers):
+    """Add the ``bench`` subcommand."""
+    bench = subparsers.add_parser('bench', help='benchmark the solver (wall time, accuracy)')
+    bench.add_argument('--quick', action='store_true',
+                       help='short runs: a smoke test in a few seconds')
+    bench.add_argument('--repeat', type=int, default=None,
+                       help='runs per fixed case, the median is printed (default 5, quick 3)')
+    bench.add_argument('--reference-factor', type=float, default=2.0,
+                       help='refinement of the reference runs (<= 1: no reference; default 2)')
+    bench.add_argument('--sweep-modes', type=int, default=3,
+                       help='modes of the 100 sweep impacts (default 3)')
+    bench.add_argument('--jobs', type=int, default=1,
+                       help='worker processes for the sweep (default 1: one core)')
+    bench.add_argument('--profile', action='store_true',
+                       help='print the cProfile table of one M = 10 ventilated run instead')
+    bench.set_defaults(func=run_bench)
+
+
+def run_bench(args):
+    """Run the benchmark (or the profile); return the exit code."""
+    if args.repeat is not None and args.repeat < 1:
+        print('plate-impact: error: --repeat must be >= 1', file=sys.stderr)
+        return 2
+    if args.jobs < 1 or not 2 <= args.sweep_modes <= 40:
+        print('plate-impact: error: --jobs must be >= 1 and --sweep-modes in [2, 40]',
+              file=sys.stderr)
+        return 2
+    if args.profile:
+        from plate_impact_ros.perf.profile import profile_solve
+        values = {'solver.t_end': 0.1} if args.quick else {}
+        solution, text = profile_solve(values)
+        print(f'{solution.summary()}; {solution.steps} steps, {solution.evaluations} '
+              f'evaluations')
+        print(text)
+        return 0
+    from plate_impact_ros.perf.bench import run_bench as bench
+    bench(quick=args.quick, repeat=args.repeat, reference_factor=args.reference_factor,
+          sweep_modes=args.sweep_modes, jobs=args.jobs, out=lambda text: print(text, flush=True))
+    return 0

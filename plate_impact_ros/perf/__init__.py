@@ -1,0 +1,1 @@
+"""Performance tools: the solver benchmark (``bench``) and its profiler helper (``profile``)."""

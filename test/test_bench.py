@@ -1,0 +1,57 @@
+import math
+import re
+import subprocess
+import sys
+
+from plate_impact_ros.perf import bench
+
+CASES = ('rigid M=2 non-vent', 'rigid M=2 vent', 'elastic M=10 non-vent', 'elastic M=10 vent',
+         'elastic M=20 vent')
+
+
+def _tables(text):
+    """Return {first cell: [cells]} of every Markdown table row of the output."""
+    rows = {}
+    for line in text.splitlines():
+        if line.startswith('| ') and not line.startswith('|---'):
+            cells = [cell.strip() for cell in line.strip('|').split('|')]
+            rows.setdefault(cells[0], []).append(cells)
+    return rows
+
+
+def test_bench_quick_prints_every_case_with_finite_numbers():
+    # the real command line, as `make bench` runs it (quick mode: a smoke test, no timing
+    # assertions: the machine is shared)
+    done = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'bench', '--quick'],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    rows = _tables(done.stdout)
+    for case in CASES:
+        timing, accuracy = rows[case]         # one row in the fixed table, one in accuracy
+        runs, wall, steps, evaluations, nodes, per_step, per_eval = timing[1:8]
+        assert int(runs) == 3 and int(steps) > 0 and int(evaluations) >= 2 * int(steps)
+        for value in (wall, per_step, per_eval, timing[9], timing[10]):
+            assert math.isfinite(float(value)) and float(value) > 0.0
+        # wall / steps is the printed time per step (rounding of the printed figures: 1 %)
+        assert math.isclose(float(wall) * 1e3 / int(steps), float(per_step), rel_tol=1e-2)
+        # real-time factor = physical duration / wall time
+        assert math.isclose(float(timing[9]) / float(wall), float(timing[10]), rel_tol=1e-2)
+        assert math.isfinite(float(accuracy[1])) and float(accuracy[1]) > 0.0
+        # a reference run with twice the steps exists and agrees to better than 1 % on the
+        # peak force (observed order 2: the x2 run differs by ~1e-4 at these steps)
+        assert abs(float(accuracy[2])) < 1e-2
+        assert re.match(r'x2 steps \(\d+\)', accuracy[7])
+    sweep = [row for name, row in rows.items() if name.startswith('sweep')]
+    assert len(sweep) == 1 and int(sweep[0][0][1]) == 4
+    assert all(math.isfinite(float(v)) for v in sweep[0][0][3:8])
+    for header in ('Cost against the number of modes', 'quadrature points',
+                   'length of the impact'):
+        assert header in done.stdout
+    for m in ('2', '10', '20'):
+        assert all(math.isfinite(float(v)) for v in rows[m][0][1:])
+    assert re.search(r'wall time ~ steps\^\d\.\d\d', done.stdout)
+
+
+def test_reference_settings_refine_step():
+    fine = bench.reference_settings({'modes': 10}, 2.0)
+    assert fine.steps_per_period == 80.0 and fine.dt_max == 4.4e-4 and fine.modes == 10
