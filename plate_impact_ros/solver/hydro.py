@@ -20,6 +20,7 @@ numbers of the paper, reconstruction in ``model.md`` sections 1.2-1.7 and 3.2):
 import math
 
 import numpy as np
+from scipy.linalg.lapack import dgesv
 
 from plate_impact_ros.solver.chebyshev import ChebyshevRule
 from plate_impact_ros.solver.modes import ModeSet, SQRT3
@@ -90,7 +91,7 @@ class HydroModel:
         omega_tt0 = p2 @ a - 2.0 * (p1 @ ad)
         return x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0
 
-    def evaluate(self, t, a, ad, d1, d2, wx, wphi, wa, kind=KUTTA):
+    def evaluate(self, t, a, ad, d1, d2, wx, wphi, wa, kind=KUTTA, far=None):
         """Evaluate the coupled right-hand side at one state.
 
         Parameters
@@ -109,6 +110,10 @@ class HydroModel:
         kind : str
             ``'kutta'``, ``'rear'`` (``d1' = K(d1)/S1``) or ``'pinned'`` (rear phase with
             ``d1`` held fixed: ``d1' = 0``, no rear singular pressure term).
+        far : tuple, optional
+            ``Wake.far_field(d1)``: ``(i_near, xq, nu_phi, nu_a)``. The wake before node
+            ``i_near`` is then integrated with the compressed far blocks (``wake.py``) and
+            only the nodes from ``i_near`` on with the product integration.
 
         Returns
         -------
@@ -120,37 +125,72 @@ class HydroModel:
         r = 0.5 * delta
         x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0 = self.plate_functions(
             t, a, ad, d1, d2)
+        if far is not None:
+            if kind != KUTTA:
+                raise ValueError('the compressed far wake is for Kutta evaluations only')
+            i_near, xq, nu_phi, nu_a = far
+            wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
         tau, base_minus, base_plus, gap = quad.prepare(wx, d1, d2)
         root_gap = np.sqrt(gap)
-        # hat weights of (d1-xi)^{-1/2} (d2-xi)^{1/2}: eqs. (17), (19), K(d1)
-        w_mp = quad.hat(tau, base_minus * root_gap)
+        # Wake integrals sum_j W_j f_j as sums over the Gauss points of the factor times the
+        # spline f at the points (the same hat-weight quadrature, one dot product each).
+        f_mp = base_minus * root_gap                 # (d1-xi)^{-1/2} (d2-xi)^{1/2}
+        f_pm = base_plus / root_gap                  # (d1-xi)^{1/2} (d2-xi)^{-1/2}
+        f_r2 = f_pm / gap                            # (d1-xi)^{1/2} (d2-xi)^{-3/2}
         phi_new = a_new = None
         if kind == KUTTA:
+            # eqs. (19) and (17) - t (19) for the last node's values: the sums over the other
+            # nodes (last value 0) plus the last node's hat weight times the unknown
+            wphi[-1] = 0.0
+            wa[-1] = 0.0
+        phi_g = quad.sample(tau, wphi)
+        a_g = quad.sample(tau, wa)
+        mp_phi, mp_a = quad.integral(f_mp, phi_g), quad.integral(f_mp, a_g)
+        if far is not None:
+            root_d = np.sqrt(d1 - xq)
+            root_g = np.sqrt(d2 - xq)
+            k_mp = root_g / root_d
+            k_pm = root_d / root_g
+            k_r2 = k_pm / (d2 - xq)
+            mp_phi += float(k_mp @ nu_phi)
+            mp_a += float(k_mp @ nu_a)
+        if kind == KUTTA:
+            last_tau = tau[:, -1]
+            w_last = f_mp[:, -1] @ last_tau
             rhs19 = r * (rule.w_minus @ omega_t)
             rhs17 = r * (rule.w_minus @ (omega - t * omega_t))
-            head = w_mp[:-1]
-            phi_new = (rhs19 - head @ wphi[:-1]) / w_mp[-1]
-            a_new = (rhs17 - head @ wa[:-1]) / w_mp[-1]
+            phi_new = (rhs19 - mp_phi) / w_last
+            a_new = (rhs17 - mp_a) / w_last
             wphi[-1] = phi_new
             wa[-1] = a_new
-        big_phi = t * wphi + wa                                      # Phi_x in the wake
-        w_pm = quad.hat(tau, base_plus / root_gap)                   # (d1-xi)^{1/2}(d2-xi)^{-1/2}
-        w_r2 = quad.hat(tau, base_plus / (gap * root_gap))           # (d1-xi)^{1/2}(d2-xi)^{-3/2}
+            phi_g[:, -1] += last_tau * phi_new
+            a_g[:, -1] += last_tau * a_new
+            mp_phi += w_last * phi_new
+            mp_a += w_last * a_new
+        pm_phi, pm_a = quad.integral(f_pm, phi_g), quad.integral(f_pm, a_g)
+        r2_phi, r2_a = quad.integral(f_r2, phi_g), quad.integral(f_r2, a_g)
+        if far is not None:
+            pm_phi += float(k_pm @ nu_phi)
+            pm_a += float(k_pm @ nu_a)
+            r2_phi += float(k_r2 @ nu_phi)
+            r2_a += float(k_r2 @ nu_a)
         plus_omega_t = r * (rule.w_plus @ omega_t)
-        k2 = -(w_pm @ wphi) - plus_omega_t                           # K(d2), eq. (14)
-        r2 = -0.5 * (w_r2 @ big_phi) + (r / delta) * (
+        k2 = -pm_phi - plus_omega_t                                  # K(d2), eq. (14)
+        r2 = -0.5 * (t * r2_phi + r2_a) + (r / delta) * (
             rule.w_plus @ (omega + (x - d1) * omega_x))               # dR/dd2, model.md 1.5
         dd2 = k2 / r2
-        residual18 = w_pm @ big_phi + r * (rule.w_plus @ omega)       # eq. (18)
-        residual17 = w_mp @ big_phi - r * (rule.w_minus @ omega)      # eq. (17)
+        residual18 = (t * pm_phi + pm_a) + r * (rule.w_plus @ omega)  # eq. (18)
+        residual17 = (t * mp_phi + mp_a) - r * (rule.w_minus @ omega)  # eq. (17)
         if kind == KUTTA:
             k1, s1, dd1, c1, rate_free = 0.0, math.nan, None, 0.0, None
         else:
-            k1 = -(w_mp @ wphi) + r * (rule.w_minus @ omega_t)        # K(d1), eq. (14)
-            w_mm = quad.hat(tau, base_minus / root_gap)
-            box = quad.box(base_minus * root_gap)
+            big_phi = t * wphi + wa                                   # Phi_x in the wake
+            k1 = -mp_phi + r * (rule.w_minus @ omega_t)               # K(d1), eq. (14)
+            f_mm = base_minus / root_gap
+            box = quad.box(f_mp)
             slope = np.diff(big_phi) / np.diff(wx)
-            s1 = (math.sqrt(d2 / d1) * big_phi[0] + box @ slope - 0.5 * (w_mm @ big_phi)
+            s1 = (math.sqrt(d2 / d1) * big_phi[0] + box @ slope
+                  - 0.5 * (t * quad.integral(f_mm, phi_g) + quad.integral(f_mm, a_g))
                   + (r / delta) * (rule.w_minus @ (omega - (d2 - x) * omega_x)))
             rate_free = k1 / s1                                       # d1' of eq. (17)'
             dd1 = rate_free if kind == REAR else 0.0
@@ -162,7 +202,9 @@ class HydroModel:
         projector = (r * r) * (p0.T @ rule.weighted_operator)          # (M, N)
         f0 = p0.T @ singular + projector @ omega_tt0
         m_add = -(projector @ p0)
-        add = np.linalg.solve(self.eye_mu + m_add, f0 - self.stiffness * a - self.gravity)
+        _lu, _piv, add, info = dgesv(self.eye_mu + m_add, f0 - self.stiffness * a - self.gravity)
+        if info != 0:
+            raise np.linalg.LinAlgError(f'eq. (31): singular mass matrix (dgesv info {info})')
         modal = f0 - m_add @ add
         omega_tt = omega_tt0 + p0 @ add
         force = modal[0]

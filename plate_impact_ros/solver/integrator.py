@@ -73,6 +73,7 @@ class Stepper:
         self.rear_rule = settings.rear_rule
         self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
         self.history = []         # (t, d1) of the last accepted Brillouin-Villat samples
+        self.compress = settings.wake_compression   # far wake in blocks (wake.py)
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -84,15 +85,18 @@ class Stepper:
             x[-1] = d1
         else:
             x, phi, big_a = wake.view(0)
-        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, KUTTA)
+        far = wake.far_field(d1) if self.compress else None
+        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, KUTTA, far)
 
     def commit_kutta(self, ev):
-        """Commit the Kutta node of the final evaluation of a step."""
+        """Commit the Kutta node of the final evaluation of a step (and compress the wake)."""
         wake = self.wake
         if ev.d1 > wake.x[wake.count - 1] + NODE_TOL:
             wake.append(ev.d1, ev.phi_new, ev.a_new)
         else:
             wake.set_last(ev.phi_new, ev.a_new)
+        if self.compress:
+            wake.compress(ev.d1)
 
     def resolve_kutta(self, t, a, ad, d2, guess=None):
         """Return ``(regime, ev)`` for a Kutta phase stage at time ``t``.

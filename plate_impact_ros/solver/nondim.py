@@ -183,6 +183,7 @@ class SolverSettings:
     stress_stations: int = 401     # stations on [0, 1] for sigma_max
     max_steps: int = 200000
     rear_rule: str = 'creep'       # rear phase with d1' > 0 and no Brillouin-Villat root ahead
+    wake_compression: bool = True  # far wake in Chebyshev blocks (wake.py; False: node by node)
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""

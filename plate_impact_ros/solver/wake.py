@@ -10,9 +10,83 @@ each segment the substitution ``d1 - xi = v^2`` removes the square-root end sing
 Gauss-Legendre in ``v`` integrates the rest (model.md 1.8).
 
 The node arrays grow by one node per step; they are kept in preallocated buffers.
+
+Far-field compression (cost of a step independent of the history): the kernels are smooth
+away from ``d1`` (their singularities are at ``d1`` and ``d2 > d1``). The committed nodes far
+behind ``d1`` are grouped into blocks ``[x_i0, x_i1]`` with ``d1 - x_i1 >= FAR_SEPARATION
+(x_i1 - x_i0)``; on a block the kernel is replaced by its interpolant at ``FAR_POINTS``
+Chebyshev points ``xi_q``, so ``int_block k f = sum_q k(xi_q) nu_q`` with the block's moments
+``nu_q = int_block l_q f dxi`` (``l_q`` the Lagrange basis), computed once, exactly for the
+linear spline ``f``. The interpolation error decays like ``rho^-FAR_POINTS`` with ``rho = 3 +
+sqrt 8`` at the separation 1 (below 1e-15 relative for 24 points). Blocks start with
+``FAR_BLOCK`` segments and merge pairwise (a binary counter: the moments of the union follow
+exactly from the children's, ``nu^parent_q = sum_r l^parent_q(xi^child_r) nu^child_r``), so a
+wake of ``n`` nodes costs ``O(log n)`` blocks plus at most ``2 FAR_BLOCK`` near segments.
 """
 
 import numpy as np
+
+FAR_POINTS = 24           # Chebyshev points per far block
+FAR_BLOCK = 32            # segments in the smallest block
+FAR_SEPARATION = 1.0      # a block is used while d1 - x_end >= FAR_SEPARATION * width
+_ANGLES = (2.0 * np.arange(FAR_POINTS) + 1.0) * np.pi / (2.0 * FAR_POINTS)
+_CHEB_Y = np.cos(_ANGLES)
+_CHEB_BARY = (-1.0) ** np.arange(FAR_POINTS) * np.sin(_ANGLES)     # barycentric weights
+_LEAF_GAUSS = np.polynomial.legendre.leggauss(FAR_POINTS // 2 + 1)  # exact: degree 24
+
+
+def _lagrange(y):
+    """Return the Lagrange basis of the block's Chebyshev points at ``y`` in [-1, 1]: (P, n)."""
+    diff = y[None, :] - _CHEB_Y[:, None]
+    diff[diff == 0.0] = 1e-300          # a point on a node: that basis function -> 1
+    terms = _CHEB_BARY[:, None] / diff
+    return terms / terms.sum(axis=0)
+
+
+class FarBlock:
+    """One compressed block: nodes ``i0..i1``, Chebyshev points ``xq`` and moments ``nu``."""
+
+    __slots__ = ('i0', 'i1', 'segments', 'low', 'high', 'xq', 'nu_phi', 'nu_a')
+
+    def __init__(self, i0, i1, low, high, nu_phi, nu_a):
+        self.i0, self.i1, self.segments = i0, i1, i1 - i0
+        self.low, self.high = low, high
+        self.xq = 0.5 * (low + high) + 0.5 * (high - low) * _CHEB_Y
+        self.nu_phi, self.nu_a = nu_phi, nu_a
+
+    @classmethod
+    def leaf(cls, x, phi, big_a, i0, i1):
+        """Block of the segments ``i0..i1`` with moments by Gauss-Legendre (exact)."""
+        xs = x[i0:i1 + 1]
+        low, high = float(xs[0]), float(xs[-1])
+        nodes, weights = _LEAF_GAUSS
+        left, length = xs[:-1], np.diff(xs)
+        xg = left + 0.5 * length * (nodes[:, None] + 1.0)             # (G, S)
+        wg = (0.5 * length * weights[:, None]).ravel()
+        tau = ((xg - left) / length).ravel()
+        basis = _lagrange(((xg - 0.5 * (low + high)) / (0.5 * (high - low))).ravel())
+        moments = []
+        for values in (phi[i0:i1 + 1], big_a[i0:i1 + 1]):
+            start = np.broadcast_to(values[:-1], xg.shape).ravel()
+            step = np.broadcast_to(np.diff(values), xg.shape).ravel()
+            moments.append(basis @ (wg * (start + tau * step)))
+        return cls(i0, i1, low, high, *moments)
+
+    @classmethod
+    def merge(cls, first, second):
+        """Block of two adjacent blocks; moments from the children's (exact)."""
+        low, high = first.low, second.high
+        nu_phi = np.zeros(FAR_POINTS)
+        nu_a = np.zeros(FAR_POINTS)
+        for child in (first, second):
+            basis = _lagrange((child.xq - 0.5 * (low + high)) / (0.5 * (high - low)))
+            nu_phi += basis @ child.nu_phi
+            nu_a += basis @ child.nu_a
+        return cls(first.i0, second.i1, low, high, nu_phi, nu_a)
+
+    def usable(self, d1):
+        """Return True if the block is far enough from ``d1`` for its interpolant."""
+        return d1 - self.high >= FAR_SEPARATION * (self.high - self.low)
 
 
 class Wake:
@@ -23,6 +97,8 @@ class Wake:
         self.phi = np.empty(capacity)
         self.big_a = np.empty(capacity)
         self.count = 0
+        self.blocks = []          # FarBlock list covering nodes 0..blocks[-1].i1
+        self._far = None          # cached concatenation of the blocks' points and moments
 
     def _grow(self, needed):
         if needed <= self.x.size:
@@ -72,6 +148,59 @@ class Wake:
         if keep > 0 and x - self.x[keep - 1] <= 1e-14:
             self.count = keep - 1
         self.append(x, phi, big_a)
+        if self.blocks and self.blocks[-1].i1 > self.count - 2:
+            self.blocks = [b for b in self.blocks if b.i1 <= self.count - 2]
+            self._far = None
+
+    def compress(self, d1):
+        """Group far committed nodes into blocks (see the module docstring) for this ``d1``.
+
+        Never includes the last node (its values may still be re-solved).
+        """
+        blocks = self.blocks
+        start = blocks[-1].i1 if blocks else 0
+        while start + FAR_BLOCK <= self.count - 2:
+            end = start + FAR_BLOCK
+            if d1 - self.x[end] < FAR_SEPARATION * (self.x[end] - self.x[start]):
+                break
+            blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end))
+            self._far = None
+            start = end
+        # merge equal neighbours once their union is far enough (sizes fall towards d1)
+        i = len(blocks) - 2
+        while i >= 0:
+            first, second = blocks[i], blocks[i + 1]
+            if (first.segments == second.segments
+                    and d1 - second.high >= FAR_SEPARATION * (second.high - first.low)):
+                blocks[i:i + 2] = [FarBlock.merge(first, second)]
+                self._far = None
+                i = min(i, len(blocks) - 2)
+            else:
+                i -= 1
+
+    def far_field(self, d1):
+        """Return ``(i_near, xq, nu_phi, nu_a)`` of the blocks usable at ``d1``, or None.
+
+        ``i_near`` is the first node of the near part (integrated node by node).
+        """
+        blocks = self.blocks
+        if not blocks:
+            return None
+        usable = 0
+        for block in blocks:
+            if not block.usable(d1):
+                break
+            usable += 1
+        if usable == 0:
+            return None
+        far = self._far
+        if far is None or far[0] != usable:
+            chosen = blocks[:usable]
+            far = (usable, chosen[-1].i1, np.concatenate([b.xq for b in chosen]),
+                   np.concatenate([b.nu_phi for b in chosen]),
+                   np.concatenate([b.nu_a for b in chosen]))
+            self._far = far
+        return far[1:]
 
     def copy(self):
         """Make an independent copy of the wake (used for trial steps)."""
@@ -81,6 +210,7 @@ class Wake:
         other.phi[:n] = self.phi[:n]
         other.big_a[:n] = self.big_a[:n]
         other.count = n
+        other.blocks = list(self.blocks)
         return other
 
 
@@ -130,6 +260,21 @@ class WakeQuadrature:
         out[-1] = 0.0
         out[1:] += right
         return out
+
+    @staticmethod
+    def sample(tau, values):
+        """Return the linear spline of node ``values`` at the Gauss points (``f_j + tau df_j``)."""
+        return values[:-1] + tau * np.diff(values)
+
+    @staticmethod
+    def integral(factor, sampled):
+        """Return ``sum_j W_j f_j`` for the hat weights ``W`` of ``factor`` (``hat @ f``).
+
+        ``sampled`` is ``sample(tau, f)``: the sum over Gauss points of factor times the
+        spline. ``einsum``, not a BLAS dot: OpenBLAS threads a long ``ddot``, and waking its
+        threads between evaluations costs ~0.3 ms per call on a loaded 2-core machine.
+        """
+        return float(np.einsum('ij,ij->', factor, sampled))
 
     @staticmethod
     def box(factor):
