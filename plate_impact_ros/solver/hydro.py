@@ -39,8 +39,9 @@ class Evaluation:
                  'residual17', 'residual18', 'omega_tt', 'kind', 'rate_free')
 
     def __init__(self, **values):
-        for name in self.__slots__:
-            setattr(self, name, None)
+        if len(values) < len(self.__slots__):
+            for name in self.__slots__:
+                setattr(self, name, None)
         for name, value in values.items():
             setattr(self, name, value)
 

@@ -66,6 +66,19 @@ class ModeSet:
         self._sigma = np.where(sign > 0, np.tanh(lam / 2.0), 1.0 / np.tanh(lam / 2.0))
         self._denominator = sign + np.exp(-lam)
         self._powers = [lam ** order for order in range(6)]
+        # d^o/ds^o psi_k = lambda^o [e^{l(s-1)} + (-1)^o (-1)^k e^{-ls}] / D + lambda^o T_o
+        # with the trig cycle T = (even, -odd, -even, odd), even = cos - sigma sin,
+        # odd = sin + sigma cos: coefficients of the four basis functions, orders 0..5
+        sigma = self._sigma
+        trig = ((1.0, -sigma), (-sigma, -1.0), (-1.0, sigma), (sigma, 1.0))
+        coefficients = np.empty((6, 4, lam.size))
+        for order in range(6):
+            power = self._powers[order]
+            coefficients[order, 0] = power / self._denominator
+            coefficients[order, 1] = (-1.0) ** order * power * sign / self._denominator
+            coefficients[order, 2] = power * trig[order % 4][0]
+            coefficients[order, 3] = power * trig[order % 4][1]
+        self._by_mode = np.ascontiguousarray(coefficients.transpose(2, 1, 0))   # (M-2, 4, 6)
 
     def values(self, s, derivatives=2):
         """Return ``[psi, psi', ..., psi^(derivatives)]`` at stations ``s``, each ``(len(s), M)``.
@@ -76,19 +89,18 @@ class ModeSet:
         s = np.asarray(s, dtype=float)
         n = s.shape[0]
         lam = self._lam
-        ls = np.multiply.outer(s, lam)
-        cos, sin = np.cos(ls), np.sin(ls)
-        right = np.exp(ls - lam) / self._denominator                     # e^{l(s-1)} / D
-        left = self._sign * np.exp(-ls) / self._denominator              # (-1)^k e^{-ls} / D
-        even = cos - self._sigma * sin
-        odd = sin + self._sigma * cos
         orders = derivatives + 1
-        out = np.zeros((orders, n, self.count))
-        # d^o/ds^o: lambda^o [e^{l(s-1)} + (-1)^o (-1)^k e^{-ls}] and the trig cycle of period 4
-        cycle = (even, -odd, -even, odd)
-        for order in range(orders):
-            exps = right + left if order % 2 == 0 else right - left
-            out[order, :, 2:] = self._powers[order] * (exps + cycle[order % 4])
+        # basis e^{l(s-1)}, e^{-ls}, cos(ls), sin(ls) of every elastic mode: (M-2, n, 4),
+        # times the coefficients (M-2, 4, orders): one batched matrix product
+        ls = np.multiply.outer(lam, s)
+        basis = np.empty((lam.size, n, 4))
+        np.exp(ls - lam[:, None], out=basis[:, :, 0])
+        np.exp(-ls, out=basis[:, :, 1])
+        np.cos(ls, out=basis[:, :, 2])
+        np.sin(ls, out=basis[:, :, 3])
+        out = np.empty((orders, n, self.count))
+        out[:, :, 2:] = np.matmul(basis, self._by_mode[:, :, :orders]).transpose(2, 1, 0)
+        out[:, :, :2] = 0.0
         out[0, :, 0] = 1.0
         out[0, :, 1] = SQRT3 * (2.0 * s - 1.0)
         if orders > 1:
