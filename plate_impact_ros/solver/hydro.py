@@ -112,7 +112,7 @@ class HydroModel:
             ``'kutta'``, ``'rear'`` (``d1' = K(d1)/S1``) or ``'pinned'`` (rear phase with
             ``d1`` held fixed: ``d1' = 0``, no rear singular pressure term).
         far : tuple, optional
-            ``Wake.far_field(d1)``: ``(i_near, xq, nu_phi, nu_a)``. The wake before node
+            ``Wake.far_field(d1)``: ``(i_near, xq, nu, phi0, a0)``. The wake before node
             ``i_near`` is then integrated with the compressed far blocks (``wake.py``) and
             only the nodes from ``i_near`` on with the product integration.
 
@@ -127,54 +127,48 @@ class HydroModel:
         x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0 = self.plate_functions(
             t, a, ad, d1, d2)
         if far is not None:
-            if kind != KUTTA:
-                raise ValueError('the compressed far wake is for Kutta evaluations only')
-            i_near, xq, nu_phi, nu_a = far
+            i_near, xq, nu, phi0, a0 = far
+            nu_phi, nu_a = nu[0], nu[1]
             wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
         tau, base_minus, base_plus, gap = quad.prepare(wx, d1, d2)
         root_gap = np.sqrt(gap)
-        # Wake integrals sum_j W_j f_j as sums over the Gauss points of the factor times the
-        # spline f at the points (the same hat-weight quadrature, one dot product each).
-        f_mp = base_minus * root_gap                 # (d1-xi)^{-1/2} (d2-xi)^{1/2}
-        f_pm = base_plus / root_gap                  # (d1-xi)^{1/2} (d2-xi)^{-1/2}
-        f_r2 = f_pm / gap                            # (d1-xi)^{1/2} (d2-xi)^{-3/2}
+        # Wake integrals sum_j W_j f_j (hat weights W) as sums over the Gauss points of the
+        # factor times the spline f at the points: one (3, points) x (points, 2) product for
+        # the kernels mp, pm, r2 and f = phibar_x, A
+        factors = np.empty((3,) + gap.shape)
+        f_mp = np.multiply(base_minus, root_gap, out=factors[0])  # (d1-xi)^-1/2 (d2-xi)^1/2
+        f_pm = np.divide(base_plus, root_gap, out=factors[1])     # (d1-xi)^1/2 (d2-xi)^-1/2
+        np.divide(f_pm, gap, out=factors[2])                      # (d1-xi)^1/2 (d2-xi)^-3/2
         phi_new = a_new = None
         if kind == KUTTA:
             # eqs. (19) and (17) - t (19) for the last node's values: the sums over the other
             # nodes (last value 0) plus the last node's hat weight times the unknown
             wphi[-1] = 0.0
             wa[-1] = 0.0
-        phi_g = quad.sample(tau, wphi)
-        a_g = quad.sample(tau, wa)
-        mp_phi, mp_a = quad.integral(f_mp, phi_g), quad.integral(f_mp, a_g)
+        samples = np.empty((2,) + gap.shape)
+        phi_g = quad.sample(tau, wphi, samples[0])
+        a_g = quad.sample(tau, wa, samples[1])
+        sums = factors.reshape(3, -1) @ samples.reshape(2, -1).T
         if far is not None:
             root_d = np.sqrt(d1 - xq)
             root_g = np.sqrt(d2 - xq)
-            k_mp = root_g / root_d
-            k_pm = root_d / root_g
-            k_r2 = k_pm / (d2 - xq)
-            mp_phi += float(k_mp @ nu_phi)
-            mp_a += float(k_mp @ nu_a)
+            kernels = np.empty((3, xq.size))
+            k_mp = np.divide(root_g, root_d, out=kernels[0])
+            np.divide(root_d, root_g, out=kernels[1])
+            np.divide(kernels[1], d2 - xq, out=kernels[2])
+            sums += kernels @ nu[:2].T
         if kind == KUTTA:
             last_tau = tau[:, -1]
-            w_last = f_mp[:, -1] @ last_tau
+            w_last = factors[:, :, -1] @ last_tau             # last node's weight per kernel
             rhs19 = r * (rule.w_minus @ omega_t)
             rhs17 = r * (rule.w_minus @ (omega - t * omega_t))
-            phi_new = (rhs19 - mp_phi) / w_last
-            a_new = (rhs17 - mp_a) / w_last
+            phi_new = float((rhs19 - sums[0, 0]) / w_last[0])
+            a_new = float((rhs17 - sums[0, 1]) / w_last[0])
             wphi[-1] = phi_new
             wa[-1] = a_new
-            phi_g[:, -1] += last_tau * phi_new
-            a_g[:, -1] += last_tau * a_new
-            mp_phi += w_last * phi_new
-            mp_a += w_last * a_new
-        pm_phi, pm_a = quad.integral(f_pm, phi_g), quad.integral(f_pm, a_g)
-        r2_phi, r2_a = quad.integral(f_r2, phi_g), quad.integral(f_r2, a_g)
-        if far is not None:
-            pm_phi += float(k_pm @ nu_phi)
-            pm_a += float(k_pm @ nu_a)
-            r2_phi += float(k_r2 @ nu_phi)
-            r2_a += float(k_r2 @ nu_a)
+            sums[:, 0] += w_last * phi_new
+            sums[:, 1] += w_last * a_new
+        (mp_phi, mp_a), (pm_phi, pm_a), (r2_phi, r2_a) = sums.tolist()
         plus_omega_t = r * (rule.w_plus @ omega_t)
         k2 = -pm_phi - plus_omega_t                                  # K(d2), eq. (14)
         r2 = -0.5 * (t * r2_phi + r2_a) + (r / delta) * (
@@ -189,9 +183,17 @@ class HydroModel:
             k1 = -mp_phi + r * (rule.w_minus @ omega_t)               # K(d1), eq. (14)
             f_mm = base_minus / root_gap
             box = quad.box(f_mp)
-            slope = np.diff(big_phi) / np.diff(wx)
-            s1 = (math.sqrt(d2 / d1) * big_phi[0] + box @ slope
-                  - 0.5 * (t * quad.integral(f_mm, phi_g) + quad.integral(f_mm, a_g))
+            slope = (big_phi[1:] - big_phi[:-1]) / (wx[1:] - wx[:-1])
+            wake_s1 = box @ slope - 0.5 * (t * quad.integral(f_mm, phi_g)
+                                           + quad.integral(f_mm, a_g))  # phi_g, a_g: no Kutta
+            if far is None:
+                phi_start = big_phi[0]
+            else:
+                phi_start = t * phi0 + a0
+                k_mm = 1.0 / (root_d * root_g)
+                wake_s1 += float(k_mp @ (t * nu[2] + nu[3])) - 0.5 * float(
+                    k_mm @ (t * nu_phi + nu_a))
+            s1 = (math.sqrt(d2 / d1) * phi_start + wake_s1
                   + (r / delta) * (rule.w_minus @ (omega - (d2 - x) * omega_x)))
             rate_free = k1 / s1                                       # d1' of eq. (17)'
             dd1 = rate_free if kind == REAR else 0.0

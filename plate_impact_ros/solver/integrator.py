@@ -224,11 +224,16 @@ class Stepper:
         xs = wake.x[:n]
         keep = int(np.searchsorted(xs, d1 - NODE_TOL, side='left'))
         phi_end, a_end = wake.values_at(d1)
-        x = np.append(xs[:keep], d1)
-        phi = np.append(wake.phi[:keep], phi_end)
-        big_a = np.append(wake.big_a[:keep], a_end)
+        far = wake.far_field(d1) if self.compress else None
+        start = 0
+        if far is not None:       # the far blocks end before d1: only the near part is copied
+            start = far[0]
+            far = (0,) + far[1:]
+        x = np.append(xs[start:keep], d1)
+        phi = np.append(wake.phi[start:keep], phi_end)
+        big_a = np.append(wake.big_a[start:keep], a_end)
         kind = PINNED if self.pinned else REAR
-        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind)
+        return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind, far)
 
     # --- one step ------------------------------------------------------------------------
     def kutta_step(self, t, ev, dt, guess_rate):

@@ -44,15 +44,19 @@ def _lagrange(y):
 
 
 class FarBlock:
-    """One compressed block: nodes ``i0..i1``, Chebyshev points ``xq`` and moments ``nu``."""
+    """One compressed block: nodes ``i0..i1``, Chebyshev points ``xq`` and moments ``nu``.
 
-    __slots__ = ('i0', 'i1', 'segments', 'low', 'high', 'xq', 'nu_phi', 'nu_a')
+    ``nu`` has four rows, the moments ``int_block l_q f`` of ``f = phibar_x``, ``A`` and of
+    their (piecewise constant) derivatives.
+    """
 
-    def __init__(self, i0, i1, low, high, nu_phi, nu_a):
+    __slots__ = ('i0', 'i1', 'segments', 'low', 'high', 'xq', 'nu')
+
+    def __init__(self, i0, i1, low, high, nu):
         self.i0, self.i1, self.segments = i0, i1, i1 - i0
         self.low, self.high = low, high
         self.xq = 0.5 * (low + high) + 0.5 * (high - low) * _CHEB_Y
-        self.nu_phi, self.nu_a = nu_phi, nu_a
+        self.nu = nu
 
     @classmethod
     def leaf(cls, x, phi, big_a, i0, i1):
@@ -62,27 +66,26 @@ class FarBlock:
         nodes, weights = _LEAF_GAUSS
         left, length = xs[:-1], np.diff(xs)
         xg = left + 0.5 * length * (nodes[:, None] + 1.0)             # (G, S)
-        wg = (0.5 * length * weights[:, None]).ravel()
-        tau = ((xg - left) / length).ravel()
+        wg = 0.5 * length * weights[:, None]
+        tau = (xg - left) / length
         basis = _lagrange(((xg - 0.5 * (low + high)) / (0.5 * (high - low))).ravel())
-        moments = []
+        rows = []
         for values in (phi[i0:i1 + 1], big_a[i0:i1 + 1]):
-            start = np.broadcast_to(values[:-1], xg.shape).ravel()
-            step = np.broadcast_to(np.diff(values), xg.shape).ravel()
-            moments.append(basis @ (wg * (start + tau * step)))
-        return cls(i0, i1, low, high, *moments)
+            step = np.diff(values)
+            rows.append((wg * (values[:-1] + tau * step)).ravel())
+        for values in (phi[i0:i1 + 1], big_a[i0:i1 + 1]):
+            rows.append((wg * (np.diff(values) / length)).ravel())
+        return cls(i0, i1, low, high, np.array(rows) @ basis.T)
 
     @classmethod
     def merge(cls, first, second):
         """Block of two adjacent blocks; moments from the children's (exact)."""
         low, high = first.low, second.high
-        nu_phi = np.zeros(FAR_POINTS)
-        nu_a = np.zeros(FAR_POINTS)
+        nu = np.zeros((4, FAR_POINTS))
         for child in (first, second):
             basis = _lagrange((child.xq - 0.5 * (low + high)) / (0.5 * (high - low)))
-            nu_phi += basis @ child.nu_phi
-            nu_a += basis @ child.nu_a
-        return cls(first.i0, second.i1, low, high, nu_phi, nu_a)
+            nu += child.nu @ basis.T
+        return cls(first.i0, second.i1, low, high, nu)
 
     def usable(self, d1):
         """Return True if the block is far enough from ``d1`` for its interpolant."""
@@ -179,9 +182,11 @@ class Wake:
                 i -= 1
 
     def far_field(self, d1):
-        """Return ``(i_near, xq, nu_phi, nu_a)`` of the blocks usable at ``d1``, or None.
+        """Return the far wake usable at ``d1``, or None.
 
-        ``i_near`` is the first node of the near part (integrated node by node).
+        A tuple ``(i_near, xq, nu, phi0, a0)``: the first node of the near part (integrated
+        node by node), the blocks' points and moments (4 rows, see ``FarBlock``) and the
+        values at the first node ``x = 0``.
         """
         blocks = self.blocks
         if not blocks:
@@ -197,8 +202,8 @@ class Wake:
         if far is None or far[0] != usable:
             chosen = blocks[:usable]
             far = (usable, chosen[-1].i1, np.concatenate([b.xq for b in chosen]),
-                   np.concatenate([b.nu_phi for b in chosen]),
-                   np.concatenate([b.nu_a for b in chosen]))
+                   np.concatenate([b.nu for b in chosen], axis=1),
+                   float(self.phi[0]), float(self.big_a[0]))
             self._far = far
         return far[1:]
 
@@ -262,9 +267,11 @@ class WakeQuadrature:
         return out
 
     @staticmethod
-    def sample(tau, values):
+    def sample(tau, values, out=None):
         """Return the linear spline of node ``values`` at the Gauss points (``f_j + tau df_j``)."""
-        return values[:-1] + tau * np.diff(values)
+        out = np.multiply(tau, values[1:] - values[:-1], out=out)
+        out += values[:-1]
+        return out
 
     @staticmethod
     def integral(factor, sampled):
