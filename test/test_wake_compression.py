@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver.wake import FAR_BLOCK, FarBlock, Wake, WakeQuadrature
+
+
+def _wake(count=300, seed=3):
+    # a nonuniform, nonlinear spline wake on [0, 0.3] (nodes 1e-3 apart on average)
+    rng = np.random.default_rng(seed)
+    steps = 1e-3 * (0.5 + rng.random(count - 1))
+    x = np.concatenate([[0.0], np.cumsum(steps)])
+    wake = Wake()
+    for xi in x:
+        wake.append(xi, -1.1 + 0.5 * xi + 0.3 * np.cos(30 * xi), 0.2 * np.sin(20 * xi) + xi)
+    return wake
+
+
+def _reference(wake, d1, d2, stop):
+    # the product integration (hat weights, 8 Gauss points per segment) over nodes 0..stop
+    quad = WakeQuadrature(8)
+    x, phi, big_a = wake.x[:stop + 1], wake.phi[:stop + 1], wake.big_a[:stop + 1]
+    tau, base_minus, base_plus, gap = quad.prepare(x, d1, d2)
+    root = np.sqrt(gap)
+    # the far part ends at node `stop` < d1: integrate (d1 - xi)^a directly (v = sqrt(d1-xi)
+    # is smooth there, the hat weights hold for any sub-interval of [0, d1])
+    out = {}
+    for name, factor in (('mp', base_minus * root), ('pm', base_plus / root),
+                         ('r2', base_plus / (gap * root)), ('mm', base_minus / root)):
+        weights = quad.hat(tau, factor)
+        out[name] = (weights @ phi, weights @ big_a)
+        slopes = np.diff(phi) / np.diff(x), np.diff(big_a) / np.diff(x)
+        out[name + "'"] = tuple(quad.box(factor) @ s for s in slopes)
+    return out
+
+
+def test_far_blocks_reproduce_the_product_integration():
+    wake = _wake()
+    d1, d2 = wake.x[wake.count - 1] + 1e-4, 0.6
+    wake.compress(d1)
+    far = wake.far_field(d1)
+    assert far is not None and len(wake.blocks) >= 2
+    i_near, xq, nu, _phi0, _a0 = far
+    assert any(b.segments > FAR_BLOCK for b in wake.blocks)       # merged blocks exist
+    ref = _reference(wake, d1, d2, i_near)
+    root_d, root_g = np.sqrt(d1 - xq), np.sqrt(d2 - xq)
+    kernels = {'mp': root_g / root_d, 'pm': root_d / root_g, 'r2': root_d / root_g ** 3,
+               'mm': 1.0 / (root_d * root_g)}
+    for name, kernel in kernels.items():
+        for j in range(2):
+            # block interpolation error < 1e-15 relative (24 Chebyshev points at separation
+            # 1); the reference's own 8-point quadrature error is ~1e-15 here: 1e-12 relative
+            # covers both with margin
+            assert kernel @ nu[j] == pytest.approx(ref[name][j], rel=1e-12, abs=1e-14)
+    for j in range(2):        # the derivative moments (S1 of the rear phase)
+        assert kernels['mp'] @ nu[2 + j] == pytest.approx(ref["mp'"][j], rel=1e-12, abs=1e-14)
+
+
+def test_merged_block_equals_a_leaf_over_the_union():
+    wake = _wake()
+    args = (wake.x, wake.phi, wake.big_a)
+    first, second = FarBlock.leaf(*args, 0, 32), FarBlock.leaf(*args, 32, 64)
+    merged, direct = FarBlock.merge(first, second), FarBlock.leaf(*args, 0, 64)
+    # exact polynomial identity; only round-off (the moments are O(1e-2))
+    assert np.max(np.abs(merged.nu - direct.nu)) < 1e-15
+
+
+def test_truncation_drops_blocks_reaching_the_cut():
+    wake = _wake()
+    wake.compress(wake.x[wake.count - 1])
+    ends = [b.i1 for b in wake.blocks]
+    wake.truncate(wake.x[ends[-1]] - 1e-5)
+    assert all(b.i1 <= wake.count - 2 for b in wake.blocks)
+    assert wake.copy().blocks == wake.blocks
+
+
+@pytest.mark.parametrize('ventilation', [False, True])
+def test_solve_with_and_without_compression_agree(ventilation):
+    # the uncompressed path (node by node, the reference method) against the default; M = 6
+    # to t = 0.3: ~600 wake nodes (merged blocks of up to 256 segments) and, ventilated, the
+    # separation, Brillouin-Villat and rear Wagner phases (5 switches). Differences are
+    # round-off amplified by the root solves (tolerance 1e-9 in u): 1e-8 relative.
+    problem = ImpactProblem()
+    runs = [solve(problem, SolverSettings(modes=6, ventilation=ventilation, t_end=0.3,
+                                          wake_compression=flag)) for flag in (False, True)]
+    plain, fast = runs
+    assert plain.stop_reason == fast.stop_reason and len(plain.t) == len(fast.t)
+    assert plain.regime == fast.regime
+    np.testing.assert_allclose(fast.force, plain.force, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(fast.d1, plain.d1, rtol=1e-9)
+    np.testing.assert_allclose(fast.d2, plain.d2, rtol=1e-12)
+    np.testing.assert_allclose(fast.a, plain.a, rtol=1e-9, atol=1e-12)
+    assert [s['to'] for s in fast.switches] == [s['to'] for s in plain.switches]
+    assert fast.wake_nodes == plain.wake_nodes
+    if ventilation:
+        assert {'brillouin_villat', 'wagner_rear'} <= set(fast.regime)
