@@ -217,18 +217,18 @@ def sweep_table(rows, wall, jobs):
 
 
 def scaling_modes(quick=False, repeat=1):
-    """Cost against M at a fixed step (``dt`` = 1e-4, t_end = 0.1; quick: 0.02)."""
-    t_end = 0.02 if quick else 0.1
+    """Cost against M at a fixed step (``dt`` = 5e-5 resolves T_29; t_end 0.05, quick 0.01)."""
+    t_end = 0.01 if quick else 0.05
     modes = (2, 10, 20) if quick else (2, 4, 6, 10, 15, 20, 30)
     rows = []
     for m in modes:
-        settings = SolverSettings(modes=m, ventilation=False, dt=1e-4, t_end=t_end)
+        settings = SolverSettings(modes=m, ventilation=False, dt=5e-5, t_end=t_end)
         wall, _walls, sol = time_solve(settings, repeat)
         rows.append([m, sol.steps, sol.evaluations, _fmt(wall * 1e3, '.1f'),
                      _fmt(wall / sol.steps * 1e6, '.1f'),
                      _fmt(wall / sol.evaluations * 1e6, '.1f')])
-    return _table(['M (dt = 1e-4 fixed, t_end = %g, non-vent)' % t_end, 'steps', 'evaluations',
-                   'wall ms', 'us/step', 'us/evaluation'], rows)
+    return _table([f'M (dt = 5e-5 fixed, t_end = {t_end:g}, non-vent)', 'steps',
+                   'evaluations', 'wall ms', 'us/step', 'us/evaluation'], rows)
 
 
 def scaling_nodes(quick=False, repeat=1):
