@@ -28,14 +28,17 @@ def test_bench_quick_prints_every_case_with_finite_numbers():
     rows = _tables(done.stdout)
     for case in CASES:
         timing, accuracy = rows[case]         # one row in the fixed table, one in accuracy
-        runs, wall, steps, evaluations, nodes, per_step, per_eval = timing[1:8]
+        runs, wall, wall_min, cpu, steps, evaluations, nodes, per_step, per_eval = timing[1:10]
+        physical, factor = timing[11], timing[12]
         assert int(runs) == 3 and int(steps) > 0 and int(evaluations) >= 2 * int(steps)
-        for value in (wall, per_step, per_eval, timing[9], timing[10]):
+        assert int(nodes) > 0
+        for value in (wall, wall_min, cpu, per_step, per_eval, physical, factor):
             assert math.isfinite(float(value)) and float(value) > 0.0
+        assert float(wall_min) <= float(wall)
         # wall / steps is the printed time per step (rounding of the printed figures: 1 %)
         assert math.isclose(float(wall) * 1e3 / int(steps), float(per_step), rel_tol=1e-2)
         # real-time factor = physical duration / wall time
-        assert math.isclose(float(timing[9]) / float(wall), float(timing[10]), rel_tol=1e-2)
+        assert math.isclose(float(physical) / float(wall), float(factor), rel_tol=1e-2)
         assert math.isfinite(float(accuracy[1])) and float(accuracy[1]) > 0.0
         # a reference run with twice the steps exists and agrees to better than 1 % on the
         # peak force (observed order 2: the x2 run differs by ~1e-4 at these steps)

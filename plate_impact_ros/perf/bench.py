@@ -87,14 +87,20 @@ def _settings(overrides):
     return SolverSettings(**overrides)
 
 
-def time_solve(settings, repeat, problem=None):
-    """Solve ``repeat`` times; return ``(median wall [s], all walls, last solution)``."""
+def time_solve(settings, repeat, problem=None, cpu=None):
+    """Solve ``repeat`` times; return ``(median wall [s], all walls, last solution)``.
+
+    ``cpu``, a list, receives the process CPU time [s] of each run (less sensitive than the
+    wall time to other load on a shared machine).
+    """
     problem = problem or ImpactProblem()
     walls, solution = [], None
     for _ in range(max(repeat, 1)):
-        clock = time.perf_counter()
+        clock, cpu_clock = time.perf_counter(), time.process_time()
         solution = solve(problem, settings)
         walls.append(time.perf_counter() - clock)
+        if cpu is not None:
+            cpu.append(time.process_time() - cpu_clock)
     return statistics.median(walls), walls, solution
 
 
@@ -108,11 +114,12 @@ def reference_settings(overrides, factor):
 
 def run_case(case, reference_factor=2.0):
     """Time one case and, if ``case.reference``, solve its high-resolution reference once."""
-    wall, walls, solution = time_solve(_settings(case.settings), case.repeat)
+    cpu = []
+    wall, walls, solution = time_solve(_settings(case.settings), case.repeat, cpu=cpu)
     reference = None
     if case.reference and reference_factor and reference_factor > 1.0:
         reference = solve(ImpactProblem(), reference_settings(case.settings, reference_factor))
-    return Timing(case, wall, walls, solution, reference)
+    return Timing(case, wall, walls, solution, reference, {'cpu': statistics.median(cpu)})
 
 
 def key_outputs(solution):
@@ -147,12 +154,14 @@ def fixed_table(timings):
         sol = item.solution
         rows.append([
             item.case.name, len(item.walls), _fmt(item.wall * 1e3, '.1f'),
+            _fmt(min(item.walls) * 1e3, '.1f'), _fmt(item.extra['cpu'] * 1e3, '.1f'),
             item.steps, sol.evaluations, sol.wake_nodes,
             _fmt(item.wall / max(item.steps, 1) * 1e6, '.1f'),
             _fmt(item.wall / max(sol.evaluations, 1) * 1e6, '.1f'),
             f'{sol.stop_reason} {sol.stop_time:.4f}', _fmt(item.physical * 1e3, '.3f'),
             _fmt(item.physical / item.wall, '.4g')])
-    return _table(['case', 'runs', 'wall ms (median)', 'steps', 'evaluations', 'wake nodes',
+    return _table(['case', 'runs', 'wall ms (median)', 'wall ms (min)', 'cpu ms (median)',
+                   'steps', 'evaluations', 'wake nodes',
                    'us/step', 'us/evaluation', 'stop (t, L/U)', 'physical ms',
                    'real-time factor'], rows)
 
