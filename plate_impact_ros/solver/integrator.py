@@ -50,7 +50,20 @@ NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
+CORRECTOR_POINTS = 4      # accepted roots extrapolated for the corrector's first guess
 ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
+
+
+def _lagrange_extrapolate(points, t1):
+    """Extrapolate the polynomial through ``points`` [(t, d1), ...] to ``t1``."""
+    total = 0.0
+    for i, (ti, di) in enumerate(points):
+        weight = 1.0
+        for j, (tj, _dj) in enumerate(points):
+            if j != i:
+                weight *= (t1 - tj) / (ti - tj)
+        total += weight * di
+    return total
 
 
 class NumericalFailure(RuntimeError):
@@ -250,7 +263,8 @@ class Stepper:
             # (Heun stays second order): the extrapolated d1 (error O(dt^3)) replaces the
             # root of E = 0 at the Euler-predicted state; the corrector solves E = 0
             regime_p, ev_p = BRILLOUIN_VILLAT, self.kutta_eval(t1, a_p, ad_p, d2_p, history)
-            guess_c = history
+            guess_c = _lagrange_extrapolate(self.history, t1) if len(self.history) > 3 \
+                else history
         else:
             guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
             regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess)
@@ -286,7 +300,7 @@ class Stepper:
             return
         if not continued:
             self.history = []
-        self.history = self.history[-2:] + [(ev.t, ev.d1)]
+        self.history = self.history[-(CORRECTOR_POINTS - 1):] + [(ev.t, ev.d1)]
 
     def rear_step(self, t, ev, dt):
         """Heun step in the rear Wagner phase (``d1`` integrated with ``d1' = K(d1)/S1``)."""
