@@ -13,14 +13,16 @@ Each grid point is one independent ``solver.solve`` of the base parameters (defa
 checked (``parameters.resolve``, ``ImpactProblem``, the step check) before anything is solved,
 so a bad point fails the whole sweep at once with the parameter's name and range. Rows come
 back in grid order whatever the order in which the workers finish. Workers are ``spawn``-ed
-processes (no fork of a process that may hold threads).
+processes (no fork of a process that may hold threads) with one BLAS thread each.
 """
 
 from concurrent.futures import as_completed, ProcessPoolExecutor
+import contextlib
 import csv
 import itertools
 import math
 import multiprocessing
+import os
 import sys
 import time
 
@@ -36,6 +38,9 @@ COLUMNS = (
     'yield_ratio', 't0_s', 't0', 'switches', 'stop_reason', 'stop_time_s', 'steps',
     'wall_time_s',
 )
+
+
+BLAS_THREAD_VARIABLES = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
 
 
 class SweepError(ValueError):
@@ -175,13 +180,34 @@ def run_sweep(base, axes, jobs=1, progress=None):
                 progress(i + 1, total)
     else:
         context = multiprocessing.get_context('spawn')
-        with ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=context) as pool:
+        with _single_threaded_blas(), ProcessPoolExecutor(
+                max_workers=min(jobs, total), mp_context=context) as pool:
             futures = {pool.submit(solve_point, values): i for i, values in enumerate(prepared)}
             for done, future in enumerate(as_completed(futures), start=1):
                 rows[futures[future]] = future.result()
                 if progress:
                     progress(done, total)
     return [dict(point, **row) for point, row in zip(points, rows)]
+
+
+@contextlib.contextmanager
+def _single_threaded_blas():
+    """Spawn workers with one BLAS thread each (unless the caller chose a number).
+
+    One solve per core is the parallelism; OpenBLAS's own threads would only spin on the
+    cores the other workers need (measured: +100 ms of CPU per M = 2 solve, none faster).
+    """
+    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, '1')
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def write_csv(rows, stream):
