@@ -39,6 +39,7 @@ class ChebyshevRule:
         self.w_minus = base * (1.0 - self.y)         # weight sqrt((1-y)/(1+y))
         self.w_root = base * self.root               # sqrt(1-y^2) * (p_reg / sqrt(1-y^2))
         self.w_inverse = np.full(count, base)        # weight 1 / sqrt(1-y^2)
+        self.weight_pair = np.array([self.w_minus, self.w_plus])   # both rows at once
         n = np.arange(count)
         table = np.cos(np.outer(angles, n))          # T_n(y_i)
         to_series = (2.0 / count) * table.T

@@ -85,12 +85,12 @@ class HydroModel:
         rule = self.rule
         m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
         x = m + r * rule.y
-        p0, p1, p2 = self.modes.values(x - t)
-        omega = p0 @ a
-        omega_x = p1 @ a
-        omega_t = p0 @ ad - omega_x
-        omega_tt0 = p2 @ a - 2.0 * (p1 @ ad)
-        return x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0
+        values = self.modes.values(x - t)
+        omega, omega_x, p2_a = values @ a
+        p0_ad, p1_ad = values[:2] @ ad
+        omega_t = p0_ad - omega_x
+        omega_tt0 = p2_a - 2.0 * p1_ad
+        return x, values[0], values[1], values[2], omega, omega_x, omega_t, omega_tt0
 
     def evaluate(self, t, a, ad, d1, d2, wx, wphi, wa, kind=KUTTA, far=None):
         """Evaluate the coupled right-hand side at one state.
@@ -150,18 +150,22 @@ class HydroModel:
         a_g = quad.sample(tau, wa, samples[1])
         sums = factors.reshape(3, -1) @ samples.reshape(2, -1).T
         if far is not None:
-            root_d = np.sqrt(d1 - xq)
-            root_g = np.sqrt(d2 - xq)
+            distances = np.array(((d1,), (d2,))) - xq              # d1 - xi, d2 - xi
+            root_d, root_g = np.sqrt(distances)
             kernels = np.empty((3, xq.size))
             k_mp = np.divide(root_g, root_d, out=kernels[0])
             np.divide(root_d, root_g, out=kernels[1])
-            np.divide(kernels[1], d2 - xq, out=kernels[2])
+            np.divide(kernels[1], distances[1], out=kernels[2])
             sums += kernels @ nu[:2].T
+        # plate integrals of eqs. (14), (17)-(19): weights (1-y)/(1+y) and (1+y)/(1-y)
+        plate = rule.weight_pair @ np.array((omega, omega_t, omega_x, (x - d1) * omega_x)).T
+        (m_omega, m_omega_t, m_omega_x, m_x_omega_x), plus = plate.tolist()
+        p_omega, p_omega_t, _p_omega_x, p_x_omega_x = plus
         if kind == KUTTA:
             last_tau = tau[:, -1]
             w_last = factors[:, :, -1] @ last_tau             # last node's weight per kernel
-            rhs19 = r * (rule.w_minus @ omega_t)
-            rhs17 = r * (rule.w_minus @ (omega - t * omega_t))
+            rhs19 = r * m_omega_t
+            rhs17 = r * (m_omega - t * m_omega_t)
             phi_new = float((rhs19 - sums[0, 0]) / w_last[0])
             a_new = float((rhs17 - sums[0, 1]) / w_last[0])
             wphi[-1] = phi_new
@@ -169,18 +173,17 @@ class HydroModel:
             sums[:, 0] += w_last * phi_new
             sums[:, 1] += w_last * a_new
         (mp_phi, mp_a), (pm_phi, pm_a), (r2_phi, r2_a) = sums.tolist()
-        plus_omega_t = r * (rule.w_plus @ omega_t)
-        k2 = -pm_phi - plus_omega_t                                  # K(d2), eq. (14)
+        k2 = -pm_phi - r * p_omega_t                                 # K(d2), eq. (14)
         r2 = -0.5 * (t * r2_phi + r2_a) + (r / delta) * (
-            rule.w_plus @ (omega + (x - d1) * omega_x))               # dR/dd2, model.md 1.5
+            p_omega + p_x_omega_x)                                    # dR/dd2, model.md 1.5
         dd2 = k2 / r2
-        residual18 = (t * pm_phi + pm_a) + r * (rule.w_plus @ omega)  # eq. (18)
-        residual17 = (t * mp_phi + mp_a) - r * (rule.w_minus @ omega)  # eq. (17)
+        residual18 = (t * pm_phi + pm_a) + r * p_omega                # eq. (18)
+        residual17 = (t * mp_phi + mp_a) - r * m_omega                # eq. (17)
         if kind == KUTTA:
             k1, s1, dd1, c1, rate_free = 0.0, math.nan, None, 0.0, None
         else:
             big_phi = t * wphi + wa                                   # Phi_x in the wake
-            k1 = -mp_phi + r * (rule.w_minus @ omega_t)               # K(d1), eq. (14)
+            k1 = -mp_phi + r * m_omega_t                              # K(d1), eq. (14)
             f_mm = base_minus / root_gap
             box = quad.box(f_mp)
             slope = (big_phi[1:] - big_phi[:-1]) / (wx[1:] - wx[:-1])
@@ -193,22 +196,26 @@ class HydroModel:
                 k_mm = 1.0 / (root_d * root_g)
                 wake_s1 += float(k_mp @ (t * nu[2] + nu[3])) - 0.5 * float(
                     k_mm @ (t * nu_phi + nu_a))
+            # (d2 - x) omega_x = delta omega_x - (x - d1) omega_x
             s1 = (math.sqrt(d2 / d1) * phi_start + wake_s1
-                  + (r / delta) * (rule.w_minus @ (omega - (d2 - x) * omega_x)))
+                  + (r / delta) * (m_omega - delta * m_omega_x + m_x_omega_x))
             rate_free = k1 / s1                                       # d1' of eq. (17)'
             dd1 = rate_free if kind == REAR else 0.0
             c1 = dd1 * k1 / (math.pi * delta)
         c2 = dd2 * k2 / (math.pi * delta)
         # modal forces f = f0 - M_add a'' (eq. 30 with the pressure of eq. 15)
-        singular = r * (c2 * rule.w_plus + c1 * rule.w_minus)
-        # r^2 P^T diag(w_root) Q: the regular pressure's modal projection
+        singular = (r * c2) * rule.w_plus
+        if c1:
+            singular += (r * c1) * rule.w_minus
+        # r^2 P^T diag(w_root) Q: the regular pressure's modal projection; M_add = -proj P
         projector = (r * r) * (p0.T @ rule.weighted_operator)          # (M, N)
         f0 = p0.T @ singular + projector @ omega_tt0
-        m_add = -(projector @ p0)
-        _lu, _piv, add, info = dgesv(self.eye_mu + m_add, f0 - self.stiffness * a - self.gravity)
+        minus_m_add = projector @ p0
+        _lu, _piv, add, info = dgesv(self.eye_mu - minus_m_add,
+                                     f0 - (self.stiffness * a + self.gravity))
         if info != 0:
             raise np.linalg.LinAlgError(f'eq. (31): singular mass matrix (dgesv info {info})')
-        modal = f0 - m_add @ add
+        modal = f0 + minus_m_add @ add
         omega_tt = omega_tt0 + p0 @ add
         force = modal[0]
         moment = 0.5 * (modal[1] / SQRT3 + modal[0])

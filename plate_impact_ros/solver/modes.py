@@ -81,7 +81,7 @@ class ModeSet:
         self._by_mode = np.ascontiguousarray(coefficients.transpose(2, 1, 0))   # (M-2, 4, 6)
 
     def values(self, s, derivatives=2):
-        """Return ``[psi, psi', ..., psi^(derivatives)]`` at stations ``s``, each ``(len(s), M)``.
+        """Return ``[psi, psi', ..., psi^(derivatives)]`` at ``s``, an array (orders, len(s), M).
 
         Eqs. (25)-(26); derivatives with respect to ``s``. ``s`` may lie slightly outside
         [0, 1] (the modes are entire functions).
@@ -105,7 +105,7 @@ class ModeSet:
         out[0, :, 1] = SQRT3 * (2.0 * s - 1.0)
         if orders > 1:
             out[1, :, 1] = 2.0 * SQRT3
-        return list(out)
+        return out
 
     def natural_periods(self, mu, theta):
         """Return the dry periods ``T_k = 2 pi lambda_k^-2 (mu/theta)^(1/2)``, k >= 2."""
