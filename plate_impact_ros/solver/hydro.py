@@ -38,12 +38,36 @@ class Evaluation:
                  'e', 'force', 'moment', 'modal', 'c1', 'c2', 'phi_new', 'a_new',
                  'residual17', 'residual18', 'omega_tt', 'kind', 'rate_free')
 
-    def __init__(self, **values):
-        if len(values) < len(self.__slots__):
-            for name in self.__slots__:
-                setattr(self, name, None)
-        for name, value in values.items():
-            setattr(self, name, value)
+    def __init__(self, t=None, a=None, ad=None, add=None, d1=None, d2=None, dd1=None, dd2=None,
+                 k1=None, k2=None, r2=None, s1=None, e=None, force=None, moment=None, modal=None,
+                 c1=None, c2=None, phi_new=None, a_new=None, residual17=None, residual18=None,
+                 omega_tt=None, kind=None, rate_free=None):
+        """Store the values (explicit keywords: no per-call dict, ~1 us instead of 8)."""
+        self.t = t
+        self.a = a
+        self.ad = ad
+        self.add = add
+        self.d1 = d1
+        self.d2 = d2
+        self.dd1 = dd1
+        self.dd2 = dd2
+        self.k1 = k1
+        self.k2 = k2
+        self.r2 = r2
+        self.s1 = s1
+        self.e = e
+        self.force = force
+        self.moment = moment
+        self.modal = modal
+        self.c1 = c1
+        self.c2 = c2
+        self.phi_new = phi_new
+        self.a_new = a_new
+        self.residual17 = residual17
+        self.residual18 = residual18
+        self.omega_tt = omega_tt
+        self.kind = kind
+        self.rate_free = rate_free
 
     def derivative(self):
         """Return ``(a', a'', d2', d1')`` for the time stepper."""
