@@ -32,7 +32,7 @@ from plate_impact_ros.solver.checks import check_groups, nominal_step
 
 # The CSV columns after the varied parameters, in order (SI; times from touchdown).
 COLUMNS = (
-    'angle_deg', 'horizontal_speed', 'vertical_speed', 'modes', 'ventilation',
+    'angle_deg', 'horizontal_speed_m_per_s', 'vertical_speed_m_per_s', 'modes', 'ventilation',
     'peak_force_N_per_m', 'peak_force_time_s',
     'peak_stress_Pa', 'peak_stress_time_s', 'peak_stress_position_m', 'peak_stress_s',
     'yield_ratio', 't0_s', 't0', 'switches', 'stop_reason', 'stop_time_s', 'steps',
@@ -41,6 +41,13 @@ COLUMNS = (
 
 
 BLAS_THREAD_VARIABLES = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
+
+
+# varied parameters that already have a column of their own
+COLUMN_OF = {'impact.angle_deg': 'angle_deg',
+             'impact.horizontal_speed': 'horizontal_speed_m_per_s',
+             'impact.vertical_speed': 'vertical_speed_m_per_s', 'solver.modes': 'modes',
+             'solver.ventilation': 'ventilation'}
 
 
 class SweepError(ValueError):
@@ -109,11 +116,13 @@ def solution_row(solution):
     position = math.nan
     if solution.sigma_max.size:
         position = float(solution.sigma_max_position[int(solution.sigma_max.argmax())])
+    if not stress > 0.0:          # rigid plate (M = 2): no bending, no time or place of a peak
+        t_stress = position = math.nan
     t0 = float(solution.t0_separation)
     return {
         'angle_deg': problem.angle_deg,
-        'horizontal_speed': problem.horizontal_speed,
-        'vertical_speed': problem.vertical_speed,
+        'horizontal_speed_m_per_s': problem.horizontal_speed,
+        'vertical_speed_m_per_s': problem.vertical_speed,
         'modes': settings.modes,
         'ventilation': settings.ventilation,
         'peak_force_N_per_m': force,
@@ -157,7 +166,8 @@ def run_sweep(base, axes, jobs=1, progress=None):
     Returns
     -------
     list of dict
-        One row per point: the varied parameters under their names, then ``COLUMNS``.
+        One row per point: the varied parameters without a column of their own (e.g.
+        ``plate.thickness``) under their names, then ``COLUMNS``.
     """
     if jobs < 1:
         raise SweepError(f'--jobs = {jobs}: valid range is >= 1')
@@ -187,7 +197,9 @@ def run_sweep(base, axes, jobs=1, progress=None):
                 rows[futures[future]] = future.result()
                 if progress:
                     progress(done, total)
-    return [dict(point, **row) for point, row in zip(points, rows)]
+    shown = [name for name in axes if name not in COLUMN_OF]    # the others are in COLUMNS
+    return [dict({name: point[name] for name in shown}, **row)
+            for point, row in zip(points, rows)]
 
 
 @contextlib.contextmanager

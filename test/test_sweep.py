@@ -31,10 +31,11 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
     with open(out, newline='', encoding='utf-8') as stream:
         rows = list(csv.DictReader(stream))
     # grid order: angle outer, vertical speed inner, whatever the worker finishing order
-    assert [(float(r['impact.angle_deg']), float(r['impact.vertical_speed'])) for r in rows] \
+    assert [(float(r['angle_deg']), float(r['vertical_speed_m_per_s'])) for r in rows] \
         == [(6.0, 4.0), (6.0, 8.0), (10.0, 4.0), (10.0, 8.0)]
+    assert all(float(r['horizontal_speed_m_per_s']) == 25.0 for r in rows)
     for row in rows:
-        sol = _direct(float(row['impact.angle_deg']), float(row['impact.vertical_speed']))
+        sol = _direct(float(row['angle_deg']), float(row['vertical_speed_m_per_s']))
         force, t_force = sol.peak('force_per_span')
         # the same deterministic computation in another process: equal to round-off
         # (floats are written with repr, i.e. exactly)
@@ -45,8 +46,9 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
         assert float(row['stop_time_s']) == pytest.approx(sol.stop_time * sol.time_scale,
                                                           rel=1e-12)
         assert int(row['steps']) == sol.steps and int(row['switches']) == len(sol.switches)
-        assert float(row['peak_stress_Pa']) == pytest.approx(sol.peak('sigma_max')[0],
-                                                             abs=1e-6)
+        # rigid plate: no bending stress, so no time or position of its peak
+        assert float(row['peak_stress_Pa']) == sol.peak('sigma_max')[0] == 0.0
+        assert math.isnan(float(row['peak_stress_time_s']))
         assert float(row['yield_ratio']) == pytest.approx(
             float(row['peak_stress_Pa']) / 250e6, rel=1e-12)
         assert int(row['modes']) == 2 and row['ventilation'] == 'True'
@@ -63,7 +65,7 @@ def test_sweep_api_in_process_matches_elastic_solve():
     assert len(rows) == 2
     for row in rows:
         values = parameters.resolve({'solver.modes': 3, 'solver.t_end': 0.05,
-                                     'impact.horizontal_speed': row['horizontal_speed']})
+                                     'impact.horizontal_speed': row['horizontal_speed_m_per_s']})
         sol = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
         stress, t_stress = sol.peak('sigma_max')
         assert stress > 1e6 and row['peak_stress_Pa'] == stress   # same process: identical
@@ -71,6 +73,13 @@ def test_sweep_api_in_process_matches_elastic_solve():
         i = int(sol.sigma_max.argmax())
         assert row['peak_stress_s'] == sol.sigma_max_position[i]
         assert row['peak_stress_position_m'] == sol.sigma_max_position[i] * 2.5
+
+
+def test_other_varied_parameter_gets_its_column():
+    rows = batch.run_sweep({'solver.modes': 2, 'solver.t_end': 0.02},
+                           {'plate.thickness': [0.04, 0.05]})
+    assert [row['plate.thickness'] for row in rows] == [0.04, 0.05]
+    assert 'impact.angle_deg' not in rows[0] and rows[0]['angle_deg'] == 8.0
 
 
 def test_axis_parsing_and_errors():
