@@ -18,7 +18,8 @@ behind ``d1`` are grouped into blocks ``[x_i0, x_i1]`` with ``d1 - x_i1 >= FAR_S
 Chebyshev points ``xi_q``, so ``int_block k f = sum_q k(xi_q) nu_q`` with the block's moments
 ``nu_q = int_block l_q f dxi`` (``l_q`` the Lagrange basis), computed once, exactly for the
 linear spline ``f``. The interpolation error decays like ``rho^-FAR_POINTS`` with ``rho = 3 +
-sqrt 8`` at the separation 1 (below 1e-15 relative for 24 points). Blocks start with
+sqrt 8`` at the separation 1 (estimated below 1e-15 relative for 24 points;
+``test_wake_compression.py`` checks 1e-12 against the product integration). Blocks start with
 ``FAR_BLOCK`` segments and merge pairwise (a binary counter: the moments of the union follow
 exactly from the children's, ``nu^parent_q = sum_r l^parent_q(xi^child_r) nu^child_r``), so a
 wake of ``n`` nodes costs ``O(log n)`` blocks plus at most ``2 FAR_BLOCK`` near segments.
