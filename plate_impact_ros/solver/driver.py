@@ -24,6 +24,8 @@ EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the p
 D2_STEP_FRACTION = 0.1    # largest d2 advance per step, as a fraction of d2 - d1
 D2_RATE_LARGE = 20.0      # d2' above this and then non-finite/negative: Wagner turning point
 D2_RATE_DIVERGED = 1e4
+D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part of the time
+D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
 
@@ -117,6 +119,25 @@ def _interpolate(t0, f0, t1, f1):
     return t0 + (t1 - t0) * f0 / (f0 - f1)
 
 
+def _pole_time(t0, rate0, t1, rate1):
+    """Return the time where ``d2'`` extrapolates to infinity, or ``inf`` if it does not grow.
+
+    At a Wagner turning point ``R2 -> 0`` linearly in time, ``d2' = K(d2)/R2`` grows like
+    ``(t* - t)^(-1/2)`` (``d2(t)`` has a vertical tangent; the fitted exponent is in
+    ``test_solver_robustness.py``), so ``1/d2'^2`` is extrapolated linearly from the last two
+    samples to zero.
+    """
+    if not (rate1 > D2_RATE_LARGE and rate1 > rate0 > 0.0 and t1 > t0):
+        return math.inf
+    return _interpolate(t0, rate0 ** -2, t1, rate1 ** -2)
+
+
+def _state(t, ev, regime):
+    """Describe the last accepted state for a failure message."""
+    return (f't = {t:.6g}, regime {regime}, d1 = {ev.d1:.6g}, d2 = {ev.d2:.6g}, '
+            f'd2 - d1 = {ev.d2 - ev.d1:.3g}, d2\' = {ev.dd2:.4g}')
+
+
 def solve(problem, settings, pressure_times=(), free_surface_times=()):
     """Solve one impact (eqs. 30-31 with 17-19, 21, 23); return a ``Solution``.
 
@@ -183,6 +204,15 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             # the forward contact point moves at most D2_STEP_FRACTION of the wetted length
             dt = min(step, settings.start_growth * t,
                      D2_STEP_FRACTION * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300))
+            pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
+            if pole - t < step / EVENT_REFINEMENT:
+                # the pole of d2' is located to the resolution of a regime switch
+                stop_reason, stop_time = 'free_surface_contact', pole
+                message = _turning_point_message(ev, t, pole)
+                break
+            if pole - t < D2_POLE_RATIO * dt:
+                # resolve the approach to the turning point instead of stepping over it
+                dt = min(dt, D2_POLE_FRACTION * (pole - t))
             if dt < MIN_STEP:
                 raise NumericalFailure(f'time step {dt:.2e} below {MIN_STEP:g} at t = {t:.6g}')
             remaining = target - t
@@ -190,15 +220,17 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             if pieces <= 2:
                 dt = remaining / max(pieces, 1)
             ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate)
-            if ev.dd2 > D2_RATE_LARGE and not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED:
+            if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
+                                           or ev_new.d2 <= ev.d2):
                 # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
-                # dry plate ahead of d2 over a finite length at once
+                # dry plate ahead of d2 over a finite length at once. A step across the pole
+                # ends with d2' negative, huge, or d2 moved backwards (the stage past the pole
+                # had d2' < 0).
                 stop_reason = 'free_surface_contact'
-                rate_now, rate_before = 1.0 / ev.dd2, 1.0 / previous_dd2
-                stop_time = _interpolate(t - dt_previous, rate_before, t, rate_now)
-                message = (f'forward contact point velocity diverges (d2\' = {ev.dd2:.3g} at '
-                           f'c2 = {ev.d2 - t:.4f}): the free surface meets the dry plate ahead '
-                           f'of d2 at t = {stop_time:.5f}')
+                stop_time = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
+                if not t <= stop_time <= t + dt:
+                    stop_time = t + dt if ev_new.d2 <= ev.d2 else t
+                message = _turning_point_message(ev, t, stop_time)
                 break
             check_evaluation(ev_new)
             previous_dd2, dt_previous = ev.dd2, dt
@@ -232,7 +264,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 recorder.pop()
                 break
             shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-            if ev.d2 - ev.d1 < EXIT_LENGTH and shrink > 0.0:
+            if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * step / EVENT_REFINEMENT):
+                # closing within the event resolution (Delta d2 <= 0.1 (d2 - d1) refines the
+                # steps on the way); a small wetted length that closes later, e.g. a tiny
+                # early wetted region, is followed further
                 stop_reason = 'plate_exit'
                 stop_time = t + (ev.d2 - ev.d1) / shrink
                 message = (f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
@@ -281,14 +316,17 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             if steps >= settings.max_steps:
                 raise NumericalFailure(f'step limit {settings.max_steps} reached at t = {t:.6g}')
     except NumericalFailure as failure:
-        stop_reason, message, stop_time = 'numerical_failure', str(failure), t
+        stop_reason, stop_time = 'numerical_failure', t
+        message = f'{failure} (step from {_state(t, ev, regime)})'
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
             ValueError) as failure:
         stop_reason, stop_time = 'numerical_failure', t
-        message = f'{type(failure).__name__} at t = {t:.6g}: {failure}'
+        message = (f'{type(failure).__name__} in the step from {_state(t, ev, regime)}: '
+                   f'{failure}')
     except Exception as failure:  # noqa: B902 - contract: solve never raises once started
         stop_reason, stop_time = 'numerical_failure', t
-        message = f'internal error ({type(failure).__name__}) at t = {t:.6g}: {failure}'
+        message = (f'internal error ({type(failure).__name__}) in the step from '
+                   f'{_state(t, ev, regime)}: {failure}')
     for item in violations:
         item.pop('open', None)
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
@@ -299,6 +337,15 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     extras.update(_ventilation_outputs(samples, stepper.switches))
     return Solution(problem, settings, stepper.model, samples, stop_reason, message,
                     stop_time, warnings, snapshots, extras)
+
+
+def _turning_point_message(ev, t, stop_time):
+    """Message of a ``free_surface_contact`` stop at a Wagner turning point."""
+    return (f'forward contact point velocity diverges (d2\' = {ev.dd2:.3g} at t = {t:.6g}, '
+            f'd2 = {ev.d2:.5f}, c2 = {ev.d2 - t:.4f}, wetted length {ev.d2 - ev.d1:.4f}, dry '
+            f'length ahead {1.0 - (ev.d2 - t):.4f}): the '
+            f'free surface meets the dry plate ahead of d2 at t = {stop_time:.5f} (1/d2\'^2 '
+            f'extrapolated to 0)')
 
 
 def _ventilation_outputs(samples, switches):

@@ -31,6 +31,10 @@ REAR = 'rear'
 PINNED = 'pinned'     # rear phase with d1 held fixed (rule 'pin' of the open question)
 
 
+class StateOutOfDomain(ValueError):
+    """A state outside ``0 < d1 < d2`` (the square roots of eqs. 13-21 are undefined)."""
+
+
 class Evaluation:
     """Everything computed at one state (see ``HydroModel.evaluate``)."""
 
@@ -145,6 +149,11 @@ class HydroModel:
         Evaluation
         """
         self.evaluations += 1
+        if not 0.0 < d1 < d2:
+            # a stage of a step past a singular event (the driver stops on the events)
+            raise StateOutOfDomain(
+                f'wetted interval outside 0 < d1 < d2 in a {kind} evaluation at t = {t:.6g}: '
+                f'd1 = {d1:.6g}, d2 = {d2:.6g}, d2 - d1 = {d2 - d1:.3g}')
         rule, quad = self.rule, self.quad
         delta = d2 - d1
         r = 0.5 * delta

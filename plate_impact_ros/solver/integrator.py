@@ -31,7 +31,7 @@ the leading edge), the free surface touching the dry plate ahead of ``d2``
 (``free_surface_contact``), the wetted region closing (``plate_exit``: the plate leaves the
 water, possible for small V as the paper notes), ``t_end``, or a diagnosed numerical failure;
 the stop time is interpolated linearly between the last two steps (extrapolated for the
-exit).
+exit; at a Wagner turning point ``1/d2'^2`` is extrapolated to zero, ``driver._pole_time``).
 """
 
 import math
@@ -136,6 +136,10 @@ class Stepper:
         (``E`` decreases through its root, so there is no root ahead).
         """
         delta = d2 - low
+        if not delta > 0.0:
+            raise NumericalFailure(
+                f'no interval for the Brillouin-Villat root at t = {t:.6g}: its lower end '
+                f'{low:.6g} (last wake node or trailing edge) is not below d2 = {d2:.6g}')
         u_max = math.sqrt(0.999 * delta)
 
         def energy(u):

@@ -1,0 +1,126 @@
+"""In-range impacts that used to end in a bare 'math domain error': physical stops now.
+
+Root cause of all three reported cases: a Heun stage stepped past a singular event and
+evaluated the hydrodynamics outside ``0 < d1 < d2`` (``sqrt(d2 - d1 + v^2)``,
+``sqrt(d2 / d1)`` of eqs. 13-21). eps = 5 deg, U = 20, V = 9, M = 3: a Wagner turning
+point, ``d2' = K(d2)/R2 -> inf`` like ``(t* - t)^(-1/2)``, stepped over because the step
+limit ``Delta d2 <= 0.1 (d2 - d1)`` allows a step longer than the time left to the pole.
+(a) V = 1e-3 m/s and (b) the light flexible plate: the wetted region closes (``d2' < 1``,
+the trailing edge overtakes the forward contact point): ``plate_exit``, now located to the
+event resolution instead of extrapolated from a wetted length of 1e-3.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from plate_impact_ros.solver import driver, ImpactProblem, SolverSettings, solve
+from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
+from plate_impact_ros.solver.integrator import EVENT_REFINEMENT
+
+
+def _turning_point_case():
+    return ImpactProblem(angle_deg=5.0, horizontal_speed=20.0, vertical_speed=9.0)
+
+
+def test_wagner_turning_point_is_located_not_stepped_over():
+    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    assert sol.stop_reason == 'free_surface_contact', sol.message
+    assert 'diverges' in sol.message and 'math domain' not in sol.message
+    assert f't = {sol.stop_time:.5f}' in sol.message
+    # located to the event resolution of a regime switch, dt_nominal / 64
+    resolution = sol.step_nominal / EVENT_REFINEMENT
+    assert sol.t[-1] < sol.stop_time < sol.t[-1] + resolution
+    # the run really approached the pole: d2' grew from ~84 (where the old stepper crossed
+    # the pole at t = 0.1496) to several hundred, and d2 increased monotonically
+    assert sol.dd2[-1] > 300.0 and np.all(np.diff(sol.d2) > 0.0)
+    # square-root turning point: d2' ~ (t* - t)^(-1/2). Exponent fitted over the last 8
+    # samples: -0.511, -0.506, -0.503 at dt = 8.8e-4, 4.4e-4, 2.2e-4; +-0.05 admits the
+    # coarse-step bias and excludes a simple pole (-1) or a log law (0)
+    tail = slice(-8, None)
+    exponent = np.polyfit(np.log(sol.stop_time - sol.t[tail]), np.log(sol.dd2[tail]), 1)[0]
+    assert abs(exponent + 0.5) < 0.05, exponent
+    # d2 = d2* - b sqrt(t* - t): the contact point stops short of the leading edge (c2* ~ 0.98)
+    # with alpha > 0, so this is not leading_edge_wetted nor alpha_negative
+    design = np.vstack([np.ones(8), np.sqrt(sol.stop_time - sol.t[tail])]).T
+    d2_star = np.linalg.lstsq(design, sol.d2[tail], rcond=None)[0][0]
+    assert 0.97 < d2_star - sol.stop_time < 1.0 and sol.alpha[-1] > 0.0
+
+
+def test_turning_point_stop_time_converges_with_the_step():
+    times = [solve(_turning_point_case(), SolverSettings(modes=3, dt=dt)).stop_time
+             for dt in (4.4e-4, 2.2e-4)]
+    coarse = solve(_turning_point_case(), SolverSettings(modes=3)).stop_time
+    # measured 0.149964, 0.149978, 0.149983: differences shrink (1.4e-5, 5e-6)
+    assert abs(times[1] - times[0]) < abs(times[0] - coarse) < 3e-5
+
+
+def test_step_across_the_pole_is_still_a_turning_point(monkeypatch):
+    # without the step control near the pole the step from t = 0.149635 (d2' = 83.7) crosses
+    # it; the corrector's d2 then moves backwards: caught as the same physical stop
+    monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
+    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    assert sol.stop_reason == 'free_surface_contact', sol.message
+    assert sol.t[-1] == pytest.approx(0.149635, abs=1e-6)
+    # within 10 % of a nominal step (8.8e-4) of the located pole 0.149964 (measured 5.4e-5)
+    assert abs(sol.stop_time - 0.149964) < 0.1 * sol.step_nominal
+
+
+def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch):
+    # both turning-point detections off: the stage past the pole is outside 0 < d1 < d2;
+    # the message names the quantity and the last accepted state
+    monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
+    monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
+    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    assert sol.stop_reason == 'numerical_failure'
+    assert 'math domain' not in sol.message
+    for part in ('wetted interval outside 0 < d1 < d2', 'regime wagner_rear', 'd1 = ',
+                 'd2 = ', "d2' = ", f't = {sol.t[-1]:.6g}'):
+        assert part in sol.message, sol.message
+
+
+def test_evaluation_outside_the_wetted_domain_names_it():
+    model = HydroModel(0.16, 0.37, 0.7, 3)
+    with pytest.raises(StateOutOfDomain, match=r'd1 = 0\.5, d2 = 0\.4'):
+        model.evaluate(0.3, np.zeros(3), np.zeros(3), 0.5, 0.4, np.array([0.0, 0.5]),
+                       np.zeros(2), np.zeros(2))
+
+
+def _wetted_close(sol):
+    w = sol.d2 - sol.d1
+    shrink = (w[-2] - w[-1]) / (sol.t[-1] - sol.t[-2])
+    return w, shrink
+
+
+def test_fast_slow_descent_exits_the_water():
+    # (a) of the report: V = 1e-3 m/s, eps = 20 deg, U = 200 m/s (chi ~ 1.4e-5)
+    sol = solve(ImpactProblem(angle_deg=20.0, horizontal_speed=200.0, vertical_speed=1e-3),
+                SolverSettings(modes=3))
+    assert sol.stop_reason == 'plate_exit', sol.message
+    w, shrink = _wetted_close(sol)
+    # the trailing edge (speed 1) overtakes the forward contact point (d2' < 1)
+    assert sol.regime[-1] == 'trailing_edge' and sol.dd2[-1] < 1.0 and shrink > 0.0
+    assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT
+    # the stop time: the trailing edge d1 = t (speed 1) reaches d2 (speed d2') ...
+    assert sol.stop_time == pytest.approx(sol.t[-1] + w[-1] / (1.0 - sol.dd2[-1]), abs=1e-12)
+    # ... and agrees with the chord of the last two samples to 5 % of the last step (the
+    # closing rate changes by O(dt) over a step; measured 1.8 %)
+    assert sol.stop_time == pytest.approx(sol.t[-1] + w[-1] / shrink,
+                                          abs=0.05 * (sol.t[-1] - sol.t[-2]))
+    assert 'math domain' not in sol.message and '0.2727' in sol.message
+
+
+def test_light_flexible_plate_exits_without_premature_stop():
+    # (b) of the report: h = 1e-4 m, D = 1e-3 N m, rho_s = 100 kg/m^3. The wetted length never
+    # exceeds 3.1e-4; the old rule (d2 - d1 < 1e-3 and shrinking) stopped at t = 1.7e-4 with a
+    # closure extrapolated to 0.0087, 7 times the real one (t = 0.001258, where a run
+    # without the exit stop runs into step underflow as d2 - d1 -> 0)
+    sol = solve(ImpactProblem(plate_thickness=1e-4, flexural_rigidity=1e-3,
+                              plate_density=100.0),
+                SolverSettings())
+    assert sol.stop_reason == 'plate_exit', sol.message
+    w, shrink = _wetted_close(sol)
+    assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT and sol.dd2[-1] < 1.0
+    assert sol.stop_time == pytest.approx(0.001258, abs=2e-6)
+    assert sol.wetted_length_max < 3.2e-4
