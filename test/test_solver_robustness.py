@@ -124,3 +124,28 @@ def test_light_flexible_plate_exits_without_premature_stop():
     assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT and sol.dd2[-1] < 1.0
     assert sol.stop_time == pytest.approx(0.001258, abs=2e-6)
     assert sol.wetted_length_max < 3.2e-4
+
+
+def test_closing_wetted_region_is_resolved_not_stepped_over():
+    # eps = 10 deg, V = 3 m/s, M = 3: d2' = 0.06 at the end, the wetted length closes at rate
+    # 0.94, ~one nominal step from d2 - d1 = 8e-4. Without the step limit dt <= 0.1 (d2 - d1)
+    # / (d1' - d2') a stage stepped past the closure (d2 < d1)
+    sol = solve(ImpactProblem(angle_deg=10.0, vertical_speed=3.0), SolverSettings(modes=3))
+    assert sol.stop_reason == 'plate_exit', sol.message
+    w, shrink = _wetted_close(sol)
+    assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT
+    # consecutive wetted lengths shrink by at most the step fraction 0.1 (+ O(dt) change
+    # of the closing rate within a step: 0.12)
+    small = w < 1e-3
+    ratios = w[1:][small[:-1]] / w[:-1][small[:-1]]
+    assert ratios.min() > 0.88
+    assert sol.stop_time == pytest.approx(0.72982, abs=1e-5)
+
+
+def test_ventilated_high_chi_turning_point_is_not_a_missing_root():
+    # eps = 3 deg, V = 12 m/s, M = 6, ventilated (chi = 9.2): before, the step over the
+    # turning point at t = 0.0871 ended in 'no Brillouin-Villat root' at t = 0.0875
+    sol = solve(ImpactProblem(angle_deg=3.0, vertical_speed=12.0), SolverSettings(modes=6))
+    assert sol.stop_reason == 'free_surface_contact', sol.message
+    assert 'diverges' in sol.message
+    assert sol.stop_time == pytest.approx(0.08710, abs=1e-5) and sol.dd2[-1] > 100.0

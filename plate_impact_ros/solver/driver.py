@@ -204,6 +204,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             # the forward contact point moves at most D2_STEP_FRACTION of the wetted length
             dt = min(step, settings.start_growth * t,
                      D2_STEP_FRACTION * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300))
+            closing = (rate if rate is not None else 1.0) - ev.dd2
+            if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
+                # a small wetted region that closes: it shrinks by at most the same fraction
+                dt = min(dt, D2_STEP_FRACTION * (ev.d2 - ev.d1) / closing)
             pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
             if pole - t < step / EVENT_REFINEMENT:
                 # the pole of d2' is located to the resolution of a regime switch
