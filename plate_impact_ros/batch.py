@@ -230,7 +230,7 @@ def write_csv(rows, stream):
     writer = csv.DictWriter(stream, fieldnames=varied + list(COLUMNS), lineterminator='\n')
     writer.writeheader()
     for row in rows:
-        writer.writerow({key: (repr(value) if isinstance(value, float) else value)
+        writer.writerow({key: (repr(float(value)) if isinstance(value, float) else value)
                          for key, value in row.items()})
 
 

@@ -1,8 +1,10 @@
 import csv
+import io
 import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from plate_impact_ros import batch, parameters
@@ -98,3 +100,12 @@ def test_sweep_bad_point_fails_before_solving():
     done = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'sweep', '--vary',
                            'plate.nonsense=1,2'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and 'plate.nonsense' in done.stderr
+
+
+def test_csv_cells_are_plain_numbers_for_numpy_floats():
+    # numpy 2 writes repr(np.float64(x)) as 'np.float64(x)': every float cell must parse back
+    stream = io.StringIO()
+    batch.write_csv([{'angle_deg': np.float64(8.0), **{name: np.float64(0.25)
+                                                       for name in batch.COLUMNS}}], stream)
+    rows = list(csv.DictReader(io.StringIO(stream.getvalue())))
+    assert rows and all(float(value) in (0.25, 8.0) for value in rows[0].values())

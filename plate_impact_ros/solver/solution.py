@@ -23,7 +23,7 @@ class Solution:
         self._model = model
         self.stop_reason = stop_reason
         self.message = message
-        self.stop_time = stop_time
+        self.stop_time = float(stop_time)
         self.warnings = list(warnings)
         self.pressure_snapshots = pressure_snapshots
         groups = problem.groups()
