@@ -184,6 +184,17 @@ def parse_assignments(assignments):
     return values
 
 
+def command_line_overrides(config=None, assignments=None):
+    """Return the flat overrides of a ``--config FILE.yaml`` and ``--set NAME=VALUE`` pair.
+
+    The parameters file (``/**`` section) comes first, the ``--set`` assignments win over it.
+    Values are not checked here: pass the result to :func:`resolve`.
+    """
+    values = read_parameters_file(config) if config else {}
+    values.update(parse_assignments(assignments))
+    return values
+
+
 def resolve(overrides=None, specs=None):
     """Return the complete, checked parameter set: defaults updated by ``overrides``.
 

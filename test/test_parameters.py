@@ -35,3 +35,11 @@ def test_unknown_and_malformed():
         P.resolve({'solver.modes': '2.5'})
     assert P.resolve(P.parse_assignments(['solver.ventilation=false']))[
         'solver.ventilation'] is False
+
+
+def test_command_line_overrides_set_wins_over_config():
+    values = P.command_line_overrides(package_file('config/steel_plate.yaml'),
+                                      ['solver.modes=3', 'impact.angle_deg=5.5'])
+    assert values['solver.modes'] == '3' and values['impact.angle_deg'] == '5.5'
+    assert values['plate.length'] == 2.5
+    assert P.command_line_overrides(None, []) == {}

@@ -67,11 +67,8 @@ def run_solve(args):
     """Run one impact; write JSON to ``--output`` or stdout; return the exit code."""
     from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
     try:
-        values = {}
-        if args.config:
-            values.update(parameters.read_parameters_file(args.config))
-        values.update(parameters.parse_assignments(args.set))
-        values = parameters.resolve(values)
+        values = parameters.resolve(
+            parameters.command_line_overrides(args.config, args.set))
         problem = ImpactProblem.from_parameters(values)
         settings = SolverSettings.from_parameters(values)
         kwargs = {'pressure_times': tuple(t for t in args.pressure_times

@@ -68,10 +68,7 @@ def build_axes(args):
 def run_sweep(args):
     """Run the sweep; write the CSV; return the exit code (1 if any impact failed)."""
     try:
-        base = {}
-        if args.config:
-            base.update(parameters.read_parameters_file(args.config))
-        base.update(parameters.parse_assignments(args.set))
+        base = parameters.command_line_overrides(args.config, args.set)
         parameters.resolve(base)
         axes = build_axes(args)
         progress = None if args.no_progress else batch.ProgressBar()
