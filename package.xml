@@ -25,14 +25,14 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <!-- compiled right-hand side of the solver (solver/kernel.py; numpy path without it) -->
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- plate-impact reproduce (figures of the reproduction report) -->
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- rosdep key of the foxglove mcap Python library (with zstd support) -->
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
-  <!-- plate-impact reproduce (figures of the reproduction report, Agg backend) -->
-  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pil</test_depend>

@@ -16,7 +16,7 @@ ROS_MODULE_KEYS = {'rclpy': 'rclpy', 'ament_index_python': 'ament_index_python',
                    'builtin_interfaces': 'builtin_interfaces'}
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
                'mcap': 'python3-mcap-pip', 'zstandard': 'python3-zstandard',
-               'matplotlib': 'python3-matplotlib'}
+               'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba'}
 
 
 def _package_xml():

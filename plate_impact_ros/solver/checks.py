@@ -55,6 +55,9 @@ def check_settings(settings):
         raise SolverInputError(f'wake_gauss = {settings.wake_gauss}: valid range is [2, 32]')
     if not 0.0 < settings.t_start <= 1e-3:
         raise SolverInputError(f't_start = {settings.t_start}: valid range is (0, 1e-3]')
+    if settings.kernel not in ('auto', 'numba', 'numpy'):
+        raise SolverInputError(
+            f"kernel = {settings.kernel!r}: valid values are 'auto', 'numba' and 'numpy'")
     if settings.rear_rule not in ('creep', 'pin'):
         raise SolverInputError(
             f"rear_rule = {settings.rear_rule!r}: valid values are 'creep' and 'pin'")

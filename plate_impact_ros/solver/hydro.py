@@ -22,6 +22,7 @@ import math
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
+from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.chebyshev import ChebyshevRule
 from plate_impact_ros.solver.modes import ModeSet, SQRT3
 from plate_impact_ros.solver.wake import WakeQuadrature
@@ -29,6 +30,8 @@ from plate_impact_ros.solver.wake import WakeQuadrature
 KUTTA = 'kutta'
 REAR = 'rear'
 PINNED = 'pinned'     # rear phase with d1 held fixed (rule 'pin' of the open question)
+KIND_CODES = {KUTTA: kernel.KUTTA_CODE, REAR: kernel.REAR_CODE, PINNED: kernel.PINNED_CODE}
+_NO_FAR = (np.zeros(0), np.zeros((4, 0)))
 
 
 class StateOutOfDomain(ValueError):
@@ -91,9 +94,11 @@ class HydroModel:
         Chebyshev nodes ``N`` on the wetted interval.
     wake_points : int
         Gauss points per wake segment.
+    compiled : bool
+        Evaluate with the compiled kernel (``kernel.py``; needs numba) instead of numpy.
     """
 
-    def __init__(self, mu, theta, kappa, modes, nodes=32, wake_points=4):
+    def __init__(self, mu, theta, kappa, modes, nodes=32, wake_points=4, compiled=False):
         self.mu, self.theta, self.kappa = mu, theta, kappa
         self.modes = ModeSet(modes)
         self.rule = ChebyshevRule(nodes)
@@ -103,6 +108,15 @@ class HydroModel:
         self.gravity[0] = mu * kappa
         self.eye_mu = mu * np.eye(modes)
         self.evaluations = 0      # calls of ``evaluate`` (cost accounting for the benchmark)
+        if compiled and not kernel.AVAILABLE:
+            raise ImportError('the compiled kernel needs numba (pip install numba)')
+        self.compiled = compiled
+        # constants of the compiled kernel, in its argument order
+        rule = self.rule
+        self._constants = (self.modes.lam, self.modes.by_mode, rule.y, rule.w_minus,
+                           rule.w_plus, rule.weighted_operator, self.quad.unit,
+                           self.quad.weights2[:, 0].copy(), float(mu), self.stiffness,
+                           self.gravity)
 
     # ------------------------------------------------------------------------------------
     def plate_functions(self, t, a, ad, d1, d2):
@@ -154,6 +168,8 @@ class HydroModel:
             raise StateOutOfDomain(
                 f'wetted interval outside 0 < d1 < d2 in a {kind} evaluation at t = {t:.6g}: '
                 f'd1 = {d1:.6g}, d2 = {d2:.6g}, d2 - d1 = {d2 - d1:.3g}')
+        if self.compiled:
+            return self._evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, far)
         rule, quad = self.rule, self.quad
         delta = d2 - d1
         r = 0.5 * delta
@@ -257,6 +273,32 @@ class HydroModel:
                 math.pi * math.sqrt(delta))                           # eq. (21), corrected
         else:
             e = math.nan
+        return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
+                          k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
+                          c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,
+                          residual17=residual17, rate_free=rate_free,
+                          omega_tt=omega_tt, kind=kind)
+
+    def _evaluate_compiled(self, t, a, ad, d1, d2, wx, wphi, wa, kind, far):
+        """``evaluate`` by the compiled kernel (``kernel.evaluate_compiled``)."""
+        if far is None:
+            has_far, xq, nu, phi0, a0 = False, _NO_FAR[0], _NO_FAR[1], 0.0, 0.0
+        else:
+            i_near, xq, nu, phi0, a0 = far
+            has_far = True
+            wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
+        code = KIND_CODES[kind]
+        scalars, add, modal, omega_tt = kernel.evaluate_compiled(
+            t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu, phi0, a0,
+            *self._constants)
+        (dd1, dd2, k1, k2, r2, s1, e, force, moment, c1, c2, phi_new, a_new, residual17,
+         residual18, rate_free, ok) = scalars.tolist()
+        if not ok:
+            raise np.linalg.LinAlgError('eq. (31): singular mass matrix')
+        if code == kernel.KUTTA_CODE:
+            dd1 = rate_free = None
+        else:
+            phi_new = a_new = None
         return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
                           k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
                           c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,

@@ -38,6 +38,7 @@ import math
 
 import numpy as np
 
+from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.wake import Wake
@@ -77,8 +78,10 @@ class Stepper:
         self.problem = problem
         self.settings = settings
         self.step_nominal = step
+        compiled = settings.kernel == 'numba' or (settings.kernel == 'auto'
+                                                  and kernel.AVAILABLE)
         self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
-                                settings.chebyshev_nodes, settings.wake_gauss)
+                                settings.chebyshev_nodes, settings.wake_gauss, compiled)
         self.ventilation = settings.ventilation
         self.wake = Wake()
         self.switches = []

@@ -60,7 +60,7 @@ class ModeSet:
         self.lambdas = np.array([eigenvalue(k) for k in range(count)])
         lam = self.lambdas[2:]
         sign = (-1.0) ** np.arange(2, count)
-        self._lam = lam
+        self.lam = lam
         self._sign = sign
         # tanh(l/2)^{(-1)^k}: tanh for even k, coth for odd k (eq. 26).
         self._sigma = np.where(sign > 0, np.tanh(lam / 2.0), 1.0 / np.tanh(lam / 2.0))
@@ -78,7 +78,7 @@ class ModeSet:
             coefficients[order, 1] = (-1.0) ** order * power * sign / self._denominator
             coefficients[order, 2] = power * trig[order % 4][0]
             coefficients[order, 3] = power * trig[order % 4][1]
-        self._by_mode = np.ascontiguousarray(coefficients.transpose(2, 1, 0))   # (M-2, 4, 6)
+        self.by_mode = np.ascontiguousarray(coefficients.transpose(2, 1, 0))   # (M-2, 4, 6)
 
     def values(self, s, derivatives=2):
         """Return ``[psi, psi', ..., psi^(derivatives)]`` at ``s``, an array (orders, len(s), M).
@@ -88,7 +88,7 @@ class ModeSet:
         """
         s = np.asarray(s, dtype=float)
         n = s.shape[0]
-        lam = self._lam
+        lam = self.lam
         orders = derivatives + 1
         # basis e^{l(s-1)}, e^{-ls}, cos(ls), sin(ls) of every elastic mode: (M-2, n, 4),
         # times the coefficients (M-2, 4, orders): one batched matrix product
@@ -99,7 +99,7 @@ class ModeSet:
         np.cos(ls, out=basis[:, :, 2])
         np.sin(ls, out=basis[:, :, 3])
         out = np.empty((orders, n, self.count))
-        out[:, :, 2:] = np.matmul(basis, self._by_mode[:, :, :orders]).transpose(2, 1, 0)
+        out[:, :, 2:] = np.matmul(basis, self.by_mode[:, :, :orders]).transpose(2, 1, 0)
         out[:, :, :2] = 0.0
         out[0, :, 0] = 1.0
         out[0, :, 1] = SQRT3 * (2.0 * s - 1.0)
@@ -109,7 +109,7 @@ class ModeSet:
 
     def natural_periods(self, mu, theta):
         """Return the dry periods ``T_k = 2 pi lambda_k^-2 (mu/theta)^(1/2)``, k >= 2."""
-        return 2.0 * math.pi / self._lam ** 2 * math.sqrt(mu / theta)
+        return 2.0 * math.pi / self.lam ** 2 * math.sqrt(mu / theta)
 
     def shortest_period(self, mu, theta):
         """``T_(M-1)``, the shortest retained dry period, or ``inf`` for the rigid plate."""

@@ -14,7 +14,30 @@ from plate_impact_ros.solver.modes import SQRT3
 
 
 class Solution:
-    """Result of ``solve``; see ``/work/notes/solver_contract.md`` for every attribute."""
+    """Result of ``solve``: the time series of one impact, its stop and its diagnostics.
+
+    Arrays have one entry per output sample (accepted step) unless noted.
+
+    * ``t`` (units of ``L/U``), ``physical_time`` [s], ``time_scale`` = ``L/U`` [s];
+    * ``d1``, ``d2`` and ``c1 = d1 - t``, ``c2 = d2 - t`` (units of ``L``); ``regime`` per
+      sample (``'trailing_edge'``, ``'brillouin_villat'``, ``'wagner_rear'``);
+    * ``force`` (``F = int p dx``, eq. 30 for k = 0) and ``force_per_span`` [N/m] = ``eps
+      rho_F U^2 L F``; ``moment`` about the trailing edge and ``moment_per_span`` [N m/m];
+    * ``a``, ``a_dot``, ``a_ddot`` (n, M): principal coordinates; ``alpha`` [rad] = ``2
+      sqrt(3) eps a_1``; ``trailing_edge_depth`` (units of ``L``);
+    * ``sigma_mid``, ``sigma_max`` [Pa] and ``sigma_max_position`` (``s``);
+    * ``e`` (eq. 21), ``k1``, ``dd1``, ``dd2``, ``singular_rear``, ``singular_front``,
+      ``residual18``;
+    * scalars and lists: ``stop_reason`` (``alpha_negative``, ``leading_edge_wetted``,
+      ``free_surface_contact``, ``plate_exit``, ``t_end``, ``numerical_failure``),
+      ``message``, ``stop_time``, ``t0_separation``, ``wetted_length_max``, ``switches``,
+      ``free_surface``, ``violations``, ``pressure_snapshots``, ``warnings``, ``groups``,
+      ``problem``, ``settings``, and the cost ``wall_time``, ``steps``, ``evaluations``,
+      ``wake_nodes``, ``step_nominal``, ``kernel`` (``'numba'`` or ``'numpy'``).
+
+    ``plate_state(i, s)`` gives deflection, stress and pressure along the plate in SI units;
+    ``to_dict()`` the JSON form of the CLI.
+    """
 
     def __init__(self, problem, settings, model, samples, stop_reason, message, stop_time,
                  warnings, pressure_snapshots, extras=None):
@@ -65,7 +88,8 @@ class Solution:
         defaults = {'wall_time': 0.0, 'steps': 0, 'evaluations': 0, 'wake_nodes': 0,
                     'step_nominal': math.nan, 'switches': [],
                     'free_surface': [], 'violations': [], 't0_separation': math.nan,
-                    'wetted_length_max': math.nan}
+                    'wetted_length_max': math.nan,
+                    'kernel': 'numba' if model.compiled else 'numpy'}
         defaults.update(extras or {})
         for name, value in defaults.items():
             setattr(self, name, value)

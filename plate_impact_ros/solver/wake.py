@@ -233,7 +233,7 @@ class WakeQuadrature:
         nodes, weights = np.polynomial.legendre.leggauss(points)
         self.unit = 0.5 * (nodes + 1.0)      # on [0, 1]
         self.unit_weights = 0.5 * weights
-        self._weights2 = (2.0 * self.unit_weights)[:, None]
+        self.weights2 = (2.0 * self.unit_weights)[:, None]
 
     def prepare(self, x, d1, d2):
         """Return the per-segment sample data for nodes ``x`` (ascending, ``x[-1] <= d1``).
@@ -251,7 +251,7 @@ class WakeQuadrature:
         v2 = v * v
         left = d1 - x[:-1]                          # xi - x_j = (d1 - x_j) - v^2
         tau = (left - v2) / (x[1:] - x[:-1])
-        base_minus = self._weights2 * span          # dxi = 2 v dv; (d1-xi)^{-1/2} = 1/v
+        base_minus = self.weights2 * span          # dxi = 2 v dv; (d1-xi)^{-1/2} = 1/v
         base_plus = base_minus * v2
         gap = (d2 - d1) + v2
         return tau, base_minus, base_plus, gap

@@ -1,0 +1,117 @@
+"""The compiled right-hand side (solver/kernel.py) against the numpy path (hydro.py)."""
+
+import numpy as np
+import pytest
+
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import kernel
+from plate_impact_ros.solver.chebyshev import ChebyshevRule
+from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.modes import ModeSet
+from plate_impact_ros.solver.wake import Wake
+
+pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason='numba not installed')
+
+FIELDS = ('dd1', 'dd2', 'k1', 'k2', 'r2', 's1', 'e', 'force', 'moment', 'c1', 'c2',
+          'phi_new', 'a_new', 'residual17', 'residual18', 'rate_free')
+ARRAYS = ('add', 'modal', 'omega_tt')
+
+
+def _wake(count, seed=5):
+    # a nonuniform, nonlinear spline wake on [0, ~0.3] (nodes 1e-3 apart on average)
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([[0.0], np.cumsum(1e-3 * (0.5 + rng.random(count - 1)))])
+    wake = Wake()
+    for xi in x:
+        wake.append(xi, -1.1 + 0.5 * xi + 0.3 * np.cos(30 * xi), 0.2 * np.sin(20 * xi) + xi)
+    return wake
+
+
+def _state(modes, seed):
+    rng = np.random.default_rng(seed)
+    a = 0.01 * rng.standard_normal(modes) / (1.0 + np.arange(modes)) ** 2
+    a[:2] = (0.4, 0.1)
+    return a, 0.3 * rng.standard_normal(modes) / (1.0 + np.arange(modes)) ** 2
+
+
+def _compare(numpy_ev, compiled_ev):
+    # same operations in another summation order, and the modes by angle addition: both are
+    # round-off (~1e-15 relative per value); 1e-11 relative leaves room for the condition of
+    # the 10x10 mass system (~1e2) and the cancellations in K and R2, and still fails on any
+    # real difference of the equations (a wrong term changes values at 1e-3 or more)
+    for name in FIELDS:
+        want, got = getattr(numpy_ev, name), getattr(compiled_ev, name)
+        if want is None or (isinstance(want, float) and np.isnan(want)):
+            assert got is None or np.isnan(got), name
+        else:
+            assert got == pytest.approx(want, rel=1e-11, abs=1e-12), name
+    for name in ARRAYS:
+        want, got = getattr(numpy_ev, name), getattr(compiled_ev, name)
+        scale = max(np.max(np.abs(want)), 1e-300)
+        assert np.max(np.abs(got - want)) <= 1e-11 * scale, name
+
+
+@pytest.mark.parametrize('kind', [KUTTA, REAR, PINNED])
+@pytest.mark.parametrize('compressed', [False, True])
+@pytest.mark.parametrize('modes', [2, 10])
+def test_kernel_matches_the_numpy_evaluation(kind, compressed, modes):
+    numpy_model = HydroModel(0.16, 0.24, 0.28, modes)
+    compiled_model = HydroModel(0.16, 0.24, 0.28, modes, compiled=True)
+    wake = _wake(400)
+    last = wake.x[wake.count - 1]
+    t, d2 = 0.2, last + 0.25
+    d1 = last + 2e-4 if kind == KUTTA else last - 3e-4
+    if compressed:
+        wake.compress(d1)
+    far = wake.far_field(d1) if compressed else None
+    assert (far is not None) == compressed
+    a, ad = _state(modes, seed=modes)
+    if kind == KUTTA:
+        x, phi, big_a = wake.view(1)
+        x[-1] = d1
+    else:           # the truncated wake of the rear phase ends at d1
+        n = int(np.searchsorted(wake.x[:wake.count], d1))
+        x = np.append(wake.x[:n], d1)
+        phi = np.append(wake.phi[:n], wake.values_at(d1)[0])
+        big_a = np.append(wake.big_a[:n], wake.values_at(d1)[1])
+    results = []
+    for model in (numpy_model, compiled_model):
+        results.append(model.evaluate(t, a, ad, d1, d2, x.copy(), phi.copy(), big_a.copy(),
+                                      kind, far))
+    _compare(*results)
+    assert results[1].kind == kind
+
+
+def test_kernel_modes_match_the_mode_set():
+    # angle and exponent addition over the symmetric nodes against the direct formulas
+    modes, rule = ModeSet(12), ChebyshevRule(33)      # odd N: the middle node y = 0 too
+    c, r = 0.37, 0.21
+    values = np.empty((3, rule.count, modes.count))
+    kernel._modes(modes.lam, modes.by_mode, rule.y, c, r, values)
+    direct = modes.values(c + r * rule.y)
+    for order in range(3):
+        scale = np.max(np.abs(direct[order]))
+        # 1e-13 of the largest value: round-off of products of exponentials of ~lambda r
+        assert np.max(np.abs(values[order] - direct[order])) < 1e-13 * scale
+
+
+@pytest.mark.parametrize('ventilation', [False, True])
+def test_solves_with_both_kernels_agree(ventilation):
+    # M = 6 to t = 0.3 (ventilated: trailing-edge, Brillouin-Villat and rear phases)
+    problem = ImpactProblem()
+    runs = [solve(problem, SolverSettings(modes=6, t_end=0.3, ventilation=ventilation,
+                                          kernel=name)) for name in ('numpy', 'numba')]
+    assert [run.kernel for run in runs] == ['numpy', 'numba']
+    assert len(runs[0].t) == len(runs[1].t)
+    assert [s['to'] for s in runs[0].switches] == [s['to'] for s in runs[1].switches]
+    # round-off differences carried through ~1000 steps: the Brillouin-Villat root is
+    # solved to 1e-9 in u, so d1 agrees to ~1e-10 and the loads to far below 1e-8 relative
+    for name in ('force', 'd1', 'd2', 'moment'):
+        want, got = getattr(runs[0], name), getattr(runs[1], name)
+        assert np.max(np.abs(got - want)) <= 1e-8 * np.max(np.abs(want)), name
+
+
+def test_numba_kernel_is_the_default_when_available():
+    assert SolverSettings().kernel == 'auto'
+    run = solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.01))
+    assert run.kernel == ('numba' if kernel.AVAILABLE else 'numpy')
