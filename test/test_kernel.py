@@ -115,3 +115,25 @@ def test_numba_kernel_is_the_default_when_available():
     assert SolverSettings().kernel == 'auto'
     run = solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.01))
     assert run.kernel == ('numba' if kernel.AVAILABLE else 'numpy')
+
+
+def test_compiled_free_surface_matches_numpy():
+    # the wake sum of eta (free_surface.elevation) behind d1 (principal value) and ahead of
+    # d2, on a ventilated state with d1 > t (M = 4 to t = 0.25)
+    from plate_impact_ros.solver.driver import integrate
+    from plate_impact_ros.solver.free_surface import elevation, wake_arrays
+    from plate_impact_ros.solver.integrator import Stepper
+    settings = SolverSettings(modes=4, t_end=0.25)
+    stepper = Stepper(ImpactProblem(), settings, 2e-4)
+    sol = integrate(stepper)
+    t, a, d1, d2 = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1]
+    assert d1 > t + 0.01
+    ev = stepper.rear_eval(t, a, sol.a_dot[-1], d2, d1) if sol.regime[-1] == 'wagner_rear' \
+        else stepper.kutta_eval(t, a, sol.a_dot[-1], d2, d1)
+    wx, wphi, wa = wake_arrays(stepper, ev)
+    x = np.concatenate([np.linspace(t + 1e-3, d1 - 1e-3, 9), np.linspace(d2 + 0.01, t + 1, 9)])
+    compiled = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x)
+    stepper.model.compiled = False
+    reference = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x)
+    # same sums in the same order except the principal-value mask: round-off only
+    assert np.max(np.abs(compiled - reference)) <= 1e-12 * np.max(np.abs(reference))

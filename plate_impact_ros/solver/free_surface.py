@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from plate_impact_ros.solver import kernel
+
 
 def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
     """Return ``eta(x, t)`` (units of eps L) at points ``x`` outside ``[d1, d2]``.
@@ -68,16 +70,20 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
     xi = d2 - gap
     spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
     f_xi = np.sqrt(behind * gap) * spline
-    wake = np.empty_like(x)
-    for i, xv in enumerate(x):
-        if 0.0 < xv < d1:
-            # principal value: int (F(xi) - F(x))/(xi - x) + F(x) ln((d1 - x)/x)
-            f_x = math.sqrt((d1 - xv) * (d2 - xv)) * float(np.interp(xv, wx, big_phi))
-            with np.errstate(divide='ignore', invalid='ignore'):
-                ratio = np.where(xi != xv, (f_xi - f_x) / (xi - xv), 0.0)
-            wake[i] = float((ratio * dxi).sum()) + f_x * math.log((d1 - xv) / xv)
-        else:
-            wake[i] = float((f_xi * dxi / (xi - xv)).sum())
+    if model.compiled:
+        wake = kernel.wake_elevation(x, xi.ravel(), f_xi.ravel(), dxi.ravel(), wx, big_phi,
+                                     d1, d2)
+    else:
+        wake = np.empty_like(x)
+        for i, xv in enumerate(x):
+            if 0.0 < xv < d1:
+                # principal value: int (F(xi) - F(x))/(xi - x) + F(x) ln((d1 - x)/x)
+                f_x = math.sqrt((d1 - xv) * (d2 - xv)) * float(np.interp(xv, wx, big_phi))
+                with np.errstate(divide='ignore', invalid='ignore'):
+                    ratio = np.where(xi != xv, (f_xi - f_x) / (xi - xv), 0.0)
+                wake[i] = float((ratio * dxi).sum()) + f_x * math.log((d1 - xv) / xv)
+            else:
+                wake[i] = float((f_xi * dxi / (xi - xv)).sum())
     g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
     return (wake + plate) / (math.pi * g)
 

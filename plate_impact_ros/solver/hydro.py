@@ -288,13 +288,16 @@ class HydroModel:
             has_far = True
             wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
         code = KIND_CODES[kind]
-        scalars, add, modal, omega_tt = kernel.evaluate_compiled(
-            t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu, phi0, a0,
-            *self._constants)
+        out = kernel.evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu,
+                                       phi0, a0, *self._constants)
         (dd1, dd2, k1, k2, r2, s1, e, force, moment, c1, c2, phi_new, a_new, residual17,
-         residual18, rate_free, ok) = scalars.tolist()
+         residual18, rate_free, ok) = out[:kernel.SCALARS].tolist()
         if not ok:
             raise np.linalg.LinAlgError('eq. (31): singular mass matrix')
+        m = self.modes.count
+        add = out[kernel.SCALARS:kernel.SCALARS + m]
+        modal = out[kernel.SCALARS + m:kernel.SCALARS + 2 * m]
+        omega_tt = out[kernel.SCALARS + 2 * m:]
         if code == kernel.KUTTA_CODE:
             dd1 = rate_free = None
         else:

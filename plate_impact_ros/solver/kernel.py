@@ -22,6 +22,9 @@ Two savings of arithmetic, exact identities:
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
   P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path.
 
+``wake_elevation`` is the wake sum of the free-surface elevation (``free_surface.py``), an
+O(wake nodes) loop per point of the along-the-way checks of eq. (11).
+
 Without numba (``AVAILABLE`` False) the numpy path is used (``HydroModel``,
 ``SolverSettings.kernel``).
 """
@@ -41,6 +44,7 @@ except ImportError:                   # pragma: no cover - exercised only withou
         return lambda function: function
 
 KUTTA_CODE, REAR_CODE, PINNED_CODE = 0, 1, 2
+SCALARS = 17              # leading scalars of the result of ``evaluate_compiled``
 SQRT3 = math.sqrt(3.0)
 
 
@@ -134,6 +138,53 @@ def _solve(matrix, rhs):
     return rhs, True
 
 
+@njit(cache=True, fastmath={'reassoc', 'contract'})
+def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, gravity, a):
+    """Solve eq. (31), ``(mu I + M_add) a'' = f0 - theta Lambda^4 a - mu kappa e_0``.
+
+    ``projector = r^2 P^T W`` (``W`` the weighted pressure operator of ``chebyshev.py``):
+    ``f0 = P^T singular + projector omega_tt0`` and ``M_add = -projector P``. Returns
+    ``(a'', modal forces f0 - M_add a'', ok)``. Loops over contiguous rows (vectorised;
+    ``reassoc`` lets the compiler split the dot products).
+    """
+    n_modes, n = pt.shape
+    projector = np.zeros((n_modes, n))
+    for k in range(n_modes):
+        row = projector[k]
+        for j in range(n):
+            pk = pt[k, j]
+            weights = weighted_operator[j]
+            for i in range(n):
+                row[i] += pk * weights[i]
+        for i in range(n):
+            row[i] *= rr
+    f0 = np.empty(n_modes)
+    matrix = np.empty((n_modes, n_modes))
+    minus_m_add = np.empty((n_modes, n_modes))
+    rhs = np.empty(n_modes)
+    for k in range(n_modes):
+        total = 0.0
+        for i in range(n):
+            total += pt[k, i] * singular[i] + projector[k, i] * omega_tt0[i]
+        f0[k] = total
+        for ll in range(n_modes):
+            acc = 0.0
+            for i in range(n):
+                acc += projector[k, i] * pt[ll, i]
+            minus_m_add[k, ll] = acc
+            matrix[k, ll] = -acc
+        matrix[k, k] += mu
+        rhs[k] = f0[k] - (stiffness[k] * a[k] + gravity[k])
+    add, ok = _solve(matrix, rhs)
+    modal = np.empty(n_modes)
+    for k in range(n_modes):
+        total = f0[k]
+        for ll in range(n_modes):
+            total += minus_m_add[k, ll] * add[ll]
+        modal[k] = total
+    return add, modal, ok
+
+
 @njit(cache=True)
 def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi0, a0,
                       lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
@@ -147,10 +198,11 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
 
     Returns
     -------
-    tuple
-        ``(scalars, add, modal, omega_tt)`` with ``scalars`` = ``[dd1, dd2, k1, k2, r2, s1,
-        e, force, moment, c1, c2, phi_new, a_new, residual17, residual18, rate_free, ok]``
-        (``nan`` where a phase has no such value; ``ok`` 0 for a singular mass matrix).
+    array
+        ``[dd1, dd2, k1, k2, r2, s1, e, force, moment, c1, c2, phi_new, a_new, residual17,
+        residual18, rate_free, ok]`` (``SCALARS`` values; ``nan`` where a phase has no such
+        value, ``ok`` 0 for a singular mass matrix), then ``a''`` (M), the modal forces (M)
+        and ``omega_tt`` at the nodes (N).
     """
     n_modes = a.size
     n = y.size
@@ -308,40 +360,12 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         singular[i] = (r * c2) * w_plus[i]
         if c1 != 0.0:
             singular[i] += (r * c1) * w_minus[i]
-    rr = r * r
-    projector = np.zeros((n_modes, n))
+    pt = np.empty((n_modes, n))                  # P^T: mode values at the nodes
     for k in range(n_modes):
-        for jn in range(n):
-            pk = values[0, jn, k]
-            if pk != 0.0:
-                for i in range(n):
-                    projector[k, i] += pk * weighted_operator[jn, i]
         for i in range(n):
-            projector[k, i] *= rr
-    f0 = np.empty(n_modes)
-    matrix = np.empty((n_modes, n_modes))
-    minus_m_add = np.empty((n_modes, n_modes))
-    rhs = np.empty(n_modes)
-    for k in range(n_modes):
-        total = 0.0
-        for i in range(n):
-            total += values[0, i, k] * singular[i] + projector[k, i] * omega_tt0[i]
-        f0[k] = total
-        for ll in range(n_modes):
-            acc = 0.0
-            for i in range(n):
-                acc += projector[k, i] * values[0, i, ll]
-            minus_m_add[k, ll] = acc
-            matrix[k, ll] = -acc
-        matrix[k, k] += mu
-        rhs[k] = f0[k] - (stiffness[k] * a[k] + gravity[k])
-    add, ok = _solve(matrix, rhs)
-    modal = np.empty(n_modes)
-    for k in range(n_modes):
-        total = f0[k]
-        for ll in range(n_modes):
-            total += minus_m_add[k, ll] * add[ll]
-        modal[k] = total
+            pt[k, i] = values[0, i, k]
+    add, modal, ok = _mass_system(pt, weighted_operator, singular, omega_tt0, r * r, mu,
+                                  stiffness, gravity, a)
     omega_tt = np.empty(n)
     e_sum = 0.0
     for i in range(n):
@@ -350,12 +374,55 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
             total += values[0, i, k] * add[k]
         omega_tt[i] = total
         e_sum += w_minus[i] * total
-    force = modal[0]
-    moment = 0.5 * (modal[1] / SQRT3 + modal[0])
     if kutta:
         e = (r * e_sum - dd2 * k2 / (2.0 * delta)) / (math.pi * math.sqrt(delta))  # (21)
     else:
         e = nan
-    scalars = np.array([dd1, dd2, k1, k2, r2, s1, e, force, moment, c1, c2, phi_new, a_new,
-                        residual17, residual18, rate_free, 1.0 if ok else 0.0])
-    return scalars, add, modal, omega_tt
+    # one array (one object to return to Python): the scalars, then a'', f, omega_tt
+    out = np.empty(SCALARS + 2 * n_modes + n)
+    out[0] = dd1
+    out[1] = dd2
+    out[2] = k1
+    out[3] = k2
+    out[4] = r2
+    out[5] = s1
+    out[6] = e
+    out[7] = modal[0]                                           # F = f_0
+    out[8] = 0.5 * (modal[1] / SQRT3 + modal[0])                # moment about the trailing edge
+    out[9] = c1
+    out[10] = c2
+    out[11] = phi_new
+    out[12] = a_new
+    out[13] = residual17
+    out[14] = residual18
+    out[15] = rate_free
+    out[16] = 1.0 if ok else 0.0
+    out[SCALARS:SCALARS + n_modes] = add
+    out[SCALARS + n_modes:SCALARS + 2 * n_modes] = modal
+    out[SCALARS + 2 * n_modes:] = omega_tt
+    return out
+
+
+@njit(cache=True)
+def wake_elevation(x, xi, f_xi, dxi, wx, big_phi, d1, d2):
+    """Wake part ``int_0^{d1} F(xi) / (xi - x) dxi`` of ``K_Phi`` (``free_surface.py``).
+
+    ``F = sqrt((d1 - xi)(d2 - xi)) Phi_x`` sampled at the Gauss points ``xi`` with weights
+    ``dxi``; for ``0 < x < d1`` the principal value with ``F(x)`` subtracted and ``F(x)
+    ln((d1 - x)/x)`` added. The loop of ``free_surface.elevation``, compiled.
+    """
+    out = np.empty(x.size)
+    for k in range(x.size):
+        xv = x[k]
+        total = 0.0
+        if 0.0 < xv < d1:
+            f_x = math.sqrt((d1 - xv) * (d2 - xv)) * np.interp(xv, wx, big_phi)
+            for j in range(xi.size):
+                if xi[j] != xv:
+                    total += (f_xi[j] - f_x) / (xi[j] - xv) * dxi[j]
+            total += f_x * math.log((d1 - xv) / xv)
+        else:
+            for j in range(xi.size):
+                total += f_xi[j] * dxi[j] / (xi[j] - xv)
+        out[k] = total
+    return out

@@ -103,6 +103,7 @@ class Wake:
         self.count = 0
         self.blocks = []          # FarBlock list covering nodes 0..blocks[-1].i1
         self._far = None          # cached concatenation of the blocks' points and moments
+        self._checked = None      # (d1, leading usable blocks) of the last count (far_field)
 
     def _grow(self, needed):
         if needed <= self.x.size:
@@ -154,7 +155,7 @@ class Wake:
         self.append(x, phi, big_a)
         if self.blocks and self.blocks[-1].i1 > self.count - 2:
             self.blocks = [b for b in self.blocks if b.i1 <= self.count - 2]
-            self._far = None
+            self._far = self._checked = None
 
     def compress(self, d1):
         """Group far committed nodes into blocks (see the module docstring) for this ``d1``.
@@ -168,7 +169,7 @@ class Wake:
             if d1 - self.x[end] < FAR_SEPARATION * (self.x[end] - self.x[start]):
                 break
             blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end))
-            self._far = None
+            self._far = self._checked = None
             start = end
         # merge equal neighbours once their union is far enough (sizes fall towards d1)
         i = len(blocks) - 2
@@ -177,7 +178,7 @@ class Wake:
             if (first.segments == second.segments
                     and d1 - second.high >= FAR_SEPARATION * (second.high - first.low)):
                 blocks[i:i + 2] = [FarBlock.merge(first, second)]
-                self._far = None
+                self._far = self._checked = None
                 i = min(i, len(blocks) - 2)
             else:
                 i -= 1
@@ -188,15 +189,26 @@ class Wake:
         A tuple ``(i_near, xq, nu, phi0, a0)``: the first node of the near part (integrated
         node by node), the blocks' points and moments (4 rows, see ``FarBlock``) and the
         values at the first node ``x = 0``.
+
+        The leading usable blocks are counted once per change: a block usable at ``d1``
+        stays usable for every larger ``d1`` (``usable`` is monotone, also in floating
+        point), so the count found at ``d1_checked`` holds at ``d1 >= d1_checked`` while the
+        next block is still unusable.
         """
         blocks = self.blocks
         if not blocks:
             return None
-        usable = 0
-        for block in blocks:
-            if not block.usable(d1):
-                break
-            usable += 1
+        checked = self._checked
+        if (checked is not None and d1 >= checked[0]
+                and (checked[1] == len(blocks) or not blocks[checked[1]].usable(d1))):
+            usable = checked[1]
+        else:
+            usable = 0
+            for block in blocks:
+                if not block.usable(d1):
+                    break
+                usable += 1
+            self._checked = (d1, usable)
         if usable == 0:
             return None
         far = self._far
