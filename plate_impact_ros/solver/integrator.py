@@ -323,8 +323,9 @@ class Stepper:
 
 def check_evaluation(ev):
     """Raise ``NumericalFailure`` if an evaluation is not finite or not physical."""
-    values = [ev.dd2, ev.force, ev.k2, ev.r2]
-    if not (np.all(np.isfinite(ev.add)) and all(math.isfinite(v) for v in values)):
+    # a sum is finite only if every term is (NaN and inf propagate)
+    total = float(ev.add.sum()) + ev.dd2 + ev.force + ev.k2 + ev.r2
+    if not math.isfinite(total):
         raise NumericalFailure(f'non-finite state at t = {ev.t:.6g}')
     if ev.d2 <= ev.d1:
         raise NumericalFailure(f'wetted interval closed (d2 <= d1) at t = {ev.t:.6g}')

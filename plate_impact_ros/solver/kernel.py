@@ -262,6 +262,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         root_b = math.sqrt(max(d1 - wx[j + 1], 0.0))
         span = root_a - root_b
         length = wx[j + 1] - wx[j]
+        inv_length = 1.0 / length
         left = d1 - wx[j]
         dphi = wphi[j + 1] - wphi[j]
         da = wa[j + 1] - wa[j]
@@ -270,13 +271,14 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         for g in range(points):
             v = root_b + unit[g] * span
             v2 = v * v
-            tau = (left - v2) / length
+            tau = (left - v2) * inv_length
             base_minus = weights2[g] * span
             base_plus = base_minus * v2
             gap = delta + v2
             root_gap = math.sqrt(gap)
+            inv_root_gap = 1.0 / root_gap
             f_mp = base_minus * root_gap
-            f_pm = base_plus / root_gap
+            f_pm = base_plus * inv_root_gap
             f_r2 = f_pm / gap
             phi_g = wphi[j] + tau * dphi
             a_g = wa[j] + tau * da
@@ -287,7 +289,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
             r2_phi += f_r2 * phi_g
             r2_a += f_r2 * a_g
             if not kutta:
-                f_mm = base_minus / root_gap
+                f_mm = base_minus * inv_root_gap
                 mm_phi += f_mm * phi_g
                 mm_a += f_mm * a_g
                 box += f_mp
@@ -296,17 +298,17 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
                 w_last1 += f_pm * tau
                 w_last2 += f_r2 * tau
         if not kutta:
-            slope = ((t * wphi[j + 1] + wa[j + 1]) - (t * wphi[j] + wa[j])) / length
+            slope = ((t * wphi[j + 1] + wa[j + 1]) - (t * wphi[j] + wa[j])) * inv_length
             box_slope += box * slope
     # --- far blocks: interpolated kernels times moments (wake.py, FarBlock) -------------
     far_s1 = 0.0
     if has_far:
         for q in range(xq.size):
-            root_d = math.sqrt(d1 - xq[q])
+            dist_d = d1 - xq[q]
             dist_g = d2 - xq[q]
-            root_g = math.sqrt(dist_g)
-            k_mp = root_g / root_d
-            k_pm = root_d / root_g
+            k_mm = 1.0 / math.sqrt(dist_d * dist_g)     # (d1-xi)^-1/2 (d2-xi)^-1/2
+            k_mp = dist_g * k_mm
+            k_pm = dist_d * k_mm
             k_r2 = k_pm / dist_g
             mp_phi += k_mp * nu[0, q]
             mp_a += k_mp * nu[1, q]
@@ -315,7 +317,6 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
             r2_phi += k_r2 * nu[0, q]
             r2_a += k_r2 * nu[1, q]
             if not kutta:
-                k_mm = 1.0 / (root_d * root_g)
                 far_s1 += (k_mp * (t * nu[2, q] + nu[3, q])
                            - 0.5 * k_mm * (t * nu[0, q] + nu[1, q]))
     nan = math.nan
