@@ -20,6 +20,8 @@ $(STAMP): requirements.txt setup.py
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	# compile the solver's numba kernels once (cached beside the source)
+	$(PY) -c 'from plate_impact_ros.solver import kernel; kernel.warm_up()'
 	touch $(STAMP)
 
 ## The main job on the built-in default case.

@@ -41,7 +41,7 @@ from plate_impact_ros.io.recorder import bag_path_in, TopicRecorder
 from plate_impact_ros import kinematics as kin
 from plate_impact_ros import parameters
 from plate_impact_ros.parameters import ParameterError, ParameterSpec
-from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import ImpactProblem, kernel, solve, SolverSettings
 
 #: the node's own parameters (the impact parameters of ``parameters.IMPACT_PARAMETERS`` are
 #: declared as well)
@@ -444,6 +444,10 @@ class SlammingNode(Node):
             return dict(self._counts)
 
     def _work(self):
+        # compile the solver's kernels (or load them from numba's cache) before the first
+        # impact needs them: ~6 s on a fresh install, ~0.2 s afterwards
+        seconds = kernel.warm_up()
+        self.get_logger().info(f'solver kernel ready in {seconds:.2f} s')
         while True:
             with self._lock:
                 while not self._queue and not self._closing:

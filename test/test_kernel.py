@@ -137,3 +137,15 @@ def test_compiled_free_surface_matches_numpy():
     reference = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x)
     # same sums in the same order except the principal-value mask: round-off only
     assert np.max(np.abs(compiled - reference)) <= 1e-12 * np.max(np.abs(reference))
+
+
+def test_warm_up_compiles_the_signatures_a_solve_uses():
+    # the node and `make env` warm the kernels up so that no impact compiles: a ventilated
+    # solve with far blocks, rear phases and contact checks must add no new signature
+    kernel.warm_up()
+    functions = (kernel.evaluate_compiled, kernel.wake_elevation)
+    before = [list(f.signatures) for f in functions]
+    assert all(len(s) == 1 for s in before)
+    run = solve(ImpactProblem(), SolverSettings(modes=6, t_end=0.3))
+    assert 'wagner_rear' in run.regime and run.wake_nodes > 200
+    assert [list(f.signatures) for f in functions] == before

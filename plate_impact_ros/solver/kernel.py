@@ -427,3 +427,30 @@ def wake_elevation(x, xi, f_xi, dxi, wx, big_phi, d1, d2):
                 total += f_xi[j] * dxi[j] / (xi[j] - xv)
         out[k] = total
     return out
+
+
+def warm_up():
+    """Compile the kernels, or load them from numba's cache; return the seconds it took.
+
+    numba compiles on the first call in a process unless its on-disk cache (``__pycache__``
+    beside this file, or the user cache directory) holds the machine code: about 6 s on the
+    2-core machine of ``docs/performance.md`` when cold, 0.2 s from the cache. ``make env``
+    and the slamming node's solver thread call this once, so that no impact pays it.
+    Returns 0.0 without numba.
+    """
+    if not AVAILABLE:
+        return 0.0
+    import time
+    from plate_impact_ros.solver.hydro import HydroModel, KUTTA, REAR
+    clock = time.perf_counter()
+    model = HydroModel(0.16, 0.24, 0.28, 3, compiled=True)
+    a, ad = model.modes.initial_coordinates(), np.zeros(3)
+    x = np.array([0.0, 0.01, 0.02])
+    far = (1, x[:1] - 0.5, np.zeros((4, 1)), 0.0, 0.0)     # same argument types as a run
+    for kind in (KUTTA, REAR):
+        for use_far in (None, far):
+            model.evaluate(0.02, a, ad, 0.02, 0.05, x.copy(), np.ones(3), np.zeros(3), kind,
+                           use_far)
+    points = np.array([0.03, 0.06])
+    wake_elevation(points, x, x, x, x, x, 0.02, 0.05)
+    return time.perf_counter() - clock
