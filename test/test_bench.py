@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 from plate_impact_ros.perf import bench
+from plate_impact_ros.solver import kernel
 
 CASES = ('rigid M=2 non-vent', 'rigid M=2 vent', 'elastic M=10 non-vent', 'elastic M=10 vent',
          'elastic M=20 vent')
@@ -44,6 +45,15 @@ def test_bench_quick_prints_every_case_with_finite_numbers():
         # peak force (observed order 2: the x2 run differs by ~1e-4 at these steps)
         assert abs(float(accuracy[2])) < 1e-2
         assert re.match(r'x2 steps \(\d+\)', accuracy[7])
+    for case in ('kernels, rigid M=2 non-vent', 'kernels, elastic M=10 vent')[
+            :2 if kernel.AVAILABLE else 0]:
+        cells = rows[case][0]
+        numpy_ms, numba_ms, speed_up = (float(v) for v in cells[2:5])
+        assert numpy_ms > 0.0 and numba_ms > 0.0
+        assert math.isclose(numpy_ms / numba_ms, speed_up, rel_tol=2e-2)   # printed rounding
+        # the same arithmetic in another order: key outputs agree to round-off (1e-8 leaves
+        # room for the secant iterations' round-off, still far below the x2-step deviation)
+        assert float(cells[8]) < 1e-8
     sweep = [row for name, row in rows.items() if name.startswith('sweep')]
     assert len(sweep) == 1 and int(sweep[0][0][1]) == 4
     assert all(math.isfinite(float(v)) for v in sweep[0][0][3:8])
