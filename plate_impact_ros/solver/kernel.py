@@ -25,6 +25,9 @@ Two savings of arithmetic, exact identities:
 ``wake_elevation`` is the wake sum of the free-surface elevation (``free_surface.py``), an
 O(wake nodes) loop per point of the along-the-way checks of eq. (11).
 
+Both release the GIL (``nogil``): in the slamming node the executor thread keeps serving
+callbacks while the solver thread is inside a kernel.
+
 Without numba (``AVAILABLE`` False) the numpy path is used (``HydroModel``,
 ``SolverSettings.kernel``).
 """
@@ -185,7 +188,7 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
     return add, modal, ok
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi0, a0,
                       lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
                       mu, stiffness, gravity):
@@ -404,7 +407,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def wake_elevation(x, xi, f_xi, dxi, wx, big_phi, d1, d2):
     """Wake part ``int_0^{d1} F(xi) / (xi - x) dxi`` of ``K_Phi`` (``free_surface.py``).
 
