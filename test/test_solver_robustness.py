@@ -68,15 +68,19 @@ def test_step_across_the_pole_is_still_a_turning_point(monkeypatch):
 
 
 def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch):
-    # both turning-point detections off: the stage past the pole is outside 0 < d1 < d2;
-    # the message names the quantity and the last accepted state
+    # both turning-point detections off: the step across the pole fails, either in a stage
+    # outside 0 < d1 < d2 or, when a stage lands just before the pole with d2' ~ 200, in the
+    # E = 0 solve of the rear phase's Kutta retry (which one depends on where the step
+    # sequence lands); the message names the failure and the last accepted state
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
     monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
     sol = solve(_turning_point_case(), SolverSettings(modes=3))
     assert sol.stop_reason == 'numerical_failure'
     assert 'math domain' not in sol.message
-    for part in ('wetted interval outside 0 < d1 < d2', 'regime wagner_rear', 'd1 = ',
-                 'd2 = ', "d2' = ", f't = {sol.t[-1]:.6g}'):
+    diagnoses = ('wetted interval outside 0 < d1 < d2',
+                 'no Brillouin-Villat root E(d1) = 0 in')
+    assert any(text in sol.message for text in diagnoses), sol.message
+    for part in ('regime wagner_rear', 'd1 = ', 'd2 = ', "d2' = ", f't = {sol.t[-1]:.6g}'):
         assert part in sol.message, sol.message
 
 

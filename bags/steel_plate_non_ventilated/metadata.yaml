@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 2042017271
+    nanoseconds: 960226770
   starting_time:
-    nanoseconds_since_epoch: 1797163347665028768
-  message_count: 1341
+    nanoseconds_since_epoch: 1797171906307476563
+  message_count: 1340
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 3
+    message_count: 2
   - topic_metadata:
       name: /slamming/impact_summary
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_non_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797163347665028768
+      nanoseconds_since_epoch: 1797171906307476563
     duration:
-      nanoseconds: 2042017271
-    message_count: 1341
+      nanoseconds: 960226770
+    message_count: 1340
   custom_data: null
   ros_distro: jazzy

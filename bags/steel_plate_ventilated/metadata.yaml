@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4108989403
+    nanoseconds: 1014538957
   starting_time:
-    nanoseconds_since_epoch: 1797163341985085304
-  message_count: 1312
+    nanoseconds_since_epoch: 1797171903613760323
+  message_count: 1310
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 5
+    message_count: 2
   - topic_metadata:
       name: /slamming/impact_summary
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -204,7 +204,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 26
+    message_count: 27
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797163341985085304
+      nanoseconds_since_epoch: 1797171903613760323
     duration:
-      nanoseconds: 4108989403
-    message_count: 1312
+      nanoseconds: 1014538957
+    message_count: 1310
   custom_data: null
   ros_distro: jazzy

@@ -198,6 +198,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     rate = None
     steps = 0
     previous_dd2, dt_previous = ev.dd2, settings.t_start
+    bracket = None            # step bound while a located switch lies just ahead
     try:
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
@@ -223,7 +224,13 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
             pieces = math.ceil(remaining / dt - 1e-9)
             if pieces <= 2:
                 dt = remaining / max(pieces, 1)
+            if bracket is not None:
+                # a regime switch was found within the last accepted (halved) step's length
+                # ahead: bisect on that bracket instead of overshooting from the nominal step
+                dt = min(dt, bracket)
+            attempted = dt
             ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate)
+            bracket = dt if (dt < attempted and regime_new == regime) else None
             if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
                                            or ev_new.d2 <= ev.d2):
                 # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
