@@ -302,11 +302,9 @@ class HydroModel:
             dd1 = rate_free = None
         else:
             phi_new = a_new = None
-        return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
-                          k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
-                          c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,
-                          residual17=residual17, rate_free=rate_free,
-                          omega_tt=omega_tt, kind=kind)
+        return Evaluation(t, a, ad, add, d1, d2, dd1, dd2, k1, k2, r2, s1, e, force, moment,
+                          modal, c1, c2, phi_new, a_new, residual17, residual18, omega_tt, kind,
+                          rate_free)
 
     def prescribed_loads(self, t, a, ad, add, d1, d2, dd1, dd2, wx, wphi):
         """Pressure loads for a prescribed motion (``a''``, ``d1'``, ``d2'`` given).

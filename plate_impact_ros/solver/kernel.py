@@ -384,23 +384,11 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         e = nan
     # one array (one object to return to Python): the scalars, then a'', f, omega_tt
     out = np.empty(SCALARS + 2 * n_modes + n)
-    out[0] = dd1
-    out[1] = dd2
-    out[2] = k1
-    out[3] = k2
-    out[4] = r2
-    out[5] = s1
-    out[6] = e
-    out[7] = modal[0]                                           # F = f_0
-    out[8] = 0.5 * (modal[1] / SQRT3 + modal[0])                # moment about the trailing edge
-    out[9] = c1
-    out[10] = c2
-    out[11] = phi_new
-    out[12] = a_new
-    out[13] = residual17
-    out[14] = residual18
-    out[15] = rate_free
-    out[16] = 1.0 if ok else 0.0
+    scalars = (dd1, dd2, k1, k2, r2, s1, e, modal[0],          # F = f_0
+               0.5 * (modal[1] / SQRT3 + modal[0]),           # moment about the trailing edge
+               c1, c2, phi_new, a_new, residual17, residual18, rate_free, 1.0 if ok else 0.0)
+    for i in range(SCALARS):
+        out[i] = scalars[i]
     out[SCALARS:SCALARS + n_modes] = add
     out[SCALARS + n_modes:SCALARS + 2 * n_modes] = modal
     out[SCALARS + 2 * n_modes:] = omega_tt
