@@ -24,7 +24,8 @@ Regimes (section 3.1 of the paper; ``model.md`` 3.4):
 Step size: ``dt = min(dt_nominal, start_growth * t)`` (geometric start from the self-similar
 state at ``t_start``), landing exactly on requested snapshot times and on ``t_end``. A step in
 which the regime changes is repeated with half the step until the step is below
-``dt_nominal / EVENT_REFINEMENT``, which locates the switch time to that accuracy.
+``dt_nominal / EVENT_REFINEMENT``, which locates the switch time to that accuracy; after an
+accepted shorter step the driver bounds the next step by it (bisection on the bracket).
 
 Stops (in ``driver``): ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches
 the leading edge), the free surface touching the dry plate ahead of ``d2``
