@@ -149,3 +149,14 @@ def test_warm_up_compiles_the_signatures_a_solve_uses():
     run = solve(ImpactProblem(), SolverSettings(modes=6, t_end=0.3))
     assert 'wagner_rear' in run.regime and run.wake_nodes > 200
     assert [list(f.signatures) for f in functions] == before
+
+
+def test_kernels_compile_without_a_writable_cache():
+    # numba refuses cache=True for a function whose source has no writable cache location
+    # (here: source '<string>'); `compiled` then compiles without the disk cache
+    namespace = {}
+    exec('def twice(x):\n    return 2.0 * x\n', namespace)
+    with pytest.raises(RuntimeError, match='cannot cache'):
+        kernel.njit(cache=True)(namespace['twice'])
+    function = kernel.compiled(nogil=True)(namespace['twice'])
+    assert function(3.5) == 7.0

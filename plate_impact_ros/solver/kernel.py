@@ -46,12 +46,29 @@ except ImportError:                   # pragma: no cover - exercised only withou
         """Stand-in decorator: leave the function as plain Python (not used for solves)."""
         return lambda function: function
 
+
+def compiled(**options):
+    """``njit`` with numba's on-disk cache, or without it where no cache directory is writable.
+
+    numba refuses ``cache=True`` at decoration time when neither ``__pycache__`` beside the
+    source nor the user cache directory can be written (a read-only install run by a user
+    without a writable home): the kernels are then compiled in every process instead of
+    making the solver unimportable.
+    """
+    def decorate(function):
+        try:
+            return njit(cache=True, **options)(function)
+        except RuntimeError:        # "cannot cache function ...: no locator available"
+            return njit(**options)(function)
+    return decorate
+
+
 KUTTA_CODE, REAR_CODE, PINNED_CODE = 0, 1, 2
 SCALARS = 17              # leading scalars of the result of ``evaluate_compiled``
 SQRT3 = math.sqrt(3.0)
 
 
-@njit(cache=True)
+@compiled()
 def _modes(lam, by_mode, y, c, r, values):
     """Fill ``values[o, i, k] = psi_k^(o)(c + r y_i)``, o = 0, 1, 2 (eqs. 25-26).
 
@@ -101,7 +118,7 @@ def _modes(lam, by_mode, y, c, r, values):
                                       + by_mode[j, 2, o] * cos_c + by_mode[j, 3, o] * sin_c)
 
 
-@njit(cache=True)
+@compiled()
 def _solve(matrix, rhs):
     """Solve ``matrix x = rhs`` by Gaussian elimination with partial pivoting (eq. 31).
 
@@ -141,7 +158,7 @@ def _solve(matrix, rhs):
     return rhs, True
 
 
-@njit(cache=True, fastmath={'reassoc', 'contract'})
+@compiled(fastmath={'reassoc', 'contract'})
 def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, gravity, a):
     """Solve eq. (31), ``(mu I + M_add) a'' = f0 - theta Lambda^4 a - mu kappa e_0``.
 
@@ -188,7 +205,7 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
     return add, modal, ok
 
 
-@njit(cache=True, nogil=True)
+@compiled(nogil=True)
 def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi0, a0,
                       lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
                       mu, stiffness, gravity):
@@ -395,7 +412,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     return out
 
 
-@njit(cache=True, nogil=True)
+@compiled(nogil=True)
 def wake_elevation(x, xi, f_xi, dxi, wx, big_phi, d1, d2):
     """Wake part ``int_0^{d1} F(xi) / (xi - x) dxi`` of ``K_Phi`` (``free_surface.py``).
 
