@@ -27,7 +27,7 @@ import sys
 import time
 
 from plate_impact_ros import parameters
-from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
+from plate_impact_ros.solver import ImpactProblem, kernel, SolverSettings, solve
 from plate_impact_ros.solver.checks import check_groups, nominal_step
 
 # The CSV columns after the varied parameters, in order (SI; times from touchdown).
@@ -189,6 +189,9 @@ def run_sweep(base, axes, jobs=1, progress=None):
             if progress:
                 progress(i + 1, total)
     else:
+        # compile the solver's kernels here once (or load them): the spawned workers then
+        # load them from numba's disk cache instead of each compiling them (~6 s)
+        kernel.warm_up()
         context = multiprocessing.get_context('spawn')
         with _single_threaded_blas(), ProcessPoolExecutor(
                 max_workers=min(jobs, total), mp_context=context) as pool:
