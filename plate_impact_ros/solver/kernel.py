@@ -7,18 +7,20 @@ near ``d1``, the compressed far blocks of ``wake.py`` behind it), the Kutta node
 (17) - t (19), ``K(d1)``, ``K(d2)``, ``d2'`` (18)', ``d1'`` (17)', the pressure's modal
 projection (30), the mass system (31) and ``E`` of eq. (21). Same operations as the numpy
 path, in a different order of summation: the two agree to round-off
-(``test_kernel.py``: 1e-12 relative over random states of every phase and whole solves).
+(``test_kernel.py``: 1e-11 relative for the states of every phase, 1e-8 for whole solves).
 
 Why compiled: the numpy path spends ~1 us per array operation whatever its size on ~100
 operations on 32-element arrays per evaluation (``docs/performance.md``); here they are loops.
 
-Two savings of arithmetic, exact identities:
+Savings of arithmetic, by exact identities:
 
 * the elastic modes need ``e^{l(s-1)}``, ``e^{-l s}``, ``cos l s``, ``sin l s`` at ``s_i =
   c + r y_i`` (``c = m - t``). With the Chebyshev nodes symmetric, ``y_{N-1-i} = -y_i``, the
   angle-addition and exponent-addition formulas give them from ``e^{+-l r y_i}``, ``cos l r
   y_i``, ``sin l r y_i`` on half the nodes and four values at ``c``: 4 transcendental calls
   per node pair and mode instead of 8;
+* in the far wake ``(d1-xi)^{-1/2} (d2-xi)^{-1/2}`` is computed first (one square root, one
+  division) and the other kernels from it;
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
   P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path.
 
