@@ -160,3 +160,9 @@ def test_kernels_compile_without_a_writable_cache():
         kernel.njit(cache=True)(namespace['twice'])
     function = kernel.compiled(nogil=True)(namespace['twice'])
     assert function(3.5) == 7.0
+
+
+def test_unknown_kernel_is_refused_by_name():
+    from plate_impact_ros.solver import SolverInputError
+    with pytest.raises(SolverInputError, match="kernel = 'fast': valid values are 'auto'"):
+        SolverSettings(kernel='fast')

@@ -12,6 +12,7 @@ number ``U / sqrt(g L)`` (gravity is neglected in the hydrodynamics), a large an
 import math
 
 from plate_impact_ros import parameters
+from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, SolverInputError
 
 # Fewest time steps per shortest dry period accepted. Heun's method multiplies an undamped
@@ -58,6 +59,9 @@ def check_settings(settings):
     if settings.kernel not in ('auto', 'numba', 'numpy'):
         raise SolverInputError(
             f"kernel = {settings.kernel!r}: valid values are 'auto', 'numba' and 'numpy'")
+    if settings.kernel == 'numba' and not kernel.AVAILABLE:
+        raise SolverInputError("kernel = 'numba' needs the numba package, which is not "
+                               "installed: use 'auto' or 'numpy'")
     if settings.rear_rule not in ('creep', 'pin'):
         raise SolverInputError(
             f"rear_rule = {settings.rear_rule!r}: valid values are 'creep' and 'pin'")

@@ -263,7 +263,7 @@ class WakeQuadrature:
         v2 = v * v
         left = d1 - x[:-1]                          # xi - x_j = (d1 - x_j) - v^2
         tau = (left - v2) / (x[1:] - x[:-1])
-        base_minus = self.weights2 * span          # dxi = 2 v dv; (d1-xi)^{-1/2} = 1/v
+        base_minus = self.weights2 * span           # dxi = 2 v dv; (d1-xi)^{-1/2} = 1/v
         base_plus = base_minus * v2
         gap = (d2 - d1) + v2
         return tau, base_minus, base_plus, gap
