@@ -1,10 +1,15 @@
-"""cProfile of one ``solve`` call: the functions where the time goes, as text."""
+"""cProfile of one ``solve`` call: the functions where the time goes, as text.
+
+cProfile adds a fixed cost to every Python call, so it overstates the many short calls of the
+step logic against the compiled kernel (one entry, ``evaluate_compiled``); a sampling
+profiler (py-spy) gave the shares in ``docs/performance.md``.
+"""
 
 import cProfile
 import io
 import pstats
 
-from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import ImpactProblem, kernel, solve, SolverSettings
 
 
 def profile_solve(values=None, limit=20, sort='tottime'):
@@ -27,6 +32,7 @@ def profile_solve(values=None, limit=20, sort='tottime'):
     values = values or {}
     problem = ImpactProblem.from_parameters(values)
     settings = SolverSettings.from_parameters(values)
+    kernel.warm_up()          # numba's compilation or cache load is not the solver's time
     profiler = cProfile.Profile()
     profiler.enable()
     solution = solve(problem, settings)
