@@ -446,8 +446,12 @@ class SlammingNode(Node):
     def _work(self):
         # compile the solver's kernels (or load them from numba's cache) before the first
         # impact needs them: ~6 s on a fresh install, ~0.2 s afterwards
-        seconds = kernel.warm_up()
-        self.get_logger().info(f'solver kernel ready in {seconds:.2f} s')
+        if kernel.AVAILABLE:
+            seconds = kernel.warm_up()
+            self.get_logger().info(f'solver kernel ready in {seconds:.2f} s')
+        else:
+            self.get_logger().warning('numba is not installed: the solver runs its numpy '
+                                      'path, about 4x slower')
         while True:
             with self._lock:
                 while not self._queue and not self._closing:
