@@ -11,7 +11,7 @@ line naming the option or parameter and its range, before anything is solved.
 import os
 import sys
 
-from plate_impact_ros import batch, parameters
+from plate_impact_ros import parameters
 
 AXIS_OPTIONS = (
     ('angle_deg', 'impact.angle_deg', 'angle of attack [deg]'),
@@ -47,6 +47,7 @@ def _fail(text):
 
 def build_axes(args):
     """Return ``{parameter name: values}`` from the axis options and ``--vary``."""
+    from plate_impact_ros import batch      # the solver (and numba) only for this command
     axes = {}
     for dest, name, _text in AXIS_OPTIONS:
         spec = getattr(args, dest)
@@ -67,6 +68,7 @@ def build_axes(args):
 
 def run_sweep(args):
     """Run the sweep; write the CSV; return the exit code (1 if any impact failed)."""
+    from plate_impact_ros import batch
     try:
         base = parameters.command_line_overrides(args.config, args.set)
         parameters.resolve(base)
