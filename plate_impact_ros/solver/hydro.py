@@ -290,6 +290,10 @@ class HydroModel:
         code = KIND_CODES[kind]
         out = kernel.evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu,
                                        phi0, a0, *self._constants)
+        return self.evaluation_from(out, t, a, ad, d1, d2, kind)
+
+    def evaluation_from(self, out, t, a, ad, d1, d2, kind):
+        """Return the ``Evaluation`` of a result array of the compiled kernel."""
         (dd1, dd2, k1, k2, r2, s1, e, force, moment, c1, c2, phi_new, a_new, residual17,
          residual18, rate_free, ok) = out[:kernel.SCALARS].tolist()
         if not ok:
@@ -298,7 +302,7 @@ class HydroModel:
         add = out[kernel.SCALARS:kernel.SCALARS + m]
         modal = out[kernel.SCALARS + m:kernel.SCALARS + 2 * m]
         omega_tt = out[kernel.SCALARS + 2 * m:]
-        if code == kernel.KUTTA_CODE:
+        if kind == KUTTA:
             dd1 = rate_free = None
         else:
             phi_new = a_new = None

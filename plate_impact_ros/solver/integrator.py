@@ -40,7 +40,7 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import kernel
-from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR, StateOutOfDomain
 from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.wake import Wake
 
@@ -91,6 +91,9 @@ class Stepper:
         self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
         self.history = []         # (t, d1) of the last accepted Brillouin-Villat samples
         self.compress = settings.wake_compression   # far wake in blocks (wake.py)
+        # the Kutta-phase step compiled (kernel.kutta_step) whenever the evaluation is; the
+        # Python methods below are its reference (tests set this False to compare)
+        self.compiled_step = True
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -259,6 +262,8 @@ class Stepper:
     # --- one step ------------------------------------------------------------------------
     def kutta_step(self, t, ev, dt, guess_rate):
         """Heun step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``."""
+        if self.compiled_step and self.model.compiled:
+            return self._kutta_step_compiled(t, ev, dt, guess_rate)
         a, ad, d2 = ev.a, ev.ad, ev.d2
         t1 = t + dt
         a_p = a + dt * ad
@@ -288,6 +293,30 @@ class Stepper:
         if regime_c != regime_p:
             regime_c = 'mixed'
         return regime_c, ev_c
+
+    def _kutta_step_compiled(self, t, ev, dt, guess_rate):
+        """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
+        wake = self.wake
+        wake.view(1)                              # room for the Kutta node
+        status = np.zeros(6)
+        status[5] = math.nan if self._slope is None else self._slope
+        history = np.array(self.history, dtype=float).reshape(-1, 2)
+        rate = math.nan if guess_rate is None else guess_rate
+        code, d1, out, a, ad, d2 = kernel.kutta_step(
+            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, dt, rate, history,
+            self.ventilation, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
+            wake.block_arrays(), self.model._constants + (NODE_TOL,), status,
+            STEP_TOLERANCES)
+        self.model.evaluations += int(status[4])
+        if not math.isnan(status[5]):
+            self._slope = float(status[5])
+        failure = int(status[0])
+        if failure != kernel.OK:
+            _raise_step_failure(failure, status[1:4])
+        if code == kernel.WAGNER_REAR_CODE:
+            return WAGNER_REAR, None
+        ev_c = self.model.evaluation_from(out, t + dt, a, ad, d1, d2, KUTTA)
+        return STEP_REGIMES[code], ev_c
 
     def extrapolate_d1(self, t1):
         """Extrapolate ``d1`` to ``t1`` (quadratic), or return ``None``.
@@ -320,6 +349,31 @@ class Stepper:
                               ev.d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2),
                               ev.d1 + 0.5 * dt * (ev.dd1 + ev_p.dd1))
         return ev_c
+
+
+STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS)
+STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
+                kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
+
+
+def _raise_step_failure(failure, values):
+    """Raise the exception of the Python methods for a failure code of the compiled step."""
+    t, x1, x2 = (float(v) for v in values)
+    if failure == kernel.OUT_OF_DOMAIN:
+        raise StateOutOfDomain(
+            f'wetted interval outside 0 < d1 < d2 in a {KUTTA} evaluation at t = {t:.6g}: '
+            f'd1 = {x1:.6g}, d2 = {x2:.6g}, d2 - d1 = {x2 - x1:.3g}')
+    if failure == kernel.SINGULAR:
+        raise np.linalg.LinAlgError('eq. (31): singular mass matrix')
+    if failure == kernel.NO_INTERVAL:
+        raise NumericalFailure(
+            f'no interval for the Brillouin-Villat root at t = {t:.6g}: its lower end '
+            f'{x1:.6g} (last wake node or trailing edge) is not below d2 = {x2:.6g}')
+    if failure == kernel.NO_ROOT:
+        raise NumericalFailure(
+            f'no Brillouin-Villat root E(d1) = 0 in ({x1:.6g}, {x2:.6g}) at '
+            f't = {t:.6g}: E > 0 on the whole wetted interval')
+    raise NumericalFailure(f'Brillouin-Villat root did not converge at t = {t:.6g}')
 
 
 def check_evaluation(ev):

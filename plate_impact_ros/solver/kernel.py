@@ -1,4 +1,4 @@
-"""Compiled evaluation of the coupled right-hand side: eqs. (13)-(21), (30)-(31).
+"""The compiled parts of the solver: the right-hand side, the Kutta-phase step, eqs. (13)-(23).
 
 ``evaluate_compiled`` is the arithmetic of ``HydroModel.evaluate`` (``hydro.py``, which holds
 the equations and their derivation) as one loop kernel compiled by numba: the modes (eqs.
@@ -9,8 +9,17 @@ projection (30), the mass system (31) and ``E`` of eq. (21). Same operations as 
 path, in a different order of summation: the two agree to round-off
 (``test_kernel.py``: 1e-11 relative for the states of every phase, 1e-8 for whole solves).
 
+``kutta_step`` is ``integrator.Stepper.kutta_step`` (with ``resolve_kutta``,
+``brillouin_villat_root``, ``_secant``, ``kutta_eval``) line by line, on the wake's buffers
+and its far blocks as arrays: the Heun step of the trailing-edge and Brillouin-Villat phases
+with the solves of ``E(d1) = 0`` (eq. 23), so that no Python runs between its 2-5
+evaluations. The Python methods are its reference; ``test_stepkernel.py`` checks that both
+give equal solves (the same floating-point operations). Failures come back as codes and
+``Stepper`` raises the Python methods' exceptions with their messages.
+
 Why compiled: the numpy path spends ~1 us per array operation whatever its size on ~100
-operations on 32-element arrays per evaluation (``docs/performance.md``); here they are loops.
+operations on 32-element arrays per evaluation, and the Python around the evaluations cost as
+much again (``docs/performance.md``); here they are loops.
 
 Savings of arithmetic, by exact identities:
 
@@ -27,11 +36,15 @@ Savings of arithmetic, by exact identities:
 ``wake_elevation`` is the wake sum of the free-surface elevation (``free_surface.py``), an
 O(wake nodes) loop per point of the along-the-way checks of eq. (11).
 
-Both release the GIL (``nogil``): in the slamming node the executor thread keeps serving
-callbacks while the solver thread is inside a kernel.
+All of it lives in this one file on purpose: numba's disk cache is invalidated by a change of
+the file that holds a function, not of the functions it calls, so a kernel split over two
+files could run stale machine code after an edit.
 
-Without numba (``AVAILABLE`` False) the numpy path is used (``HydroModel``,
-``SolverSettings.kernel``).
+The entry points release the GIL (``nogil``): in the slamming node the executor thread keeps
+serving callbacks while the solver thread is inside a kernel.
+
+Without numba (``AVAILABLE`` False) the numpy path and the Python step are used
+(``HydroModel``, ``SolverSettings.kernel``).
 """
 
 import math
@@ -439,12 +452,282 @@ def wake_elevation(x, xi, f_xi, dxi, wx, big_phi, d1, d2):
     return out
 
 
+# regimes of a stage (integrator: TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR, 'mixed')
+TRAILING_EDGE_CODE, BRILLOUIN_VILLAT_CODE, WAGNER_REAR_CODE, MIXED_CODE = 0, 1, 2, 3
+# outcome of a step: OK, or the failure that Stepper turns into its exception
+OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4, 5
+
+
+@compiled()
+def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
+    """``Stepper.kutta_eval``: the evaluation with the Kutta node at ``d1``.
+
+    ``wake = (x, phi, big_a, count, compress)``; ``blocks = (low, high, i1, xq, nu, phi0,
+    a0, separation, points)``. Returns the kernel's result array; on a failure ``status[0]``
+    is set (``OUT_OF_DOMAIN`` or ``SINGULAR``) with ``status[1:]`` = ``t, d1, d2``.
+    """
+    x, phi, big_a, count, compress = wake
+    low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
+    (lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2, mu, stiffness,
+     gravity, node_tol) = constants
+    nodes = count
+    if d1 > x[count - 1] + node_tol:
+        x[count] = d1
+        nodes = count + 1
+    status[4] += 1.0                         # evaluations (counted as HydroModel.evaluate)
+    if not 0.0 < d1 < d2:
+        status[0], status[1], status[2], status[3] = OUT_OF_DOMAIN, t, d1, d2
+        return np.empty(0)
+    usable = 0
+    if compress:
+        for b in range(low.size):            # Wake.far_field: the leading usable blocks
+            if not d1 - high[b] >= separation * (high[b] - low[b]):
+                break
+            usable += 1
+    if usable > 0:
+        start = i1[usable - 1]
+        out = evaluate_compiled(t, a, ad, d1, d2, x[start:nodes], phi[start:nodes],
+                                big_a[start:nodes], KUTTA_CODE, True,
+                                xq_all[:usable * points], nu_all[:, :usable * points], phi0,
+                                a0, lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
+                                weights2, mu, stiffness, gravity)
+    else:
+        out = evaluate_compiled(t, a, ad, d1, d2, x[:nodes], phi[:nodes], big_a[:nodes],
+                                KUTTA_CODE, False, xq_all[:0], nu_all[:, :0], phi0, a0, lam,
+                                by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
+                                mu, stiffness, gravity)
+    if out[16] == 0.0:
+        status[0], status[1], status[2], status[3] = SINGULAR, t, d1, d2
+    return out
+
+
+@compiled()
+def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, status, tol):
+    """``Stepper._secant``: ``E(u) = 0`` from ``u0``; returns ``(found, d1, out)``.
+
+    ``tol = (root_tol, accept_step, iterations)``; ``status[5]`` holds the slope at the last
+    root (NaN: none yet) and is updated on success.
+    """
+    root_tol, accept_step, iterations = tol
+    u = u0
+    out = _kutta_eval(t, a, ad, d2, low + u * u, wake, blocks, constants, status)
+    if status[0] != OK:
+        return False, 0.0, out
+    slope = status[5]
+    if math.isnan(slope):
+        u_prev = u0 * (1.0 - 1e-3)
+        out_prev = _kutta_eval(t, a, ad, d2, low + u_prev * u_prev, wake, blocks, constants,
+                               status)
+        if status[0] != OK:
+            return False, 0.0, out
+        slope = (out[6] - out_prev[6]) / (u - u_prev)
+    for _ in range(iterations):
+        if not slope < 0.0:
+            return False, 0.0, out
+        step = -out[6] / slope
+        if abs(step) < root_tol * max(1.0, u) or out[6] == 0.0:
+            status[5] = slope
+            return True, low + u * u, out
+        u_new = u + step
+        if not u_low < u_new < u_high:
+            return False, 0.0, out
+        out_new = _kutta_eval(t, a, ad, d2, low + u_new * u_new, wake, blocks, constants,
+                              status)
+        if status[0] != OK:
+            return False, 0.0, out_new
+        slope = (out_new[6] - out[6]) / (u_new - u)
+        u, out = u_new, out_new
+        if abs(step) < accept_step * max(1.0, u) and slope < 0.0:
+            status[5] = slope
+            return True, low + u * u, out
+    return False, 0.0, out
+
+
+@compiled()
+def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status, tol):
+    """``Stepper.brillouin_villat_root``: returns ``(regime code, d1, out)``.
+
+    ``guess`` NaN: none. ``WAGNER_REAR_CODE`` when ``E(low+) < 0``; failures in ``status``.
+    """
+    root_tol = tol[0]
+    empty = np.empty(0)
+    delta = d2 - low
+    if not delta > 0.0:
+        status[0], status[1], status[2], status[3] = NO_INTERVAL, t, low, d2
+        return WAGNER_REAR_CODE, math.nan, empty
+    u_max = math.sqrt(0.999 * delta)
+    u_small = math.sqrt(1e-12 * max(delta, 1e-300)) + 1e-7
+    if low + 4.0 * u_small ** 2 < guess < low + 0.9 * u_max ** 2:
+        found, d1, out = _secant(t, a, ad, d2, low, math.sqrt(guess - low), 4.0 * u_small,
+                                 u_max, wake, blocks, constants, status, tol)
+        if status[0] != OK:
+            return WAGNER_REAR_CODE, math.nan, out
+        if found:
+            return BRILLOUIN_VILLAT_CODE, d1, out
+    out_small = _kutta_eval(t, a, ad, d2, low + u_small * u_small, wake, blocks, constants,
+                            status)
+    if status[0] != OK:
+        return WAGNER_REAR_CODE, math.nan, out_small
+    if out_small[6] < 0.0:
+        return WAGNER_REAR_CODE, math.nan, empty
+    u0 = math.nan
+    if guess > low:
+        u0 = math.sqrt(max(guess - low, 0.0))
+    if math.isnan(u0) or u0 <= u_small or u0 >= u_max:
+        u0 = min(10.0 * u_small, 0.5 * u_max)
+    lo_u, lo_e = u_small, out_small[6]
+    hi_u = hi_e = math.nan
+    out0 = _kutta_eval(t, a, ad, d2, low + u0 * u0, wake, blocks, constants, status)
+    if status[0] != OK:
+        return WAGNER_REAR_CODE, math.nan, out0
+    if out0[6] > 0.0:
+        lo_u, lo_e = u0, out0[6]
+    else:
+        hi_u, hi_e = u0, out0[6]
+    trial = u0
+    while math.isnan(hi_u):                  # bracket
+        trial = min(2.0 * trial, u_max)
+        out_t = _kutta_eval(t, a, ad, d2, low + trial * trial, wake, blocks, constants,
+                            status)
+        if status[0] != OK:
+            return WAGNER_REAR_CODE, math.nan, out_t
+        if out_t[6] > 0.0:
+            lo_u, lo_e = trial, out_t[6]
+            if trial >= u_max:
+                status[0], status[1], status[2], status[3] = NO_ROOT, t, low, d2
+                return WAGNER_REAR_CODE, math.nan, out_t
+        else:
+            hi_u, hi_e = trial, out_t[6]
+    # regula falsi (Illinois) on the bracket, secant-fast for the smooth E(u)
+    side = 0
+    best = empty
+    best_d1 = math.nan
+    converged = False
+    for _ in range(60):
+        u = hi_u - hi_e * (hi_u - lo_u) / (hi_e - lo_e)
+        if not lo_u < u < hi_u:
+            u = 0.5 * (lo_u + hi_u)
+        out_u = _kutta_eval(t, a, ad, d2, low + u * u, wake, blocks, constants, status)
+        if status[0] != OK:
+            return WAGNER_REAR_CODE, math.nan, out_u
+        best, best_d1 = out_u, low + u * u
+        if out_u[6] > 0.0:
+            lo_u, lo_e = u, out_u[6]
+            if side == -1:
+                hi_e *= 0.5
+            side = -1
+        else:
+            hi_u, hi_e = u, out_u[6]
+            if side == 1:
+                lo_e *= 0.5
+            side = 1
+        if hi_u - lo_u < root_tol * max(1.0, hi_u) or out_u[6] == 0.0:
+            converged = True
+            break
+    if not converged:
+        status[0], status[1] = NOT_CONVERGED, t
+        return WAGNER_REAR_CODE, math.nan, best
+    return BRILLOUIN_VILLAT_CODE, best_d1, best
+
+
+@compiled()
+def _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants, status, tol):
+    """``Stepper.resolve_kutta``: returns ``(regime code, d1, out)``."""
+    x, count, node_tol = wake[0], wake[3], constants[11]
+    last = x[count - 1]
+    if t >= last - node_tol:
+        d1 = max(t, last)
+        out = _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status)
+        if status[0] != OK:
+            return WAGNER_REAR_CODE, math.nan, out
+        if not ventilation or out[6] <= 0.0:
+            return TRAILING_EDGE_CODE, d1, out
+        low = max(t, last)
+    else:
+        low = last
+    return _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status,
+                                  tol)
+
+
+@compiled()
+def _extrapolate(history, t1):
+    """``Stepper.extrapolate_d1`` (quadratic, last three) and ``_lagrange_extrapolate``.
+
+    Returns ``(predictor d1, corrector guess)``, NaN where the history is too short.
+    """
+    k = history.shape[0]
+    if k < 3:
+        return math.nan, math.nan
+    ta, da = history[k - 3, 0], history[k - 3, 1]
+    tb, db = history[k - 2, 0], history[k - 2, 1]
+    tc, dc = history[k - 1, 0], history[k - 1, 1]
+    quadratic = (da * (t1 - tb) * (t1 - tc) / ((ta - tb) * (ta - tc))
+                 + db * (t1 - ta) * (t1 - tc) / ((tb - ta) * (tb - tc))
+                 + dc * (t1 - ta) * (t1 - tb) / ((tc - ta) * (tc - tb)))
+    if k <= 3:
+        return quadratic, quadratic
+    total = 0.0
+    for i in range(k):
+        weight = 1.0
+        for j in range(k):
+            if j != i:
+                weight *= (t1 - history[j, 0]) / (history[i, 0] - history[j, 0])
+        total += weight * history[i, 1]
+    return quadratic, total
+
+
+@compiled(nogil=True)
+def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation, wake, blocks,
+               constants, status, tol):
+    """``Stepper.kutta_step``: one Heun step in a Kutta phase (see the module docstring).
+
+    Returns ``(regime code, d1, out, a, a', d2)`` of the corrector (``out`` the kernel's
+    result array there); ``WAGNER_REAR_CODE`` when a stage finds no Brillouin-Villat root
+    ahead; ``MIXED_CODE`` when predictor and corrector disagree. ``guess_rate`` NaN: none.
+    """
+    node_tol = constants[11]
+    empty = np.empty(0)
+    x, count = wake[0], wake[3]
+    m = a.size
+    t1 = t + dt
+    a_p = a + dt * ad
+    ad_p = ad + dt * add
+    d2_p = d2 + dt * dd2
+    predicted, guess_c = _extrapolate(history, t1)
+    last = x[count - 1]
+    if last + 1e3 * node_tol < predicted < d2_p:
+        # inside a Brillouin-Villat phase the predictor needs d1 only to O(dt^2): the
+        # extrapolated d1 replaces the root of E = 0 (integrator.Stepper.kutta_step)
+        regime_p = BRILLOUIN_VILLAT_CODE
+        out_p = _kutta_eval(t1, a_p, ad_p, d2_p, predicted, wake, blocks, constants, status)
+        if status[0] != OK:
+            return WAGNER_REAR_CODE, math.nan, out_p, a_p, ad_p, d2_p
+    else:
+        guess = d1 + dt * guess_rate
+        regime_p, d1_p, out_p = _resolve_kutta(t1, a_p, ad_p, d2_p, guess, ventilation, wake,
+                                               blocks, constants, status, tol)
+        if status[0] != OK or regime_p == WAGNER_REAR_CODE:
+            return WAGNER_REAR_CODE, math.nan, empty, a_p, ad_p, d2_p
+        guess_c = d1_p
+    add_p = out_p[17:17 + m]
+    a_c = a + 0.5 * dt * (ad + ad_p)
+    ad_c = ad + 0.5 * dt * (add + add_p)
+    d2_c = d2 + 0.5 * dt * (dd2 + out_p[1])
+    regime_c, d1_c, out_c = _resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, ventilation, wake,
+                                           blocks, constants, status, tol)
+    if status[0] != OK or regime_c == WAGNER_REAR_CODE:
+        return WAGNER_REAR_CODE, math.nan, empty, a_c, ad_c, d2_c
+    if regime_c != regime_p:
+        regime_c = MIXED_CODE
+    return regime_c, d1_c, out_c, a_c, ad_c, d2_c
+
+
 def warm_up():
     """Compile the kernels, or load them from numba's cache; return the seconds it took.
 
     numba compiles on the first call in a process unless its on-disk cache (``__pycache__``
-    beside this file, or the user cache directory) holds the machine code: about 6 s on the
-    2-core machine of ``docs/performance.md`` when cold, 0.2 s from the cache. ``make env``
+    beside this file, or the user cache directory) holds the machine code: about 17 s on the
+    2-core machine of ``docs/performance.md`` when cold, 0.3 s from the cache. ``make env``
     and the slamming node's solver thread call this once, so that no impact pays it.
     Returns 0.0 without numba.
     """
@@ -463,4 +746,7 @@ def warm_up():
                            use_far)
     points = np.array([0.03, 0.06])
     wake_elevation(points, x, x, x, x, x, 0.02, 0.05)
+    # the compiled Kutta-phase step, through a short solve
+    from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+    solve(ImpactProblem(), SolverSettings(modes=3, t_end=0.002))
     return time.perf_counter() - clock

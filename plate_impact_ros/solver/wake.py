@@ -104,6 +104,7 @@ class Wake:
         self.blocks = []          # FarBlock list covering nodes 0..blocks[-1].i1
         self._far = None          # cached concatenation of the blocks' points and moments
         self._checked = None      # (d1, leading usable blocks) of the last count (far_field)
+        self._arrays = None       # the blocks as arrays (block_arrays)
 
     def _grow(self, needed):
         if needed <= self.x.size:
@@ -155,7 +156,7 @@ class Wake:
         self.append(x, phi, big_a)
         if self.blocks and self.blocks[-1].i1 > self.count - 2:
             self.blocks = [b for b in self.blocks if b.i1 <= self.count - 2]
-            self._far = self._checked = None
+            self._far = self._checked = self._arrays = None
 
     def compress(self, d1):
         """Group far committed nodes into blocks (see the module docstring) for this ``d1``.
@@ -169,7 +170,7 @@ class Wake:
             if d1 - self.x[end] < FAR_SEPARATION * (self.x[end] - self.x[start]):
                 break
             blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end))
-            self._far = self._checked = None
+            self._far = self._checked = self._arrays = None
             start = end
         # merge equal neighbours once their union is far enough (sizes fall towards d1)
         i = len(blocks) - 2
@@ -178,7 +179,7 @@ class Wake:
             if (first.segments == second.segments
                     and d1 - second.high >= FAR_SEPARATION * (second.high - first.low)):
                 blocks[i:i + 2] = [FarBlock.merge(first, second)]
-                self._far = self._checked = None
+                self._far = self._checked = self._arrays = None
                 i = min(i, len(blocks) - 2)
             else:
                 i -= 1
@@ -219,6 +220,25 @@ class Wake:
                    float(self.phi[0]), float(self.big_a[0]))
             self._far = far
         return far[1:]
+
+    def block_arrays(self):
+        """Return the far blocks as arrays for the compiled step (``kernel.kutta_step``).
+
+        ``(low, high, i1, xq, nu, phi0, a0, FAR_SEPARATION, FAR_POINTS)``: the blocks' ends
+        and last nodes, all their points and moments concatenated in block order (the
+        leading ``k`` blocks are ``xq[:k P]``, ``nu[:, :k P]``, as ``far_field`` gives them),
+        and the values at the first node. Rebuilt when the blocks change.
+        """
+        if self._arrays is None:
+            blocks = self.blocks
+            self._arrays = (np.array([b.low for b in blocks], dtype=float),
+                            np.array([b.high for b in blocks], dtype=float),
+                            np.array([b.i1 for b in blocks], dtype=np.int64),
+                            np.concatenate([b.xq for b in blocks]) if blocks else np.zeros(0),
+                            (np.concatenate([b.nu for b in blocks], axis=1) if blocks
+                             else np.zeros((4, 0))))
+        return self._arrays + (float(self.phi[0]), float(self.big_a[0]), FAR_SEPARATION,
+                               FAR_POINTS)
 
     def copy(self):
         """Make an independent copy of the wake (used for trial steps)."""
