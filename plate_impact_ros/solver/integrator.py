@@ -40,7 +40,8 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import kernel
-from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR, StateOutOfDomain
+from plate_impact_ros.solver.hydro import (HydroModel, KIND_CODES, KUTTA, PINNED, REAR,
+                                           StateOutOfDomain)
 from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.wake import Wake
 
@@ -318,6 +319,20 @@ class Stepper:
         ev_c = self.model.evaluation_from(out, t + dt, a, ad, d1, d2, KUTTA)
         return STEP_REGIMES[code], ev_c
 
+    def _rear_step_compiled(self, t, ev, dt):
+        """``rear_step`` by ``kernel.rear_step``; same results, same exceptions."""
+        wake = self.wake
+        kind = PINNED if self.pinned else REAR
+        status = np.zeros(6)
+        out, a, ad, d1, d2 = kernel.rear_step(
+            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2, dt, KIND_CODES[kind],
+            (wake.x, wake.phi, wake.big_a, wake.count, self.compress), wake.block_arrays(),
+            self.model._constants + (NODE_TOL,), status)
+        self.model.evaluations += int(status[4])
+        if int(status[0]) != kernel.OK:
+            _raise_step_failure(int(status[0]), status[1:4], kind)
+        return self.model.evaluation_from(out, t + dt, a, ad, d1, d2, kind)
+
     def extrapolate_d1(self, t1):
         """Extrapolate ``d1`` to ``t1`` (quadratic), or return ``None``.
 
@@ -341,6 +356,8 @@ class Stepper:
 
     def rear_step(self, t, ev, dt):
         """Heun step in the rear Wagner phase (``d1`` integrated with ``d1' = K(d1)/S1``)."""
+        if self.compiled_step and self.model.compiled:
+            return self._rear_step_compiled(t, ev, dt)
         t1 = t + dt
         ev_p = self.rear_eval(t1, ev.a + dt * ev.ad, ev.ad + dt * ev.add,
                               ev.d2 + dt * ev.dd2, ev.d1 + dt * ev.dd1)
@@ -356,12 +373,12 @@ STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
                 kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
 
 
-def _raise_step_failure(failure, values):
+def _raise_step_failure(failure, values, kind=KUTTA):
     """Raise the exception of the Python methods for a failure code of the compiled step."""
     t, x1, x2 = (float(v) for v in values)
     if failure == kernel.OUT_OF_DOMAIN:
         raise StateOutOfDomain(
-            f'wetted interval outside 0 < d1 < d2 in a {KUTTA} evaluation at t = {t:.6g}: '
+            f'wetted interval outside 0 < d1 < d2 in a {kind} evaluation at t = {t:.6g}: '
             f'd1 = {x1:.6g}, d2 = {x2:.6g}, d2 - d1 = {x2 - x1:.3g}')
     if failure == kernel.SINGULAR:
         raise np.linalg.LinAlgError('eq. (31): singular mass matrix')

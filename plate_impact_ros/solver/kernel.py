@@ -722,6 +722,68 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
     return regime_c, d1_c, out_c, a_c, ad_c, d2_c
 
 
+@compiled()
+def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
+    """``Stepper.rear_eval``: the frozen wake truncated at ``d1``, its end interpolated."""
+    x, phi, big_a, count, compress = wake
+    low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
+    (lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2, mu, stiffness,
+     gravity, node_tol) = constants
+    keep = np.searchsorted(x[:count], d1 - node_tol, side='left')
+    phi_end = np.interp(d1, x[:count], phi[:count])
+    a_end = np.interp(d1, x[:count], big_a[:count])
+    usable = 0
+    if compress:
+        for b in range(low.size):            # Wake.far_field: the leading usable blocks
+            if not d1 - high[b] >= separation * (high[b] - low[b]):
+                break
+            usable += 1
+    start = i1[usable - 1] if usable > 0 else 0
+    size = max(keep - start, 0) + 1
+    wx = np.empty(size)
+    wphi = np.empty(size)
+    wa = np.empty(size)
+    for j in range(size - 1):
+        wx[j] = x[start + j]
+        wphi[j] = phi[start + j]
+        wa[j] = big_a[start + j]
+    wx[size - 1], wphi[size - 1], wa[size - 1] = d1, phi_end, a_end
+    status[4] += 1.0
+    if not 0.0 < d1 < d2:
+        status[0], status[1], status[2], status[3] = OUT_OF_DOMAIN, t, d1, d2
+        return np.empty(0)
+    out = evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, usable > 0,
+                            xq_all[:usable * points], nu_all[:, :usable * points], phi0, a0,
+                            lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
+                            weights2, mu, stiffness, gravity)
+    if out[16] == 0.0:
+        status[0], status[1], status[2], status[3] = SINGULAR, t, d1, d2
+    return out
+
+
+@compiled(nogil=True)
+def rear_step(t, a, ad, add, d1, d2, dd1, dd2, dt, kind, wake, blocks, constants, status):
+    """``Stepper.rear_step``: one Heun step of the rear Wagner phase (``d1' = K(d1)/S1``).
+
+    Returns ``(out, a, a', d1, d2)`` of the corrector; failures in ``status``.
+    """
+    m = a.size
+    t1 = t + dt
+    a_p = a + dt * ad
+    ad_p = ad + dt * add
+    d2_p = d2 + dt * dd2
+    d1_p = d1 + dt * dd1
+    out_p = _rear_eval(t1, a_p, ad_p, d2_p, d1_p, kind, wake, blocks, constants, status)
+    if status[0] != OK:
+        return out_p, a_p, ad_p, d1_p, d2_p
+    a_c = a + 0.5 * dt * (ad + ad_p)
+    ad_c = ad + 0.5 * dt * (add + out_p[17:17 + m])
+    d2_c = d2 + 0.5 * dt * (dd2 + out_p[1])
+    d1_c = d1 + 0.5 * dt * (dd1 + out_p[0])
+    out_c = _rear_eval(t1, a_c, ad_c, d2_c, d1_c, kind, wake, blocks, constants, status)
+    return out_c, a_c, ad_c, d1_c, d2_c
+
+
 def warm_up():
     """Compile the kernels, or load them from numba's cache; return the seconds it took.
 
@@ -746,7 +808,15 @@ def warm_up():
                            use_far)
     points = np.array([0.03, 0.06])
     wake_elevation(points, x, x, x, x, x, 0.02, 0.05)
-    # the compiled Kutta-phase step, through a short solve
+    # the compiled Kutta-phase step through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+    from plate_impact_ros.solver.integrator import NODE_TOL
+    from plate_impact_ros.solver.wake import Wake
     solve(ImpactProblem(), SolverSettings(modes=3, t_end=0.002))
+    wake = Wake()
+    for node in x:
+        wake.append(node, 1.0, 0.0)
+    rear_step(0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0, 1e-4, REAR_CODE,
+              (wake.x, wake.phi, wake.big_a, wake.count, True), wake.block_arrays(),
+              model._constants + (NODE_TOL,), np.zeros(6))
     return time.perf_counter() - clock
