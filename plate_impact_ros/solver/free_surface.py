@@ -64,16 +64,16 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
     plate = r * (regular + omega_x * singular)
     # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
     big_phi = t * wphi + wa
-    tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
-    behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
-    dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
-    xi = d2 - gap
-    spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
-    f_xi = np.sqrt(behind * gap) * spline
     if model.compiled:
-        wake = kernel.wake_elevation(x, xi.ravel(), f_xi.ravel(), dxi.ravel(), wx, big_phi,
-                                     d1, d2)
+        wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit,
+                                     model._constants[7])      # weights2 of the kernel
     else:
+        tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
+        behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
+        dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
+        xi = d2 - gap
+        spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
+        f_xi = np.sqrt(behind * gap) * spline
         wake = np.empty_like(x)
         for i, xv in enumerate(x):
             if 0.0 < xv < d1:

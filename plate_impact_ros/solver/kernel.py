@@ -428,26 +428,49 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
 
 
 @compiled(nogil=True)
-def wake_elevation(x, xi, f_xi, dxi, wx, big_phi, d1, d2):
+def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2):
     """Wake part ``int_0^{d1} F(xi) / (xi - x) dxi`` of ``K_Phi`` (``free_surface.py``).
 
-    ``F = sqrt((d1 - xi)(d2 - xi)) Phi_x`` sampled at the Gauss points ``xi`` with weights
-    ``dxi``; for ``0 < x < d1`` the principal value with ``F(x)`` subtracted and ``F(x)
-    ln((d1 - x)/x)`` added. The loop of ``free_surface.elevation``, compiled.
+    ``F = sqrt((d1 - xi)(d2 - xi)) Phi_x`` at the Gauss points of the wake segments (in
+    ``v = sqrt(d1 - xi)``, as ``WakeQuadrature.prepare``); for ``0 < x < d1`` the principal
+    value with ``F(x)`` subtracted and ``F(x) ln((d1 - x)/x)`` added. The sums of
+    ``free_surface.elevation``, compiled with the sampling of the spline.
     """
+    segments = wx.size - 1
+    points = unit.size
+    xi = np.empty(points * segments)
+    f_xi = np.empty(points * segments)
+    dxi = np.empty(points * segments)
+    delta = d2 - d1
+    for g in range(points):
+        root_b = math.sqrt(max(d1 - wx[0], 0.0))
+        for j in range(segments):
+            root_a = root_b
+            root_b = math.sqrt(max(d1 - wx[j + 1], 0.0))
+            span = root_a - root_b
+            v = root_b + unit[g] * span
+            v2 = v * v
+            tau = ((d1 - wx[j]) - v2) / (wx[j + 1] - wx[j])
+            gap = delta + v2
+            behind = max(gap - delta, 0.0)                  # d1 - xi = v^2
+            k = g * segments + j
+            dxi[k] = weights2[g] * span * math.sqrt(behind)
+            xi[k] = d2 - gap
+            f_xi[k] = math.sqrt(behind * gap) * (big_phi[j] + (big_phi[j + 1] - big_phi[j])
+                                                 * tau)
     out = np.empty(x.size)
     for k in range(x.size):
         xv = x[k]
         total = 0.0
         if 0.0 < xv < d1:
             f_x = math.sqrt((d1 - xv) * (d2 - xv)) * np.interp(xv, wx, big_phi)
-            for j in range(xi.size):
-                if xi[j] != xv:
-                    total += (f_xi[j] - f_x) / (xi[j] - xv) * dxi[j]
+            for q in range(xi.size):
+                if xi[q] != xv:
+                    total += (f_xi[q] - f_x) / (xi[q] - xv) * dxi[q]
             total += f_x * math.log((d1 - xv) / xv)
         else:
-            for j in range(xi.size):
-                total += f_xi[j] * dxi[j] / (xi[j] - xv)
+            for q in range(xi.size):
+                total += f_xi[q] * dxi[q] / (xi[q] - xv)
         out[k] = total
     return out
 
@@ -806,8 +829,8 @@ def warm_up():
         for use_far in (None, far):
             model.evaluate(0.02, a, ad, 0.02, 0.05, x.copy(), np.ones(3), np.zeros(3), kind,
                            use_far)
-    points = np.array([0.03, 0.06])
-    wake_elevation(points, x, x, x, x, x, 0.02, 0.05)
+    wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
+                   model.quad.weights2[:, 0].copy())
     # the compiled Kutta-phase step through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
     from plate_impact_ros.solver.integrator import NODE_TOL
