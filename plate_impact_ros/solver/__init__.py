@@ -1,7 +1,8 @@
 """The hydroelastic impact solver of Reinhard, Korobkin & Cooker (2012): numpy, scipy, numba.
 
-No ROS import. numba compiles the right-hand side (``kernel``); without numba the numpy
-path of ``hydro`` is used (``SolverSettings.kernel``), with the same results to round-off.
+No ROS import. numba compiles the right-hand side and the Kutta and rear steps
+(``kernel``); without numba the numpy path of ``hydro`` and the Python steps of
+``integrator`` are used (``SolverSettings.kernel``), with the same results to round-off.
 
 Public API (the solver contract)::
 
@@ -15,7 +16,7 @@ Public API (the solver contract)::
 
 Modules: ``nondim`` (groups and scales), ``checks`` (input validation, warnings), ``modes``
 (eqs. 24-29), ``chebyshev`` (quadrature, Hilbert transforms), ``wake`` (splines, product
-integration), ``hydro`` (eqs. 13-21, 30-31), ``kernel`` (the same, compiled),
+integration), ``hydro`` (eqs. 13-21, 30-31), ``kernel`` (compiled evaluation and steps),
 ``selfsimilar`` (the closed-form start), ``integrator`` (the time stepper and regimes),
 ``free_surface`` (eqs. 11, 22, the elevation), ``driver`` (``solve``: steps, events, stops),
 ``solution``.
