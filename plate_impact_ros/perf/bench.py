@@ -12,8 +12,8 @@ the wall time is the median. Printed as Markdown tables:
   stress against a high-resolution run of the same case (``steps_per_period`` and
   ``dt_max`` refined by ``reference_factor``);
 * a sweep of impacts over eps, U, V (``batch.run_sweep``, in this process unless ``jobs``);
-* kernels: the M = 2 and M = 10 cases with the numpy and the compiled (numba) right-hand
-  side, their wall times and the deviation of their key outputs from each other;
+* kernels: the M = 2 and M = 10 cases on the numpy path and on the compiled one (numba:
+  evaluation and steps), their wall times and the deviation of their key outputs;
 * scaling: cost against the number of modes M at a fixed step, against the number of
   Chebyshev nodes N, and against the length of the impact (``t_end``: the wake grows by one
   node per step, so the cost of a step grows with the history).
@@ -190,7 +190,7 @@ def accuracy_table(timings, factor):
 
 
 def kernel_comparison(quick=False, repeat=None):
-    """Markdown table: numpy against compiled right-hand side on the same cases.
+    """Markdown table: the numpy path against the compiled one (``kernel.py``), same cases.
 
     The key outputs (peak force, t0, peak stress, stop time) of the two must agree to far
     below the discretisation error (the kernel is the same arithmetic; ``test_kernel.py``).
@@ -343,7 +343,7 @@ def run_bench(quick=False, repeat=None, reference_factor=2.0, sweep_modes=3, job
     out(f'## Accuracy against a high-resolution run (steps per period and dt_max x '
         f'{reference_factor:g})\n')
     out(accuracy_table(timings, reference_factor) + '\n')
-    out('## Compiled against numpy right-hand side\n')
+    out('## Compiled (numba: evaluation and steps) against the numpy path\n')
     out(kernel_comparison(quick) + '\n')
     out('## Sweep\n')
     rows, wall = run_sweep_case(quick, sweep_modes, jobs)
