@@ -482,6 +482,18 @@ OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4
 
 
 @compiled()
+def _usable_blocks(d1, low, high, separation, compress):
+    """``Wake.far_field``: the number of leading far blocks usable at ``d1``."""
+    usable = 0
+    if compress:
+        for b in range(low.size):
+            if not d1 - high[b] >= separation * (high[b] - low[b]):
+                break
+            usable += 1
+    return usable
+
+
+@compiled()
 def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
     """``Stepper.kutta_eval``: the evaluation with the Kutta node at ``d1``.
 
@@ -501,24 +513,13 @@ def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
     if not 0.0 < d1 < d2:
         status[0], status[1], status[2], status[3] = OUT_OF_DOMAIN, t, d1, d2
         return np.empty(0)
-    usable = 0
-    if compress:
-        for b in range(low.size):            # Wake.far_field: the leading usable blocks
-            if not d1 - high[b] >= separation * (high[b] - low[b]):
-                break
-            usable += 1
-    if usable > 0:
-        start = i1[usable - 1]
-        out = evaluate_compiled(t, a, ad, d1, d2, x[start:nodes], phi[start:nodes],
-                                big_a[start:nodes], KUTTA_CODE, True,
-                                xq_all[:usable * points], nu_all[:, :usable * points], phi0,
-                                a0, lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
-                                weights2, mu, stiffness, gravity)
-    else:
-        out = evaluate_compiled(t, a, ad, d1, d2, x[:nodes], phi[:nodes], big_a[:nodes],
-                                KUTTA_CODE, False, xq_all[:0], nu_all[:, :0], phi0, a0, lam,
-                                by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
-                                mu, stiffness, gravity)
+    usable = _usable_blocks(d1, low, high, separation, compress)
+    start = i1[usable - 1] if usable > 0 else 0
+    out = evaluate_compiled(t, a, ad, d1, d2, x[start:nodes], phi[start:nodes],
+                            big_a[start:nodes], KUTTA_CODE, usable > 0,
+                            xq_all[:usable * points], nu_all[:, :usable * points], phi0, a0,
+                            lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
+                            weights2, mu, stiffness, gravity)
     if out[16] == 0.0:
         status[0], status[1], status[2], status[3] = SINGULAR, t, d1, d2
     return out
@@ -755,12 +756,7 @@ def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     keep = np.searchsorted(x[:count], d1 - node_tol, side='left')
     phi_end = np.interp(d1, x[:count], phi[:count])
     a_end = np.interp(d1, x[:count], big_a[:count])
-    usable = 0
-    if compress:
-        for b in range(low.size):            # Wake.far_field: the leading usable blocks
-            if not d1 - high[b] >= separation * (high[b] - low[b]):
-                break
-            usable += 1
+    usable = _usable_blocks(d1, low, high, separation, compress)
     start = i1[usable - 1] if usable > 0 else 0
     size = max(keep - start, 0) + 1
     wx = np.empty(size)
