@@ -65,8 +65,7 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
     # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
     big_phi = t * wphi + wa
     if model.compiled:
-        wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit,
-                                     model._constants[7])      # weights2 of the kernel
+        wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit, quad.point_weights)
     else:
         tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
         behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2

@@ -37,6 +37,12 @@ _NO_FAR = (np.zeros(0), np.zeros((4, 0)))
 class StateOutOfDomain(ValueError):
     """A state outside ``0 < d1 < d2`` (the square roots of eqs. 13-21 are undefined)."""
 
+    @classmethod
+    def at(cls, kind, t, d1, d2):
+        """Return the error of a ``kind`` evaluation at ``t`` with this ``d1``, ``d2``."""
+        return cls(f'wetted interval outside 0 < d1 < d2 in a {kind} evaluation at '
+                   f't = {t:.6g}: d1 = {d1:.6g}, d2 = {d2:.6g}, d2 - d1 = {d2 - d1:.3g}')
+
 
 class Evaluation:
     """Everything computed at one state (see ``HydroModel.evaluate``)."""
@@ -115,7 +121,7 @@ class HydroModel:
         rule = self.rule
         self._constants = (self.modes.lam, self.modes.by_mode, rule.y, rule.w_minus,
                            rule.w_plus, rule.weighted_operator, self.quad.unit,
-                           self.quad.weights2[:, 0].copy(), float(mu), self.stiffness,
+                           self.quad.point_weights, float(mu), self.stiffness,
                            self.gravity)
 
     # ------------------------------------------------------------------------------------
@@ -165,9 +171,7 @@ class HydroModel:
         self.evaluations += 1
         if not 0.0 < d1 < d2:
             # a stage of a step past a singular event (the driver stops on the events)
-            raise StateOutOfDomain(
-                f'wetted interval outside 0 < d1 < d2 in a {kind} evaluation at t = {t:.6g}: '
-                f'd1 = {d1:.6g}, d2 = {d2:.6g}, d2 - d1 = {d2 - d1:.3g}')
+            raise StateOutOfDomain.at(kind, t, d1, d2)
         if self.compiled:
             return self._evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, far)
         rule, quad = self.rule, self.quad

@@ -72,6 +72,23 @@ def _lagrange_extrapolate(points, t1):
 class NumericalFailure(RuntimeError):
     """A diagnosed failure of the numerical method (reported as a stop reason)."""
 
+    @classmethod
+    def no_interval(cls, t, low, d2):
+        """Return the failure when no interval is left for the root (``low >= d2``)."""
+        return cls(f'no interval for the Brillouin-Villat root at t = {t:.6g}: its lower end '
+                   f'{low:.6g} (last wake node or trailing edge) is not below d2 = {d2:.6g}')
+
+    @classmethod
+    def no_root(cls, t, low, d2):
+        """Return the failure when ``E > 0`` up to ``d2`` (no Brillouin-Villat root)."""
+        return cls(f'no Brillouin-Villat root E(d1) = 0 in ({low:.6g}, {d2:.6g}) at '
+                   f't = {t:.6g}: E > 0 on the whole wetted interval')
+
+    @classmethod
+    def not_converged(cls, t):
+        """Return the failure when the bracketing solve of ``E = 0`` did not converge."""
+        return cls(f'Brillouin-Villat root did not converge at t = {t:.6g}')
+
 
 class Stepper:
     """Integrates one impact; ``run`` returns the samples and the stop information."""
@@ -145,9 +162,7 @@ class Stepper:
         """
         delta = d2 - low
         if not delta > 0.0:
-            raise NumericalFailure(
-                f'no interval for the Brillouin-Villat root at t = {t:.6g}: its lower end '
-                f'{low:.6g} (last wake node or trailing edge) is not below d2 = {d2:.6g}')
+            raise NumericalFailure.no_interval(t, low, d2)
         u_max = math.sqrt(0.999 * delta)
 
         def energy(u):
@@ -179,9 +194,7 @@ class Stepper:
             if ev_t.e > 0.0:
                 lo_u, lo_e = trial, ev_t.e
                 if trial >= u_max:
-                    raise NumericalFailure(
-                        f'no Brillouin-Villat root E(d1) = 0 in ({low:.6g}, {d2:.6g}) at '
-                        f't = {t:.6g}: E > 0 on the whole wetted interval')
+                    raise NumericalFailure.no_root(t, low, d2)
             else:
                 hi_u, hi_e = trial, ev_t.e
         # regula falsi (Illinois) on the bracket, secant-fast for the smooth E(u)
@@ -206,7 +219,7 @@ class Stepper:
             if hi_u - lo_u < ROOT_TOL * max(1.0, hi_u) or ev_u.e == 0.0:
                 break
         else:
-            raise NumericalFailure(f'Brillouin-Villat root did not converge at t = {t:.6g}')
+            raise NumericalFailure.not_converged(t)
         return BRILLOUIN_VILLAT, best
 
     def _secant(self, energy, u0, u_low, u_high):
@@ -295,25 +308,33 @@ class Stepper:
             regime_c = 'mixed'
         return regime_c, ev_c
 
-    def _kutta_step_compiled(self, t, ev, dt, guess_rate):
-        """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
+    def call_compiled(self, step, kind, *args):
+        """Call ``kernel.kutta_step`` or ``kernel.rear_step`` with ``args`` and this state.
+
+        Appends the wake's buffers and far blocks, the model's constants and the status
+        array (failure, its values, the evaluations, the secant's last slope), counts the
+        evaluations, keeps the slope and raises the Python methods' exceptions.
+        """
         wake = self.wake
         wake.view(1)                              # room for the Kutta node
         status = np.zeros(6)
         status[5] = math.nan if self._slope is None else self._slope
-        history = np.array(self.history, dtype=float).reshape(-1, 2)
-        rate = math.nan if guess_rate is None else guess_rate
-        code, d1, out, a, ad, d2 = kernel.kutta_step(
-            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, dt, rate, history,
-            self.ventilation, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
-            wake.block_arrays(), self.model._constants + (NODE_TOL,), status,
-            STEP_TOLERANCES)
+        result = step(*args, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
+                      wake.block_arrays(), self.model._constants + (NODE_TOL,), status)
         self.model.evaluations += int(status[4])
         if not math.isnan(status[5]):
             self._slope = float(status[5])
-        failure = int(status[0])
-        if failure != kernel.OK:
-            _raise_step_failure(failure, status[1:4])
+        if int(status[0]) != kernel.OK:
+            _raise_step_failure(int(status[0]), status[1:4], kind)
+        return result
+
+    def _kutta_step_compiled(self, t, ev, dt, guess_rate):
+        """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
+        history = np.array(self.history, dtype=float).reshape(-1, 2)
+        rate = math.nan if guess_rate is None else guess_rate
+        code, d1, out, a, ad, d2 = self.call_compiled(
+            kernel.kutta_step, KUTTA, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, dt, rate,
+            history, self.ventilation, STEP_TOLERANCES)
         if code == kernel.WAGNER_REAR_CODE:
             return WAGNER_REAR, None
         ev_c = self.model.evaluation_from(out, t + dt, a, ad, d1, d2, KUTTA)
@@ -321,16 +342,10 @@ class Stepper:
 
     def _rear_step_compiled(self, t, ev, dt):
         """``rear_step`` by ``kernel.rear_step``; same results, same exceptions."""
-        wake = self.wake
         kind = PINNED if self.pinned else REAR
-        status = np.zeros(6)
-        out, a, ad, d1, d2 = kernel.rear_step(
-            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2, dt, KIND_CODES[kind],
-            (wake.x, wake.phi, wake.big_a, wake.count, self.compress), wake.block_arrays(),
-            self.model._constants + (NODE_TOL,), status)
-        self.model.evaluations += int(status[4])
-        if int(status[0]) != kernel.OK:
-            _raise_step_failure(int(status[0]), status[1:4], kind)
+        out, a, ad, d1, d2 = self.call_compiled(
+            kernel.rear_step, kind, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2, dt,
+            KIND_CODES[kind])
         return self.model.evaluation_from(out, t + dt, a, ad, d1, d2, kind)
 
     def extrapolate_d1(self, t1):
@@ -373,24 +388,18 @@ STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
                 kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
 
 
-def _raise_step_failure(failure, values, kind=KUTTA):
+def _raise_step_failure(failure, values, kind):
     """Raise the exception of the Python methods for a failure code of the compiled step."""
     t, x1, x2 = (float(v) for v in values)
     if failure == kernel.OUT_OF_DOMAIN:
-        raise StateOutOfDomain(
-            f'wetted interval outside 0 < d1 < d2 in a {kind} evaluation at t = {t:.6g}: '
-            f'd1 = {x1:.6g}, d2 = {x2:.6g}, d2 - d1 = {x2 - x1:.3g}')
+        raise StateOutOfDomain.at(kind, t, x1, x2)
     if failure == kernel.SINGULAR:
         raise np.linalg.LinAlgError('eq. (31): singular mass matrix')
     if failure == kernel.NO_INTERVAL:
-        raise NumericalFailure(
-            f'no interval for the Brillouin-Villat root at t = {t:.6g}: its lower end '
-            f'{x1:.6g} (last wake node or trailing edge) is not below d2 = {x2:.6g}')
+        raise NumericalFailure.no_interval(t, x1, x2)
     if failure == kernel.NO_ROOT:
-        raise NumericalFailure(
-            f'no Brillouin-Villat root E(d1) = 0 in ({x1:.6g}, {x2:.6g}) at '
-            f't = {t:.6g}: E > 0 on the whole wetted interval')
-    raise NumericalFailure(f'Brillouin-Villat root did not converge at t = {t:.6g}')
+        raise NumericalFailure.no_root(t, x1, x2)
+    raise NumericalFailure.not_converged(t)
 
 
 def check_evaluation(ev):

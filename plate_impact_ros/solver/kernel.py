@@ -701,8 +701,8 @@ def _extrapolate(history, t1):
 
 
 @compiled(nogil=True)
-def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation, wake, blocks,
-               constants, status, tol):
+def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation, tol, wake,
+               blocks, constants, status):
     """``Stepper.kutta_step``: one Heun step in a Kutta phase (see the module docstring).
 
     Returns ``(regime code, d1, out, a, a', d2)`` of the corrector (``out`` the kernel's
@@ -807,9 +807,10 @@ def warm_up():
     """Compile the kernels, or load them from numba's cache; return the seconds it took.
 
     numba compiles on the first call in a process unless its on-disk cache (``__pycache__``
-    beside this file, or the user cache directory) holds the machine code: about 17 s on the
-    2-core machine of ``docs/performance.md`` when cold, 0.3 s from the cache. ``make env``
-    and the slamming node's solver thread call this once, so that no impact pays it.
+    beside this file, or the user cache directory) holds the machine code: 20-28 s on the
+    2-core machine of ``docs/performance.md`` when cold, 0.2-0.3 s from the cache. ``make
+    env``, the slamming node's solver thread and the sweep call this once, so that no impact
+    pays it.
     Returns 0.0 without numba.
     """
     if not AVAILABLE:
@@ -826,16 +827,15 @@ def warm_up():
             model.evaluate(0.02, a, ad, 0.02, 0.05, x.copy(), np.ones(3), np.zeros(3), kind,
                            use_far)
     wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
-                   model.quad.weights2[:, 0].copy())
+                   model.quad.point_weights)
     # the compiled Kutta-phase step through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-    from plate_impact_ros.solver.integrator import NODE_TOL
-    from plate_impact_ros.solver.wake import Wake
-    solve(ImpactProblem(), SolverSettings(modes=3, t_end=0.002))
-    wake = Wake()
+    from plate_impact_ros.solver.integrator import Stepper
+    problem, settings = ImpactProblem(), SolverSettings(modes=3, t_end=0.002)
+    solve(problem, settings)
+    stepper = Stepper(problem, settings, 1e-4)
     for node in x:
-        wake.append(node, 1.0, 0.0)
-    rear_step(0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0, 1e-4, REAR_CODE,
-              (wake.x, wake.phi, wake.big_a, wake.count, True), wake.block_arrays(),
-              model._constants + (NODE_TOL,), np.zeros(6))
+        stepper.wake.append(node, 1.0, 0.0)
+    stepper.call_compiled(rear_step, REAR, 0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0, 1e-4,
+                          REAR_CODE)
     return time.perf_counter() - clock

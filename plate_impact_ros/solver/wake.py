@@ -214,10 +214,10 @@ class Wake:
             return None
         far = self._far
         if far is None or far[0] != usable:
-            chosen = blocks[:usable]
-            far = (usable, chosen[-1].i1, np.concatenate([b.xq for b in chosen]),
-                   np.concatenate([b.nu for b in chosen], axis=1),
-                   float(self.phi[0]), float(self.big_a[0]))
+            _low, _high, last, xq, nu, phi0, a0 = self.block_arrays()[:7]
+            points = usable * FAR_POINTS          # the leading blocks' points and moments
+            far = (usable, int(last[usable - 1]), xq[:points],
+                   np.ascontiguousarray(nu[:, :points]), phi0, a0)
             self._far = far
         return far[1:]
 
@@ -265,7 +265,8 @@ class WakeQuadrature:
         nodes, weights = np.polynomial.legendre.leggauss(points)
         self.unit = 0.5 * (nodes + 1.0)      # on [0, 1]
         self.unit_weights = 0.5 * weights
-        self.weights2 = (2.0 * self.unit_weights)[:, None]
+        self.point_weights = 2.0 * self.unit_weights     # dxi = 2 v dv, one per point
+        self.weights2 = self.point_weights[:, None]
 
     def prepare(self, x, d1, d2):
         """Return the per-segment sample data for nodes ``x`` (ascending, ``x[-1] <= d1``).
