@@ -94,3 +94,28 @@ def test_solve_with_and_without_compression_agree(ventilation):
     assert fast.wake_nodes == plain.wake_nodes
     if ventilation:
         assert {'brillouin_villat', 'wagner_rear'} <= set(fast.regime)
+
+
+@pytest.mark.parametrize('compiled', [True, False])
+def test_free_surface_with_far_blocks_equals_the_node_by_node_sum(compiled):
+    # eta behind d1 (principal value, blocks on both sides of the point and blocks too close
+    # to it) and ahead of d2, on a ventilated state (M = 4 to t = 0.25, d1 - t ~ 0.19, ~1400
+    # nodes in 8 blocks), by the far blocks' moments against every segment summed
+    from plate_impact_ros.solver.driver import integrate
+    from plate_impact_ros.solver.free_surface import elevation, wake_arrays
+    from plate_impact_ros.solver.integrator import Stepper
+    stepper = Stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
+    sol = integrate(stepper)
+    t, a, d1, d2 = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1]
+    ev = stepper.kutta_eval(t, a, sol.a_dot[-1], d2, d1)
+    wx, wphi, wa = wake_arrays(stepper, ev)
+    blocks = stepper.wake.block_arrays()
+    assert len(stepper.wake.blocks) >= 4 and d1 - t > 0.1
+    x = np.concatenate([np.linspace(1e-3, d1 - 1e-3, 25), np.linspace(d2 + 0.01, t + 1, 9)])
+    stepper.model.compiled = compiled
+    near = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x)
+    far = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks)
+    # the moments are exact for the spline and the kernel's interpolant is good to < 1e-15
+    # relative; the node-by-node Gauss sums (4 points in v per segment) and round-off over
+    # ~5600 terms differ by ~1e-14 (measured 5e-15): 1e-12 of the largest |eta|
+    assert np.max(np.abs(far - near)) <= 1e-12 * np.max(np.abs(near))

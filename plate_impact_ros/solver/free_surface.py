@@ -25,9 +25,10 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import kernel
+from plate_impact_ros.solver.wake import FAR_POINTS, FAR_SEPARATION
 
 
-def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
+def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None):
     """Return ``eta(x, t)`` (units of eps L) at points ``x`` outside ``[d1, d2]``.
 
     Parameters
@@ -44,6 +45,10 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
         Wake nodes ending at ``d1`` with ``phibar_x`` and ``A``.
     x : array
         Points with ``x < d1`` or ``x > d2`` (``x != 0``).
+    blocks : tuple, optional
+        The wake's far blocks, ``Wake.block_arrays()`` (their node indices are those of
+        ``wx``). A block usable at ``d1`` (``wake.py``) and as far from a point ``x`` is
+        integrated by its moments: O(blocks) instead of O(wake nodes) per point.
 
     Returns
     -------
@@ -64,27 +69,60 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
     plate = r * (regular + omega_x * singular)
     # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
     big_phi = t * wphi + wa
+    low, high, last, xq, nu, *_rest, separation, _points = (
+        blocks if blocks is not None else NO_BLOCKS)
     if model.compiled:
-        wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit, quad.point_weights)
+        wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit, quad.point_weights,
+                                     t, low, high, last, xq, nu, separation)
     else:
-        tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
-        behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
-        dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
-        xi = d2 - gap
-        spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
-        f_xi = np.sqrt(behind * gap) * spline
-        wake = np.empty_like(x)
-        for i, xv in enumerate(x):
-            if 0.0 < xv < d1:
-                # principal value: int (F(xi) - F(x))/(xi - x) + F(x) ln((d1 - x)/x)
-                f_x = math.sqrt((d1 - xv) * (d2 - xv)) * float(np.interp(xv, wx, big_phi))
-                with np.errstate(divide='ignore', invalid='ignore'):
-                    ratio = np.where(xi != xv, (f_xi - f_x) / (xi - xv), 0.0)
-                wake[i] = float((ratio * dxi).sum()) + f_x * math.log((d1 - xv) / xv)
-            else:
-                wake[i] = float((f_xi * dxi / (xi - xv)).sum())
+        wake = _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu,
+                               separation)
     g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
     return (wake + plate) / (math.pi * g)
+
+
+NO_BLOCKS = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0),
+             np.zeros((4, 0)), 0.0, 0.0, FAR_SEPARATION, FAR_POINTS)
+
+
+def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, separation):
+    """numpy path of ``kernel.wake_elevation`` (same sums, same blocks)."""
+    tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
+    behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
+    dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
+    xi = d2 - gap
+    spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
+    f_xi = np.sqrt(behind * gap) * spline
+    usable = int(np.argmin(np.append(d1 - high >= separation * (high - low), False)))
+    per_block = xq.size // max(low.size, 1)
+    start = np.concatenate([[0], last[:-1]]).astype(int)
+    wake = np.empty_like(x)
+    for i, xv in enumerate(x):
+        principal = 0.0 < xv < d1
+        f_x = math.sqrt((d1 - xv) * (d2 - xv)) * float(np.interp(xv, wx, big_phi)) \
+            if principal else 0.0
+        near = np.ones(xi.shape[1], dtype=bool)                 # segments summed by Gauss
+        total = 0.0
+        for b in range(usable):
+            width = high[b] - low[b]
+            if not (xv - high[b] >= separation * width or low[b] - xv >= separation * width):
+                continue
+            near[start[b]:last[b]] = False
+            q = slice(b * per_block, (b + 1) * per_block)
+            kernel_q = np.sqrt((d1 - xq[q]) * (d2 - xq[q])) / (xq[q] - xv)
+            total += float(kernel_q @ (t * nu[0, q] + nu[1, q]))
+            if principal:
+                total -= f_x * math.log((high[b] - xv) / (low[b] - xv))
+        xs, fs, ws = xi[:, near], f_xi[:, near], dxi[:, near]
+        if principal:
+            # principal value: int (F(xi) - F(x))/(xi - x) + F(x) ln((d1 - x)/x)
+            with np.errstate(divide='ignore', invalid='ignore'):
+                ratio = np.where(xs != xv, (fs - f_x) / (xs - xv), 0.0)
+            total += float((ratio * ws).sum()) + f_x * math.log((d1 - xv) / xv)
+        else:
+            total += float((fs * ws / (xs - xv)).sum())
+        wake[i] = total
+    return wake
 
 
 # Points and tolerance of the along-the-way checks of eq. (11) (units of eps L). The gap
@@ -95,6 +133,11 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x):
 CHECK_POINTS = 24
 CHECK_MARGIN = 0.02
 CHECK_TOLERANCE = 1e-4
+
+
+def _blocks(stepper):
+    """The stepper's far blocks for ``elevation`` (None when the wake is not compressed)."""
+    return stepper.wake.block_arrays() if stepper.compress else None
 
 
 def wake_arrays(stepper, ev):
@@ -120,7 +163,7 @@ def profile(stepper, ev, behind=60, ahead=60, reach=0.4):
     u = (np.arange(behind) + 0.5) / behind
     v = (np.arange(ahead) + 0.5) / ahead
     x = np.concatenate([ev.d1 * u, ev.d2 + (ev.t + 1.0 + reach - ev.d2) * v ** 2])
-    eta = elevation(model, ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa, x)
+    eta = elevation(model, ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa, x, _blocks(stepper))
     omega = model.modes.values(x - ev.t, derivatives=0)[0] @ ev.a
     on_plate = (x >= ev.t) & (x <= ev.t + 1.0)
     return {'t': ev.t, 'x': x, 'eta': eta, 'omega': np.where(on_plate, omega, np.nan),
@@ -138,6 +181,7 @@ def contact_check(stepper, ev):
     model = stepper.model
     t, d1, d2 = ev.t, ev.d1, ev.d2
     wx, wphi, wa = wake_arrays(stepper, ev)
+    blocks = _blocks(stepper)
     found = []
     smallest = {}
     sides = []
@@ -151,7 +195,7 @@ def contact_check(stepper, ev):
         x = x[(x > 0.0) & (x != d1)]
         if x.size == 0:
             continue
-        eta = elevation(model, t, ev.a, d1, d2, wx, wphi, wa, x)
+        eta = elevation(model, t, ev.a, d1, d2, wx, wphi, wa, x, blocks)
         gap = model.modes.values(x - t, derivatives=0)[0] @ ev.a - eta
         worst = int(np.argmin(gap))
         smallest[where] = float(gap[worst])

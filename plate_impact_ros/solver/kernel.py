@@ -33,8 +33,9 @@ Savings of arithmetic, by exact identities:
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
   P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path.
 
-``wake_elevation`` is the wake sum of the free-surface elevation (``free_surface.py``), an
-O(wake nodes) loop per point of the along-the-way checks of eq. (11).
+``wake_elevation`` is the wake sum of the free-surface elevation (``free_surface.py``) for
+the along-the-way checks of eq. (11): node by node near ``d1`` and near the point, by the
+far blocks' moments elsewhere.
 
 All of it lives in this one file on purpose: numba's disk cache is invalidated by a change of
 the file that holds a function, not of the functions it calls, so a kernel split over two
@@ -428,23 +429,40 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
 
 
 @compiled(nogil=True)
-def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2):
+def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq, nu,
+                   separation):
     """Wake part ``int_0^{d1} F(xi) / (xi - x) dxi`` of ``K_Phi`` (``free_surface.py``).
 
     ``F = sqrt((d1 - xi)(d2 - xi)) Phi_x`` at the Gauss points of the wake segments (in
     ``v = sqrt(d1 - xi)``, as ``WakeQuadrature.prepare``); for ``0 < x < d1`` the principal
     value with ``F(x)`` subtracted and ``F(x) ln((d1 - x)/x)`` added. The sums of
     ``free_surface.elevation``, compiled with the sampling of the spline.
+
+    Far blocks (``Wake.block_arrays``: ``low, high, i1, xq, nu``, empty for none): a block
+    usable at ``d1`` that is also ``separation`` widths away from ``x`` is summed as
+    ``sum_q k(xi_q) (t nu_0q + nu_1q)`` with the kernel ``k = sqrt((d1-xi)(d2-xi))/(xi-x)``
+    interpolated on it (``wake.py``), so that a point costs O(blocks + near segments)
+    instead of O(wake nodes); its ``F(x) int_block dxi/(xi - x)`` of the principal value is
+    the exact ``F(x) ln((high - x)/(low - x))``.
     """
     segments = wx.size - 1
     points = unit.size
+    usable = _usable_blocks(d1, low, high, separation, True)
+    # the segments summed node by node for some point: from the first block too close to
+    # one of the points (or from the end of the usable blocks)
+    needed = i1[usable - 1] if usable > 0 else 0
+    for b in range(usable):
+        width = high[b] - low[b]
+        for k in range(x.size):
+            if not (x[k] - high[b] >= separation * width or low[b] - x[k] >= separation * width):
+                needed = min(needed, i1[b - 1] if b > 0 else 0)
     xi = np.empty(points * segments)
     f_xi = np.empty(points * segments)
     dxi = np.empty(points * segments)
     delta = d2 - d1
     for g in range(points):
-        root_b = math.sqrt(max(d1 - wx[0], 0.0))
-        for j in range(segments):
+        root_b = math.sqrt(max(d1 - wx[needed], 0.0))
+        for j in range(needed, segments):
             root_a = root_b
             root_b = math.sqrt(max(d1 - wx[j + 1], 0.0))
             span = root_a - root_b
@@ -453,26 +471,53 @@ def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2):
             tau = ((d1 - wx[j]) - v2) / (wx[j + 1] - wx[j])
             gap = delta + v2
             behind = max(gap - delta, 0.0)                  # d1 - xi = v^2
-            k = g * segments + j
+            k = j * points + g
             dxi[k] = weights2[g] * span * math.sqrt(behind)
             xi[k] = d2 - gap
             f_xi[k] = math.sqrt(behind * gap) * (big_phi[j] + (big_phi[j + 1] - big_phi[j])
                                                  * tau)
+    per_block = xq.size // max(low.size, 1)
     out = np.empty(x.size)
     for k in range(x.size):
         xv = x[k]
-        total = 0.0
-        if 0.0 < xv < d1:
+        principal = 0.0 < xv < d1
+        f_x = 0.0
+        if principal:
             f_x = math.sqrt((d1 - xv) * (d2 - xv)) * np.interp(xv, wx, big_phi)
-            for q in range(xi.size):
-                if xi[q] != xv:
-                    total += (f_xi[q] - f_x) / (xi[q] - xv) * dxi[q]
+        total = 0.0
+        first = 0                           # first segment not yet summed
+        for b in range(usable):
+            width = high[b] - low[b]
+            if not (xv - high[b] >= separation * width or low[b] - xv >= separation * width):
+                continue                    # too close to x: summed node by node below
+            begin = i1[b - 1] if b > 0 else 0
+            total += _segment_sum(xi, f_xi, dxi, first * points, begin * points, xv, f_x,
+                                  principal)
+            for q in range(b * per_block, (b + 1) * per_block):
+                k_q = math.sqrt((d1 - xq[q]) * (d2 - xq[q])) / (xq[q] - xv)
+                total += k_q * (t * nu[0, q] + nu[1, q])
+            if principal:
+                total -= f_x * math.log((high[b] - xv) / (low[b] - xv))
+            first = i1[b]
+        total += _segment_sum(xi, f_xi, dxi, first * points, segments * points, xv, f_x,
+                              principal)
+        if principal:
             total += f_x * math.log((d1 - xv) / xv)
-        else:
-            for q in range(xi.size):
-                total += f_xi[q] * dxi[q] / (xi[q] - xv)
         out[k] = total
     return out
+
+
+@compiled()
+def _segment_sum(xi, f_xi, dxi, begin, end, xv, f_x, principal):
+    """Gauss sum of ``F / (xi - x)`` (or ``(F - F(x)) / (xi - x)``) over points begin..end."""
+    total = 0.0
+    for q in range(begin, end):
+        if principal:
+            if xi[q] != xv:
+                total += (f_xi[q] - f_x) / (xi[q] - xv) * dxi[q]
+        else:
+            total += f_xi[q] * dxi[q] / (xi[q] - xv)
+    return total
 
 
 # regimes of a stage (integrator: TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR, 'mixed')
@@ -826,8 +871,10 @@ def warm_up():
         for use_far in (None, far):
             model.evaluate(0.02, a, ad, 0.02, 0.05, x.copy(), np.ones(3), np.zeros(3), kind,
                            use_far)
+    empty = np.zeros(0)
     wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
-                   model.quad.point_weights)
+                   model.quad.point_weights, 0.02, empty, empty, np.zeros(0, dtype=np.int64),
+                   empty, np.zeros((4, 0)), 1.0)
     # the compiled Kutta-phase step through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
     from plate_impact_ros.solver.integrator import Stepper
