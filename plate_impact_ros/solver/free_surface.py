@@ -86,7 +86,7 @@ NO_BLOCKS = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0),
 
 
 def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, separation):
-    """numpy path of ``kernel.wake_elevation`` (same sums, same blocks)."""
+    """Return the wake sum of ``kernel.wake_elevation`` by numpy (same sums, same blocks)."""
     tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
     behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
     dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
@@ -136,7 +136,7 @@ CHECK_TOLERANCE = 1e-4
 
 
 def _blocks(stepper):
-    """The stepper's far blocks for ``elevation`` (None when the wake is not compressed)."""
+    """Return the stepper's far blocks for ``elevation`` (None: the wake is not compressed)."""
     return stepper.wake.block_arrays() if stepper.compress else None
 
 
