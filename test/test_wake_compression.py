@@ -65,6 +65,21 @@ def test_merged_block_equals_a_leaf_over_the_union():
     assert np.max(np.abs(merged.nu - direct.nu)) < 1e-15
 
 
+def test_compiled_block_moments_equal_numpy():
+    # kernel.block_leaf and kernel.block_merge: the sums of FarBlock.leaf and FarBlock.merge
+    # in another order (moments O(1e-2)): round-off only
+    wake = _wake()
+    args = (wake.x, wake.phi, wake.big_a)
+    for compiled in (False, True):
+        first, second = (FarBlock.leaf(*args, 0, 32, compiled),
+                         FarBlock.leaf(*args, 32, 64, compiled))
+        if not compiled:
+            leaves, merged = (first, second), FarBlock.merge(first, second)
+    assert np.max(np.abs(first.nu - leaves[0].nu)) < 1e-16
+    assert np.max(np.abs(second.nu - leaves[1].nu)) < 1e-16
+    assert np.max(np.abs(FarBlock.merge(first, second, True).nu - merged.nu)) < 1e-16
+
+
 def test_truncation_drops_blocks_reaching_the_cut():
     wake = _wake()
     wake.compress(wake.x[wake.count - 1])

@@ -102,7 +102,7 @@ class Stepper:
         self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
                                 settings.chebyshev_nodes, settings.wake_gauss, compiled)
         self.ventilation = settings.ventilation
-        self.wake = Wake()
+        self.wake = Wake(compiled=self.model.compiled)
         self.switches = []
         self._slope = None        # dE/du at the last Brillouin-Villat root
         self.rear_rule = settings.rear_rule

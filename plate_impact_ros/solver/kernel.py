@@ -520,6 +520,76 @@ def _segment_sum(xi, f_xi, dxi, begin, end, xv, f_x, principal):
     return total
 
 
+@compiled()
+def _lagrange_basis(y, cheb_y, bary):
+    """``wake._lagrange``: the block's Lagrange basis at ``y`` (barycentric), shape (P, n)."""
+    points = cheb_y.size
+    out = np.empty((points, y.size))
+    for k in range(y.size):
+        total = 0.0
+        for q in range(points):
+            diff = y[k] - cheb_y[q]
+            if diff == 0.0:
+                diff = 1e-300               # a point on a node: that basis function -> 1
+            out[q, k] = bary[q] / diff
+            total += out[q, k]
+        for q in range(points):
+            out[q, k] /= total
+    return out
+
+
+@compiled()
+def block_leaf(x, phi, big_a, i0, i1, cheb_y, bary, gauss_nodes, gauss_weights):
+    """``FarBlock.leaf``: the four moment rows of segments ``i0..i1`` (Gauss-Legendre, exact).
+
+    ``nu[r, q] = int_block l_q f_r dxi`` for ``f = phibar_x, A`` (linear splines) and their
+    piecewise constant slopes (``wake.py``).
+    """
+    low, high = x[i0], x[i1]
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    points, count = cheb_y.size, gauss_nodes.size
+    nu = np.zeros((4, points))
+    y = np.empty(count)
+    for j in range(i0, i1):
+        left, length = x[j], x[j + 1] - x[j]
+        for g in range(count):
+            y[g] = (left + 0.5 * length * (gauss_nodes[g] + 1.0) - centre) / half
+        basis = _lagrange_basis(y, cheb_y, bary)
+        dphi, da = phi[j + 1] - phi[j], big_a[j + 1] - big_a[j]
+        for g in range(count):
+            xg = left + 0.5 * length * (gauss_nodes[g] + 1.0)
+            wg = 0.5 * length * gauss_weights[g]
+            tau = (xg - left) / length
+            f0 = wg * (phi[j] + tau * dphi)
+            f1 = wg * (big_a[j] + tau * da)
+            f2 = wg * (dphi / length)
+            f3 = wg * (da / length)
+            for q in range(points):
+                nu[0, q] += f0 * basis[q, g]
+                nu[1, q] += f1 * basis[q, g]
+                nu[2, q] += f2 * basis[q, g]
+                nu[3, q] += f3 * basis[q, g]
+    return nu
+
+
+@compiled()
+def block_merge(first_nu, first_xq, second_nu, second_xq, low, high, cheb_y, bary):
+    """``FarBlock.merge``: the union's moments from the children's (exact for polynomials)."""
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    nu = np.zeros(first_nu.shape)
+    for child in range(2):
+        child_nu = first_nu if child == 0 else second_nu
+        child_xq = first_xq if child == 0 else second_xq
+        basis = _lagrange_basis((child_xq - centre) / half, cheb_y, bary)
+        for r in range(4):
+            for q in range(cheb_y.size):
+                total = 0.0
+                for c in range(child_xq.size):
+                    total += child_nu[r, c] * basis[q, c]
+                nu[r, q] += total
+    return nu
+
+
 # regimes of a stage (integrator: TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR, 'mixed')
 TRAILING_EDGE_CODE, BRILLOUIN_VILLAT_CODE, WAGNER_REAR_CODE, MIXED_CODE = 0, 1, 2, 3
 # outcome of a step: OK, or the failure that Stepper turns into its exception
@@ -871,6 +941,11 @@ def warm_up():
         for use_far in (None, far):
             model.evaluate(0.02, a, ad, 0.02, 0.05, x.copy(), np.ones(3), np.zeros(3), kind,
                            use_far)
+    from plate_impact_ros.solver.wake import Wake
+    blocks = Wake(compiled=True)
+    for node in np.linspace(0.0, 1.0, 129):
+        blocks.append(node, node, 1.0 - node)
+    blocks.compress(3.0)                                    # block_leaf and block_merge
     empty = np.zeros(0)
     wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
                    model.quad.point_weights, 0.02, empty, empty, np.zeros(0, dtype=np.int64),

@@ -27,6 +27,8 @@ wake of ``n`` nodes costs ``O(log n)`` blocks plus at most ``2 FAR_BLOCK`` near 
 
 import numpy as np
 
+from plate_impact_ros.solver import kernel
+
 FAR_POINTS = 24           # Chebyshev points per far block
 FAR_BLOCK = 32            # segments in the smallest block
 FAR_SEPARATION = 1.0      # a block is used while d1 - x_end >= FAR_SEPARATION * width
@@ -60,8 +62,14 @@ class FarBlock:
         self.nu = nu
 
     @classmethod
-    def leaf(cls, x, phi, big_a, i0, i1):
-        """Block of the segments ``i0..i1`` with moments by Gauss-Legendre (exact)."""
+    def leaf(cls, x, phi, big_a, i0, i1, compiled=False):
+        """Block of the segments ``i0..i1`` with moments by Gauss-Legendre (exact).
+
+        ``compiled``: the same sums by ``kernel.block_leaf``.
+        """
+        if compiled:
+            nu = kernel.block_leaf(x, phi, big_a, i0, i1, _CHEB_Y, _CHEB_BARY, *_LEAF_GAUSS)
+            return cls(i0, i1, float(x[i0]), float(x[i1]), nu)
         xs = x[i0:i1 + 1]
         low, high = float(xs[0]), float(xs[-1])
         nodes, weights = _LEAF_GAUSS
@@ -79,9 +87,16 @@ class FarBlock:
         return cls(i0, i1, low, high, np.array(rows) @ basis.T)
 
     @classmethod
-    def merge(cls, first, second):
-        """Block of two adjacent blocks; moments from the children's (exact)."""
+    def merge(cls, first, second, compiled=False):
+        """Block of two adjacent blocks; moments from the children's (exact).
+
+        ``compiled``: the same sums by ``kernel.block_merge``.
+        """
         low, high = first.low, second.high
+        if compiled:
+            nu = kernel.block_merge(first.nu, first.xq, second.nu, second.xq, low, high,
+                                    _CHEB_Y, _CHEB_BARY)
+            return cls(first.i0, second.i1, low, high, nu)
         nu = np.zeros((4, FAR_POINTS))
         for child in (first, second):
             basis = _lagrange((child.xq - 0.5 * (low + high)) / (0.5 * (high - low)))
@@ -96,7 +111,8 @@ class FarBlock:
 class Wake:
     """Spline nodes ``x_j`` with ``phibar_x`` and ``A`` values, in growable buffers."""
 
-    def __init__(self, capacity=1024):
+    def __init__(self, capacity=1024, compiled=False):
+        self.compiled = compiled  # the far blocks' moments by the kernel (FarBlock)
         self.x = np.empty(capacity)
         self.phi = np.empty(capacity)
         self.big_a = np.empty(capacity)
@@ -169,7 +185,8 @@ class Wake:
             end = start + FAR_BLOCK
             if d1 - self.x[end] < FAR_SEPARATION * (self.x[end] - self.x[start]):
                 break
-            blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end))
+            blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end,
+                                        self.compiled))
             self._far = self._checked = self._arrays = None
             start = end
         # merge equal neighbours once their union is far enough (sizes fall towards d1)
@@ -178,7 +195,7 @@ class Wake:
             first, second = blocks[i], blocks[i + 1]
             if (first.segments == second.segments
                     and d1 - second.high >= FAR_SEPARATION * (second.high - first.low)):
-                blocks[i:i + 2] = [FarBlock.merge(first, second)]
+                blocks[i:i + 2] = [FarBlock.merge(first, second, self.compiled)]
                 self._far = self._checked = self._arrays = None
                 i = min(i, len(blocks) - 2)
             else:
@@ -242,7 +259,7 @@ class Wake:
 
     def copy(self):
         """Make an independent copy of the wake (used for trial steps)."""
-        other = Wake(self.x.size)
+        other = Wake(self.x.size, self.compiled)
         n = self.count
         other.x[:n] = self.x[:n]
         other.phi[:n] = self.phi[:n]
