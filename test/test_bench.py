@@ -36,10 +36,14 @@ def test_bench_quick_prints_every_case_with_finite_numbers():
         for value in (wall, wall_min, cpu, per_step, per_eval, physical, factor):
             assert math.isfinite(float(value)) and float(value) > 0.0
         assert float(wall_min) <= float(wall)
-        # wall / steps is the printed time per step (rounding of the printed figures: 1 %)
-        assert math.isclose(float(wall) * 1e3 / int(steps), float(per_step), rel_tol=1e-2)
-        # real-time factor = physical duration / wall time
-        assert math.isclose(float(physical) / float(wall), float(factor), rel_tol=1e-2)
+        # wall / steps is the printed time per step, within the rounding of the printed
+        # figures (wall to 0.005 ms, time per step to 0.05 us)
+        assert abs(float(wall) * 1e3 / int(steps) - float(per_step)) <= \
+            0.005e3 / int(steps) + 0.05 + 1e-9
+        # real-time factor = physical duration / wall time (wall rounded to 0.005 ms,
+        # the factor printed to 4 digits)
+        assert math.isclose(float(physical) / float(wall), float(factor),
+                            rel_tol=0.005 / float(wall) + 1e-3)
         assert math.isfinite(float(accuracy[1])) and float(accuracy[1]) > 0.0
         # a reference run with twice the steps exists and agrees to better than 1 % on the
         # peak force (observed order 2: the x2 run differs by ~1e-4 at these steps)

@@ -146,7 +146,7 @@ def test_warm_up_compiles_the_signatures_a_solve_uses():
     # solve with far blocks, rear phases and contact checks must add no new signature
     kernel.warm_up()
     functions = (kernel.evaluate_compiled, kernel.wake_elevation, kernel.kutta_step,
-                 kernel.rear_step)
+                 kernel.rear_step, kernel.kutta_run, kernel.block_leaf, kernel.block_merge)
     before = [list(f.signatures) for f in functions]
     assert all(len(s) == 1 for s in before)
     run = solve(ImpactProblem(), SolverSettings(modes=6, t_end=0.3))

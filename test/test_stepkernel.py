@@ -1,4 +1,9 @@
-"""The compiled Kutta-phase step (solver/kernel.py, kutta_step) against the Python methods."""
+"""The compiled steps (solver/kernel.py: kutta_step, rear_step, kutta_run) against Python.
+
+Three paths on the same compiled evaluation: the Python methods of ``Stepper`` and the loop
+of ``driver.integrate`` (the reference), the compiled single steps, and the compiled single
+steps with the plain steps of the Kutta phases taken by ``kernel.kutta_run``.
+"""
 
 import numpy as np
 import pytest
@@ -25,44 +30,73 @@ CASES = {
     # the plate leaves the water
     'plate exit': (ImpactProblem(angle_deg=20.0, horizontal_speed=200.0, vertical_speed=1e-3),
                    dict(modes=3)),
+    # landings on output times (pressure and free surface) and the stop at t_end
+    'landings': (ImpactProblem(), dict(modes=4, t_end=0.25)),
+    # the step limit: a diagnosed numerical failure after max_steps steps
+    'step limit': (ImpactProblem(), dict(modes=3, t_end=0.35, max_steps=400)),
 }
+OUTPUT_TIMES = {'landings': dict(pressure_times=(0.05, 0.1, 0.2), free_surface_times=(0.15,))}
 
 
-def _run(problem, overrides, compiled_step):
+def _run(name, compiled_step, plain_run=True):
+    problem, overrides = CASES[name]
     settings = SolverSettings(**overrides)
     stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
     assert stepper.compiled_step and stepper.model.compiled   # the default with numba
+    assert stepper.plain_run
     stepper.compiled_step = compiled_step
-    return integrate(stepper)
+    stepper.plain_run = plain_run
+    solution = integrate(stepper, **OUTPUT_TIMES.get(name, {}))
+    solution.run_steps = stepper.run_steps
+    return solution
 
 
 @pytest.mark.parametrize('name', sorted(CASES))
-def test_compiled_step_gives_the_same_solve(name):
-    problem, overrides = CASES[name]
-    reference, compiled = (_run(problem, overrides, flag) for flag in (False, True))
-    # the same algorithm on the same kernel: the same decisions and the same floating-point
-    # operations, so the solves are equal, not only close
-    assert compiled.stop_reason == reference.stop_reason
-    assert compiled.message == reference.message
-    assert compiled.stop_time == reference.stop_time
-    assert compiled.evaluations == reference.evaluations
-    assert compiled.regime == reference.regime
-    assert compiled.switches == reference.switches
-    for field in ('t', 'd1', 'd2', 'force', 'moment', 'e', 'a', 'a_dot', 'a_ddot'):
-        assert np.array_equal(getattr(compiled, field), getattr(reference, field),
-                              equal_nan=True), field   # e is NaN in rear phases
+def test_compiled_steps_give_the_same_solve(name):
+    reference = _run(name, False)
+    assert reference.run_steps == 0
+    for compiled in (_run(name, True, False), _run(name, True)):
+        # the same algorithm on the same kernel: the same decisions and the same
+        # floating-point operations, so the solves are equal, not only close
+        assert compiled.stop_reason == reference.stop_reason
+        assert compiled.message == reference.message
+        assert compiled.stop_time == reference.stop_time
+        assert compiled.evaluations == reference.evaluations
+        assert compiled.regime == reference.regime
+        assert compiled.switches == reference.switches
+        assert compiled.violations == reference.violations
+        for field in ('t', 'd1', 'd2', 'force', 'moment', 'e', 'k1', 'dd1', 'dd2',
+                      'singular_rear', 'singular_front', 'residual18', 'a', 'a_dot', 'a_ddot'):
+            assert np.array_equal(getattr(compiled, field), getattr(reference, field),
+                                  equal_nan=True), field   # e is NaN in rear phases
+        for mine, theirs in zip(compiled.pressure_snapshots + compiled.free_surface,
+                                reference.pressure_snapshots + reference.free_surface):
+            assert mine.keys() == theirs.keys()
+            assert all(np.array_equal(mine[key], theirs[key], equal_nan=True) for key in mine)
+        assert len(compiled.pressure_snapshots) == len(reference.pressure_snapshots)
+        assert len(compiled.free_surface) == len(reference.free_surface)
+
+
+def test_plain_run_takes_most_kutta_steps():
+    # kernel.kutta_run is the path of the steps, not an exception: on the paper's case it takes
+    # most of the steps of the Kutta phases (the others: events, checks, compressions)
+    run = _run('steel M=10 vent', True)
+    kutta = sum(regime != 'wagner_rear' for regime in run.regime)
+    assert run.run_steps > 0.8 * kutta
 
 
 def test_cases_cover_the_phases_and_stops():
     # the comparison above is only as good as what the cases exercise
-    runs = {name: _run(problem, overrides, True) for name, (problem, overrides)
-            in CASES.items()}
+    runs = {name: _run(name, True) for name in CASES}
     regimes = set().union(*(set(run.regime) for run in runs.values()))
     assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= regimes
     stops = {run.stop_reason for run in runs.values()}
     assert {'alpha_negative', 'free_surface_contact', 'numerical_failure',
             'plate_exit'} <= stops
     assert 'E > 0 on the whole wetted interval' in runs['no root'].message
+    assert 'step limit 400 reached' in runs['step limit'].message
+    assert runs['landings'].stop_reason == 't_end'
+    assert len(runs['landings'].pressure_snapshots) == 3 and runs['landings'].free_surface
     # the pin rule held d1 at least once (recorded as 'rear_pinned')
     assert any(item['where'] == 'rear_pinned' for item in runs['pin rule 5.5 deg'].violations)
     # the ventilated runs retry the Kutta phase from the rear phase (d1' > 0)

@@ -155,8 +155,8 @@ def fixed_table(timings):
     for item in timings:
         sol = item.solution
         rows.append([
-            item.case.name, len(item.walls), _fmt(item.wall * 1e3, '.1f'),
-            _fmt(min(item.walls) * 1e3, '.1f'), _fmt(item.extra['cpu'] * 1e3, '.1f'),
+            item.case.name, len(item.walls), _fmt(item.wall * 1e3, '.2f'),
+            _fmt(min(item.walls) * 1e3, '.2f'), _fmt(item.extra['cpu'] * 1e3, '.2f'),
             item.steps, sol.evaluations, sol.wake_nodes,
             _fmt(item.wall / max(item.steps, 1) * 1e6, '.1f'),
             _fmt(item.wall / max(sol.evaluations, 1) * 1e6, '.1f'),

@@ -14,9 +14,10 @@ import numpy as np
 
 from plate_impact_ros.solver import checks, free_surface
 from plate_impact_ros.solver.integrator import (
-    BRILLOUIN_VILLAT, EVENT_REFINEMENT, NumericalFailure, Stepper, TRAILING_EDGE,
-    WAGNER_REAR, check_evaluation, start_state)
+    BRILLOUIN_VILLAT, CORRECTOR_POINTS, EVENT_REFINEMENT, NumericalFailure, Stepper,
+    TRAILING_EDGE, WAGNER_REAR, check_evaluation, start_state)
 from plate_impact_ros.solver.solution import Solution
+from plate_impact_ros.solver.wake import FAR_BLOCK
 
 SNAPSHOT_POINTS = 101
 CHECK_INTERVAL = 0.01     # nondimensional time between checks of eq. (11) and the dry plate
@@ -28,51 +29,65 @@ D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part
 D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
+# the rules of this loop that kernel.kutta_run applies to its plain steps
+RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
+             LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
 
 
 class _Recorder:
-    """Collects the output samples of accepted steps."""
+    """Collects the output samples of accepted steps in growing arrays.
+
+    ``scalars`` has the columns ``FIELDS``; ``regimes`` the index of the regime in
+    ``REGIMES`` (the codes of ``kernel``), so that ``kernel.kutta_run`` writes samples too.
+    """
 
     FIELDS = ('t', 'd1', 'd2', 'force', 'moment', 'e', 'k1', 'dd1', 'dd2',
-              'c1_coefficient', 'c2_coefficient', 'residual18', 'regime')
+              'c1_coefficient', 'c2_coefficient', 'residual18')
+    REGIMES = (TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR)
 
-    def __init__(self):
-        self.lists = {name: [] for name in self.FIELDS}
-        self.a, self.a_dot, self.a_ddot = [], [], []
+    def __init__(self, modes, capacity=1024):
+        self.count = 0
+        self.scalars = np.empty((capacity, len(self.FIELDS)))
+        self.a, self.a_dot, self.a_ddot = (np.empty((capacity, modes)) for _ in range(3))
+        self.regimes = np.empty(capacity, dtype=np.int64)
+
+    def reserve(self, extra):
+        """Make room for ``extra`` more samples."""
+        needed = self.count + extra
+        if needed <= self.regimes.size:
+            return
+        size = max(needed, 2 * self.regimes.size)
+        for name in ('scalars', 'a', 'a_dot', 'a_ddot', 'regimes'):
+            old = getattr(self, name)
+            new = np.empty((size,) + old.shape[1:], dtype=old.dtype)
+            new[:self.count] = old[:self.count]
+            setattr(self, name, new)
 
     def add(self, ev, regime):
-        values = self.lists
-        values['t'].append(ev.t)
-        values['d1'].append(ev.d1)
-        values['d2'].append(ev.d2)
-        values['force'].append(ev.force)
-        values['moment'].append(ev.moment)
-        values['e'].append(ev.e)
-        values['k1'].append(ev.k1)
-        values['dd1'].append(ev.dd1 if ev.dd1 is not None else math.nan)
-        values['dd2'].append(ev.dd2)
-        values['c1_coefficient'].append(ev.c1)
-        values['c2_coefficient'].append(ev.c2)
-        values['residual18'].append(ev.residual18)
-        values['regime'].append(regime)
-        self.a.append(np.array(ev.a))
-        self.a_dot.append(np.array(ev.ad))
-        self.a_ddot.append(np.array(ev.add))
+        self.reserve(1)
+        n = self.count
+        self.scalars[n] = (ev.t, ev.d1, ev.d2, ev.force, ev.moment, ev.e, ev.k1,
+                           ev.dd1 if ev.dd1 is not None else math.nan, ev.dd2, ev.c1, ev.c2,
+                           ev.residual18)
+        self.a[n] = ev.a
+        self.a_dot[n] = ev.ad
+        self.a_ddot[n] = ev.add
+        self.regimes[n] = self.REGIMES.index(regime)
+        self.count = n + 1
 
     def pop(self):
-        for series in self.lists.values():
-            series.pop()
-        self.a.pop()
-        self.a_dot.pop()
-        self.a_ddot.pop()
+        self.count -= 1
+
+    def buffers(self):
+        """Return the arrays and the count, as ``kernel.kutta_run`` takes them."""
+        return (self.scalars, self.a, self.a_dot, self.a_ddot, self.regimes, self.count)
 
     def arrays(self, modes):
-        out = {name: np.asarray(series, dtype=float)
-               for name, series in self.lists.items() if name != 'regime'}
-        out['regime'] = list(self.lists['regime'])
+        n = self.count
+        out = {name: self.scalars[:n, j].copy() for j, name in enumerate(self.FIELDS)}
+        out['regime'] = [self.REGIMES[code] for code in self.regimes[:n].tolist()]
         for name in ('a', 'a_dot', 'a_ddot'):
-            series = getattr(self, name)
-            out[name] = np.array(series) if series else np.zeros((0, modes))
+            out[name] = getattr(self, name)[:n].copy()
         return out
 
 
@@ -177,7 +192,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     """
     problem, settings, step = stepper.problem, stepper.settings, stepper.step_nominal
     clock = time.perf_counter()
-    recorder = _Recorder()
+    recorder = _Recorder(settings.modes)
     snapshots = []
     pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
     surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
@@ -199,9 +214,24 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     steps = 0
     previous_dd2, dt_previous = ev.dd2, settings.t_start
     bracket = None            # step bound while a located switch lies just ahead
+    run = stepper.plain_run and stepper.compiled_step and stepper.model.compiled
     try:
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
+            first = None
+            if run and regime != WAGNER_REAR and bracket is None and not (
+                    violations and violations[-1].get('open')):
+                # the plain steps compiled (kernel.kutta_run); the first step that is not
+                # plain comes back unapplied and is carried out below
+                limits = np.array([step, settings.start_growth, target, next_check,
+                                   settings.t_end, settings.max_steps - steps,
+                                   targets[0] if targets[:-1] else math.nan])
+                done, ev, rate, dd2_run, dt_run, first = stepper.kutta_run(
+                    t, ev, regime, rate, limits, recorder, RUN_RULES)
+                if done:
+                    steps += done
+                    t = ev.t
+                    previous_dd2, dt_previous = dd2_run, dt_run
             # the forward contact point moves at most D2_STEP_FRACTION of the wetted length
             dt = min(step, settings.start_growth * t,
                      D2_STEP_FRACTION * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300))
@@ -229,7 +259,9 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 # ahead: bisect on that bracket instead of overshooting from the nominal step
                 dt = min(dt, bracket)
             attempted = dt
-            ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate)
+            if first is not None and first[-1] != dt:
+                first = None          # not expected: the run's step size is this one
+            ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate, first)
             bracket = dt if (dt < attempted and regime_new == regime) else None
             if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
                                            or ev_new.d2 <= ev.d2):
@@ -377,14 +409,18 @@ def _ventilation_outputs(samples, switches):
             'wetted_length_max': float(wetted.max()) if wetted.size else math.nan}
 
 
-def _advance(stepper, t, ev, regime, dt, step, rate):
+def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
     """Take one accepted step from ``t``; halve ``dt`` while a regime switch is unlocated.
 
+    ``first``: the result of the first attempt, already computed by ``kernel.kutta_run``.
     Returns ``(ev_new, regime_new, dt_used)``.
     """
     dt_event = step / EVENT_REFINEMENT
     while True:
-        if regime == WAGNER_REAR:
+        if first is not None:
+            regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-1])
+            first = None
+        elif regime == WAGNER_REAR:
             ev_new = stepper.rear_step(t, ev, dt)
             regime_new = WAGNER_REAR
             t1 = t + dt

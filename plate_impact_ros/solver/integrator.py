@@ -112,6 +112,10 @@ class Stepper:
         # the Kutta-phase step compiled (kernel.kutta_step) whenever the evaluation is; the
         # Python methods below are its reference (tests set this False to compare)
         self.compiled_step = True
+        # the plain steps of a Kutta phase taken by kernel.kutta_run, the driver's loop
+        # compiled (driver.integrate; tests set this False to compare)
+        self.plain_run = True
+        self.run_steps = 0        # steps taken by kernel.kutta_run (bench, tests)
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -330,15 +334,60 @@ class Stepper:
 
     def _kutta_step_compiled(self, t, ev, dt, guess_rate):
         """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
-        history = np.array(self.history, dtype=float).reshape(-1, 2)
         rate = math.nan if guess_rate is None else guess_rate
         code, d1, out, a, ad, d2 = self.call_compiled(
             kernel.kutta_step, KUTTA, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, dt, rate,
-            history, self.ventilation, STEP_TOLERANCES)
+            self._history_array(), self.ventilation, STEP_TOLERANCES)
+        return self.kutta_result(t, dt, code, d1, out, a, ad, d2)
+
+    def kutta_result(self, t, dt, code, d1, out, a, ad, d2):
+        """Return ``kutta_step``'s ``(regime, ev)`` of a compiled step's result."""
         if code == kernel.WAGNER_REAR_CODE:
             return WAGNER_REAR, None
         ev_c = self.model.evaluation_from(out, t + dt, a, ad, d1, d2, KUTTA)
         return STEP_REGIMES[code], ev_c
+
+    def _history_array(self):
+        return np.array(self.history, dtype=float).reshape(-1, 2)
+
+    def kutta_run(self, t, ev, regime, rate, limits, recorder, rules):
+        """Take the plain steps of a Kutta phase from ``ev`` by ``kernel.kutta_run``.
+
+        ``limits`` and ``rules`` as the kernel takes them (``driver.integrate``). Commits
+        the wake nodes, keeps the Brillouin-Villat history, writes the samples into
+        ``recorder`` and raises the Python step's exception for a failed step.
+
+        Returns
+        -------
+        (done, ev, rate, previous_dd2, dt_previous, pending)
+            The number of steps taken, the last accepted evaluation and the driver's
+            variables after it, and the first step that was not plain (``None``: the run
+            stopped before a step), unapplied: ``(code, d1, out, a, a', d2, dt)``.
+        """
+        wake = self.wake
+        wake.view(RUN_STEPS + 1)                  # room for the nodes and the Kutta node
+        recorder.reserve(RUN_STEPS)
+        status = np.zeros(6)
+        status[5] = math.nan if self._slope is None else self._slope
+        (done, index, count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
+         pending, *attempt) = kernel.kutta_run(
+            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
+            math.nan if rate is None else rate, self._history_array(), limits, rules,
+            self.ventilation, STEP_TOLERANCES,
+            (wake.x, wake.phi, wake.big_a, wake.count, self.compress), wake.block_arrays(),
+            self.model._constants + (NODE_TOL,), status, recorder.buffers())
+        self.model.evaluations += int(status[4])
+        if not math.isnan(status[5]):
+            self._slope = float(status[5])
+        wake.count = count
+        recorder.count = index
+        self.run_steps += done
+        if done:
+            self.history = [tuple(row) for row in history.tolist()]
+            ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
+        if int(status[0]) != kernel.OK:
+            _raise_step_failure(int(status[0]), status[1:4], KUTTA)
+        return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None
 
     def _rear_step_compiled(self, t, ev, dt):
         """``rear_step`` by ``kernel.rear_step``; same results, same exceptions."""
@@ -386,6 +435,9 @@ class Stepper:
 STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS)
 STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
                 kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
+STEP_CODES = {TRAILING_EDGE: kernel.TRAILING_EDGE_CODE,
+              BRILLOUIN_VILLAT: kernel.BRILLOUIN_VILLAT_CODE}
+RUN_STEPS = 512           # most steps of one kernel.kutta_run call (buffer room)
 
 
 def _raise_step_failure(failure, values, kind):

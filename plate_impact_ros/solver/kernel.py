@@ -862,6 +862,137 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
 
 
 @compiled()
+def _compress_due(x, count, d1, low, high, i1, separation, far_block):
+    """Return True if ``Wake.compress(d1)`` would add a leaf or merge a pair (its tests)."""
+    blocks = low.size
+    start = i1[blocks - 1] if blocks > 0 else 0
+    if start + far_block <= count - 2:
+        end = start + far_block
+        if not d1 - x[end] < separation * (x[end] - x[start]):
+            return True
+    for b in range(blocks - 1):
+        first = i1[b] - (i1[b - 1] if b > 0 else 0)
+        second = i1[b + 1] - i1[b]
+        if first == second and d1 - high[b + 1] >= separation * (high[b + 1] - low[b]):
+            return True
+    return False
+
+
+@compiled(nogil=True)
+def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, ventilation,
+              tol, wake, blocks, constants, status, record):
+    """Consecutive plain steps of a Kutta phase: the loop of ``driver.integrate``, compiled.
+
+    A plain step is one in which nothing but the step happens: its step size is the
+    ``min(step, start_growth t, 0.1 (d2 - d1)/d2')`` of the driver with no landing within two
+    steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
+    the step (``kutta_step``) stays in ``regime`` (0 trailing edge, 1 Brillouin-Villat),
+    passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
+    ``t_end``, the step limit), is not followed by a free-surface check or a landing and
+    leaves ``Wake.compress`` nothing to do. For each plain step this does what the driver does
+    (the wake node committed, ``rate``, the Brillouin-Villat history of
+    ``Stepper.remember``, one output sample written to ``record``) and goes on. The first step
+    that is not plain is returned unapplied as ``pending`` (its regime code, ``d1``, result
+    array, ``a``, ``a'``, ``d2`` and ``dt``): the driver carries it out with the Python code
+    (``_advance(..., first=pending)``), so that every event, switch and stop has one
+    implementation. Returns before a step (nothing pending) when the step size is not plain or
+    the buffers are full.
+
+    ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target]``,
+    ``rules = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
+    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)``; ``record = (scalars, a, a', a'', regimes,
+    index)`` with the ``driver._Recorder`` columns.
+    """
+    x, phi, big_a, count, compress = wake
+    low, high, i1 = blocks[0], blocks[1], blocks[2]
+    separation = blocks[7]
+    step, growth, target, next_check, t_end = limits[0], limits[1], limits[2], limits[3], \
+        limits[4]
+    steps_left, first_target = int(limits[5]), limits[6]
+    fraction, exit_length, rate_large, min_step, refinement, landing, far_block, keep = rules
+    node_tol = constants[11]
+    scalars, rec_a, rec_ad, rec_add, regimes, index = record
+    m = a.size
+    hist = np.empty((keep, 2))
+    k = history.shape[0]
+    hist[:k] = history
+    done = 0
+    last = np.empty(0)
+    previous_dd2 = dt_previous = math.nan
+    pending = False
+    p_code, p_d1, p_dt = -1, math.nan, math.nan
+    p_out, p_a, p_ad, p_d2 = last, a, ad, d2
+    while done < steps_left and index < scalars.shape[0] and count + 2 < x.size:
+        # the step size of driver.integrate; anything but a plain step returns to it
+        dt = min(step, growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
+        closing = (1.0 if math.isnan(rate) else rate) - dd2
+        if d2 - d1 < exit_length and closing > 0.0:
+            break
+        if dd2 > rate_large or dt < min_step:
+            break
+        if math.ceil((target - t) / dt - 1e-9) <= 2:
+            break
+        code, d1_n, out, a_n, ad_n, d2_n = kutta_step(
+            t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation, tol,
+            (x, phi, big_a, count, compress), blocks, constants, status)
+        plain = status[0] == OK and code == regime
+        t_n = t + dt
+        appended = False
+        if plain:
+            add_n = out[17:17 + m]
+            dd2_n = out[1]
+            total = dd2_n + out[7] + out[3] + out[4]              # check_evaluation
+            for j in range(m):
+                total += add_n[j]
+            appended = d1_n > x[count - 1] + node_tol
+            count_n = count + 1 if appended else count
+            shrink = (d1_n - d1) / dt - dd2_n
+            if (not math.isfinite(total) or d2_n <= d1_n or dd2_n <= 0.0 or a_n[1] < 0.0
+                    or d2_n - d1_n < min(exit_length, shrink * step / refinement)
+                    or d2_n - t_n >= 1.0 or abs(t_n - first_target) <= landing * 10
+                    or t_n >= next_check or t_n >= t_end - landing or done + 1 >= steps_left
+                    or (compress and _compress_due(x, count_n, d1_n, low, high, i1,
+                                                   separation, far_block))):
+                plain = False
+        if not plain:
+            pending = True
+            p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt = code, d1_n, out, a_n, ad_n, d2_n, dt
+            break
+        # Stepper.commit_kutta (compress has nothing to do), rate, Stepper.remember
+        if appended:
+            x[count], phi[count], big_a[count] = d1_n, out[11], out[12]
+        else:
+            phi[count - 1], big_a[count - 1] = out[11], out[12]
+        count = count_n
+        rate = (d1_n - d1) / dt
+        previous_dd2, dt_previous = dd2, dt
+        if regime == BRILLOUIN_VILLAT_CODE:
+            if k == keep:
+                for r in range(keep - 1):
+                    hist[r, 0], hist[r, 1] = hist[r + 1, 0], hist[r + 1, 1]
+                k -= 1
+            hist[k, 0], hist[k, 1] = t_n, d1_n
+            k += 1
+        else:
+            k = 0
+        # driver._Recorder.add
+        row = scalars[index]
+        row[0], row[1], row[2], row[3], row[4], row[5] = t_n, d1_n, d2_n, out[7], out[8], out[6]
+        row[6], row[7], row[8], row[9], row[10], row[11] = out[2], math.nan, dd2_n, out[9], \
+            out[10], out[14]
+        rec_a[index] = a_n
+        rec_ad[index] = ad_n
+        rec_add[index] = add_n
+        regimes[index] = regime
+        index += 1
+        t, a, ad, add, d1, d2, dd2 = t_n, a_n, ad_n, add_n, d1_n, d2_n, dd2_n
+        last = out
+        done += 1
+    return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
+            dt_previous, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt)
+
+
+@compiled()
 def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     """``Stepper.rear_eval``: the frozen wake truncated at ``d1``, its end interpolated."""
     x, phi, big_a, count, compress = wake
