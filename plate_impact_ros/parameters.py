@@ -122,8 +122,10 @@ SOLVER = (
     ParameterSpec('solver.dt', float, 0.0, 0.0, 1e-2, 'L/U',
                   'fixed nondimensional time step (0 = automatic from dt_max and '
                   'steps_per_period); must resolve T_(M-1) with at least 10 steps'),
-    ParameterSpec('solver.chebyshev_nodes', int, 32, 8, 256, '',
-                  'Chebyshev nodes on the wetted interval (hydrodynamic quadrature)'),
+    ParameterSpec('solver.chebyshev_nodes', int, 0, 0, 256, '',
+                  'Chebyshev nodes on the wetted interval (hydrodynamic quadrature); 0 = '
+                  'adaptive: 16 to 96 nodes by the wetted length and the highest mode; '
+                  'otherwise at least 8'),
 )
 
 IMPACT_PARAMETERS = {spec.name: spec for spec in PHYSICAL + SOLVER}

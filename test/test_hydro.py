@@ -150,7 +150,7 @@ def test_pressure_pointwise_against_time_derivative_of_potential(model):
     h = 2e-3
     d1, d2 = d1_of(T0)[0], d2_of(T0)[0]
     r = 0.5 * (d2 - d1)
-    rule = model.rule
+    rule = model.rule_of(loads['omega_tt'])
     for x in (d1 + 0.3 * (d2 - d1), d1 + 0.7 * (d2 - d1)):
         phi_t = (phi_at(x, T0 - 2 * h) - 8 * phi_at(x, T0 - h) + 8 * phi_at(x, T0 + h)
                  - phi_at(x, T0 + 2 * h)) / (12 * h)

@@ -15,8 +15,32 @@ series (degree < 2N for the products below):
 ``W = r * (integration matrix) @ b``, so ``p_reg`` at the nodes is ``r * Q @ omega_tt``.
 """
 
+import functools
+import math
+
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
+
+# Node counts of the adaptive rule (SolverSettings.chebyshev_nodes = 0) and the bound it
+# keeps on the highest Chebyshev coefficient of the modes on the wetted interval.
+LADDER = (16, 24, 32, 48, 64, 96)
+COEFFICIENT_BOUND = 1e-5
+
+
+def reach(count, bound=COEFFICIENT_BOUND):
+    """Return the largest ``x = lambda r`` for which ``N = count`` nodes resolve the modes.
+
+    On the wetted interval ``s = c + r y`` a mode is a combination of ``e^{l(s-1)}``,
+    ``e^{-l s}``, ``cos l s``, ``sin l s`` (eqs. 25-26) with O(1) coefficients. Their
+    Chebyshev coefficients of degree ``n`` in ``y`` are ``2 e^{l(c-1)} I_n(l r)``,
+    ``2 e^{-l c} I_n(l r)`` (both ``<= 2 I_n(x) e^{-x}`` since ``0 <= c - r`` and ``c + r <=
+    1``) and ``2 J_n(l r)``, all ``<= 2 (x/2)^n / n!`` (``I_n(x) <= (x/2)^n e^{x^2/(4(n+1))} /
+    n!`` and ``x <= 4 (n + 1)``). The rules of this module are exact for the products of
+    degree ``< 2N`` of the plate functions, so the error of a product is of the order of the
+    square of the first neglected coefficient. ``reach`` solves ``2 (x/2)^N / N! = bound``:
+    ``x = 2 (bound N! / 2)^(1/N)``.
+    """
+    return 2.0 * math.exp((math.log(0.5 * bound) + math.lgamma(count + 1.0)) / count)
 
 
 class ChebyshevRule:
@@ -83,3 +107,12 @@ class ChebyshevRule:
         n = np.arange(1, self.count + 1)
         # sqrt(1-y^2) U_{n-1}(y) = sin(n theta): no division at the ends.
         return -(np.sin(np.outer(theta, n)) @ w[1:])
+
+
+@functools.lru_cache(maxsize=None)
+def rule(count):
+    """Return the ``ChebyshevRule`` of ``count`` nodes, built once per process.
+
+    Shared by every ``HydroModel``: its arrays are never written.
+    """
+    return ChebyshevRule(count)

@@ -52,6 +52,10 @@ def check_settings(settings):
         raise SolverInputError(
             f'solver.steps_per_period = {settings.steps_per_period} cannot resolve the '
             f'shortest retained mode: valid range is [{MIN_STEPS_PER_PERIOD}, 1000]')
+    if 0 < settings.chebyshev_nodes < 8:
+        raise SolverInputError(
+            f'solver.chebyshev_nodes = {settings.chebyshev_nodes}: valid values are 0 '
+            f'(adaptive) and [8, 256]')
     if not 2 <= settings.wake_gauss <= 32:
         raise SolverInputError(f'wake_gauss = {settings.wake_gauss}: valid range is [2, 32]')
     if not 0.0 < settings.t_start <= 1e-3:

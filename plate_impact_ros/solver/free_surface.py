@@ -56,8 +56,9 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None):
         ``eta`` at ``x``.
     """
     x = np.asarray(x, dtype=float)
-    rule, quad = model.rule, model.quad
+    quad = model.quad
     m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
+    rule = model.rule_for(r)
     nodes = m + r * rule.y
     omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
     omega_x = model.modes.values(x - t, derivatives=0)[0] @ a

@@ -22,8 +22,8 @@ import math
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
-from plate_impact_ros.solver import kernel
-from plate_impact_ros.solver.chebyshev import ChebyshevRule
+from plate_impact_ros.solver import chebyshev, kernel
+from plate_impact_ros.solver.chebyshev import LADDER, reach
 from plate_impact_ros.solver.modes import ModeSet, SQRT3
 from plate_impact_ros.solver.wake import WakeQuadrature
 
@@ -97,7 +97,9 @@ class HydroModel:
     modes : int
         Number ``M`` of retained modes.
     nodes : int
-        Chebyshev nodes ``N`` on the wetted interval.
+        Chebyshev nodes ``N`` on the wetted interval; 0: adaptive, the fewest of
+        ``chebyshev.LADDER`` that resolve the modes on the wetted half-length ``r``
+        (``rule_for``).
     wake_points : int
         Gauss points per wake segment.
     compiled : bool
@@ -107,7 +109,14 @@ class HydroModel:
     def __init__(self, mu, theta, kappa, modes, nodes=32, wake_points=4, compiled=False):
         self.mu, self.theta, self.kappa = mu, theta, kappa
         self.modes = ModeSet(modes)
-        self.rule = ChebyshevRule(nodes)
+        self.lam_max = float(self.modes.lam.max()) if self.modes.lam.size else 0.0
+        # a fixed N fills the ladder's places (the kernels see the same argument types)
+        counts = LADDER if not nodes else (nodes,) * len(LADDER)
+        self.rules = tuple(chebyshev.rule(count) for count in counts)
+        # largest lambda_max r of each rule (the last one takes every larger r)
+        self.reach = np.array([reach(count) if not nodes else math.inf
+                               for count in counts[:-1]] + [math.inf])
+        self.rule = self.rules[-1]            # the largest rule (free-surface profiles)
         self.quad = WakeQuadrature(wake_points)
         self.stiffness = theta * self.modes.lambdas ** 4
         self.gravity = np.zeros(modes)
@@ -118,11 +127,33 @@ class HydroModel:
             raise ImportError('the compiled kernel needs numba (pip install numba)')
         self.compiled = compiled
         # constants of the compiled kernel, in its argument order
-        rule = self.rule
-        self._constants = (self.modes.lam, self.modes.by_mode, rule.y, rule.w_minus,
-                           rule.w_plus, rule.weighted_operator, self.quad.unit,
-                           self.quad.point_weights, float(mu), self.stiffness,
-                           self.gravity)
+        rules = self.rules
+        self._constants = (self.modes.lam, self.modes.by_mode, tuple(rule.y for rule in rules),
+                           tuple(rule.w_minus for rule in rules),
+                           tuple(rule.w_plus for rule in rules),
+                           tuple(rule.weighted_operator for rule in rules), self.reach,
+                           self.lam_max, self.quad.unit, self.quad.point_weights, float(mu),
+                           self.stiffness, self.gravity)
+
+    def rule_for(self, r):
+        """Return the Chebyshev rule for the wetted half-length ``r``.
+
+        The fixed rule, or (``nodes = 0``) the first of the ladder whose ``reach`` covers
+        ``lambda_max r`` (``chebyshev.reach``: the modes' first neglected Chebyshev
+        coefficient below ``chebyshev.COEFFICIENT_BOUND``).
+        """
+        x = self.lam_max * r
+        for rule, limit in zip(self.rules, self.reach):
+            if x <= limit:
+                return rule
+        return self.rules[-1]
+
+    def rule_of(self, omega_tt):
+        """Return the rule of an evaluation (by its number of nodes)."""
+        for rule in self.rules:
+            if rule.count == len(omega_tt):
+                return rule
+        raise ValueError(f'no rule with {len(omega_tt)} nodes')
 
     # ------------------------------------------------------------------------------------
     def plate_functions(self, t, a, ad, d1, d2):
@@ -130,8 +161,8 @@ class HydroModel:
 
         ``omega_tt0`` is ``omega_tt`` without the ``a''`` part (``P @ a''`` is added later).
         """
-        rule = self.rule
         m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
+        rule = self.rule_for(r)
         x = m + r * rule.y
         values = self.modes.values(x - t)
         omega, omega_x, p2_a = values @ a
@@ -174,9 +205,10 @@ class HydroModel:
             raise StateOutOfDomain.at(kind, t, d1, d2)
         if self.compiled:
             return self._evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, far)
-        rule, quad = self.rule, self.quad
+        quad = self.quad
         delta = d2 - d1
         r = 0.5 * delta
+        rule = self.rule_for(r)
         x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0 = self.plate_functions(
             t, a, ad, d1, d2)
         if far is not None:
@@ -292,8 +324,13 @@ class HydroModel:
             has_far = True
             wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
         code = KIND_CODES[kind]
+        rule = self.rule_for(0.5 * (d2 - d1))
+        lam, by_mode, *_rules, _reach, _lam_max, unit, weights, mu, stiffness, gravity = \
+            self._constants
         out = kernel.evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu,
-                                       phi0, a0, *self._constants)
+                                       phi0, a0, lam, by_mode, rule.y, rule.w_minus,
+                                       rule.w_plus, rule.weighted_operator, unit, weights, mu,
+                                       stiffness, gravity)
         return self.evaluation_from(out, t, a, ad, d1, d2, kind)
 
     def evaluation_from(self, out, t, a, ad, d1, d2, kind):
@@ -328,9 +365,10 @@ class HydroModel:
             ``force`` (``int p dx``), ``modal`` (``int p psi_k``), ``k1``, ``k2``, ``c1``,
             ``c2`` and ``omega_tt`` at the nodes.
         """
-        rule, quad = self.rule, self.quad
+        quad = self.quad
         delta = d2 - d1
         r = 0.5 * delta
+        rule = self.rule_for(r)
         _x, p0, _p1, _p2, _omega, _omega_x, omega_t, omega_tt0 = self.plate_functions(
             t, a, ad, d1, d2)
         tau, base_minus, base_plus, gap = quad.prepare(wx, d1, d2)
@@ -348,8 +386,8 @@ class HydroModel:
 
     def added_mass(self, t, d1, d2):
         """Return the added-mass matrix ``M_add`` of eq. (31) for the wetted interval."""
-        rule = self.rule
         r = 0.5 * (d2 - d1)
+        rule = self.rule_for(r)
         x = 0.5 * (d1 + d2) + r * rule.y
         p0 = self.modes.values(x - t, derivatives=0)[0]
         weighted = (r * r) * (rule.w_root[:, None] * p0)
@@ -365,4 +403,4 @@ class HydroModel:
             singular = ev.c2 * np.sqrt((x - d1) / (d2 - x))
             if ev.c1:
                 singular = singular + ev.c1 * np.sqrt((d2 - x) / (x - d1))
-        return singular + self.rule.regular_pressure_at(ev.omega_tt, r, y)
+        return singular + self.rule_of(ev.omega_tt).regular_pressure_at(ev.omega_tt, r, y)

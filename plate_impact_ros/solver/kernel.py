@@ -597,6 +597,15 @@ OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4
 
 
 @compiled()
+def _rule_level(reach, x):
+    """``HydroModel.rule_for``: the index of the first rule whose reach covers ``x``."""
+    for level in range(reach.size):
+        if x <= reach[level]:
+            return level
+    return reach.size - 1
+
+
+@compiled()
 def _usable_blocks(d1, low, high, separation, compress):
     """``Wake.far_field``: the number of leading far blocks usable at ``d1``."""
     usable = 0
@@ -618,8 +627,11 @@ def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
     """
     x, phi, big_a, count, compress = wake
     low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
-    (lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2, mu, stiffness,
-     gravity, node_tol) = constants
+    (lam, by_mode, ys, w_minuses, w_pluses, operators, reach, lam_max, unit, weights2, mu,
+     stiffness, gravity, node_tol) = constants
+    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
+    y, w_minus, w_plus, weighted_operator = (ys[level], w_minuses[level], w_pluses[level],
+                                             operators[level])
     nodes = count
     if d1 > x[count - 1] + node_tol:
         x[count] = d1
@@ -772,7 +784,7 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
 @compiled()
 def _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants, status, tol):
     """``Stepper.resolve_kutta``: returns ``(regime code, d1, out)``."""
-    x, count, node_tol = wake[0], wake[3], constants[11]
+    x, count, node_tol = wake[0], wake[3], constants[-1]
     last = x[count - 1]
     if t >= last - node_tol:
         d1 = max(t, last)
@@ -824,7 +836,7 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
     result array there); ``WAGNER_REAR_CODE`` when a stage finds no Brillouin-Villat root
     ahead; ``MIXED_CODE`` when predictor and corrector disagree. ``guess_rate`` NaN: none.
     """
-    node_tol = constants[11]
+    node_tol = constants[-1]
     empty = np.empty(0)
     x, count = wake[0], wake[3]
     m = a.size
@@ -910,7 +922,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         limits[4]
     steps_left, first_target = int(limits[5]), limits[6]
     fraction, exit_length, rate_large, min_step, refinement, landing, far_block, keep = rules
-    node_tol = constants[11]
+    node_tol = constants[-1]
     scalars, rec_a, rec_ad, rec_add, regimes, index = record
     m = a.size
     hist = np.empty((keep, 2))
@@ -997,8 +1009,11 @@ def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     """``Stepper.rear_eval``: the frozen wake truncated at ``d1``, its end interpolated."""
     x, phi, big_a, count, compress = wake
     low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
-    (lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2, mu, stiffness,
-     gravity, node_tol) = constants
+    (lam, by_mode, ys, w_minuses, w_pluses, operators, reach, lam_max, unit, weights2, mu,
+     stiffness, gravity, node_tol) = constants
+    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
+    y, w_minus, w_plus, weighted_operator = (ys[level], w_minuses[level], w_pluses[level],
+                                             operators[level])
     keep = np.searchsorted(x[:count], d1 - node_tol, side='left')
     phi_end = np.interp(d1, x[:count], phi[:count])
     a_end = np.interp(d1, x[:count], big_a[:count])

@@ -176,7 +176,7 @@ class SolverSettings:
     dt_max: float = 8.8e-4
     steps_per_period: float = 40.0
     dt: float = 0.0
-    chebyshev_nodes: int = 32
+    chebyshev_nodes: int = 0       # 0: adaptive (HydroModel.rule_for)
     wake_gauss: int = 4            # Gauss points per wake spline segment
     t_start: float = 1e-6          # start of the self-similar state (model.md 3.3)
     start_growth: float = 0.05     # geometric start: dt_n <= start_growth * t_n

@@ -139,7 +139,7 @@ class Solution:
             p = self.singular_front[i] * np.sqrt((x - d1) / (d2 - x))
             if self.singular_rear[i]:
                 p = p + self.singular_rear[i] * np.sqrt((d2 - x) / (x - d1))
-        return p + model.rule.regular_pressure_at(omega_tt, r, y)
+        return p + model.rule_of(omega_tt).regular_pressure_at(omega_tt, r, y)
 
     def peak(self, name):
         """Return ``(value, t)`` of the maximum of ``|series|`` for a time-series attribute."""
