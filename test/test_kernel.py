@@ -146,9 +146,12 @@ def test_warm_up_compiles_the_signatures_a_solve_uses():
     # solve with far blocks, rear phases and contact checks must add no new signature
     kernel.warm_up()
     functions = (kernel.evaluate_compiled, kernel.wake_elevation, kernel.kutta_step,
-                 kernel.rear_step, kernel.kutta_run, kernel.block_leaf, kernel.block_merge)
+                 kernel.rear_step, kernel.kutta_run, kernel.rear_run, kernel.block_leaf,
+                 kernel.block_merge)
     before = [list(f.signatures) for f in functions]
-    assert all(len(s) == 1 for s in before)
+    # every entry point is ready (compiled in this process, or loaded from the disk cache:
+    # a compilation also lists the signatures of the calls between kernels)
+    assert all(before)
     run = solve(ImpactProblem(), SolverSettings(modes=6, t_end=0.3))
     assert 'wagner_rear' in run.regime and run.wake_nodes > 200
     assert [list(f.signatures) for f in functions] == before

@@ -77,12 +77,13 @@ def test_compiled_steps_give_the_same_solve(name):
         assert len(compiled.free_surface) == len(reference.free_surface)
 
 
-def test_plain_run_takes_most_kutta_steps():
-    # kernel.kutta_run is the path of the steps, not an exception: on the paper's case it takes
-    # most of the steps of the Kutta phases (the others: events, checks, compressions)
+def test_plain_runs_take_most_steps():
+    # kernel.kutta_run and kernel.rear_run are the path of the steps, not an exception: on
+    # the paper's case they take most of the steps of both kinds of phase (the others:
+    # events, checks, compressions, truncations across a far block)
     run = _run('steel M=10 vent', True)
-    kutta = sum(regime != 'wagner_rear' for regime in run.regime)
-    assert run.run_steps > 0.8 * kutta
+    assert run.run_steps > 0.8 * run.steps
+    assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= set(run.regime)
 
 
 def test_cases_cover_the_phases_and_stops():

@@ -219,15 +219,19 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
             first = None
-            if run and regime != WAGNER_REAR and bracket is None and not (
+            if run and bracket is None and not stepper.pinned and not (
                     violations and violations[-1].get('open')):
-                # the plain steps compiled (kernel.kutta_run); the first step that is not
-                # plain comes back unapplied and is carried out below
+                # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
+                # step that is not plain comes back unapplied and is carried out below
                 limits = np.array([step, settings.start_growth, target, next_check,
                                    settings.t_end, settings.max_steps - steps,
                                    targets[0] if targets[:-1] else math.nan])
-                done, ev, rate, dd2_run, dt_run, first = stepper.kutta_run(
-                    t, ev, regime, rate, limits, recorder, RUN_RULES)
+                if regime == WAGNER_REAR:
+                    done, ev, rate, dd2_run, dt_run, first = stepper.rear_run(
+                        t, ev, rate, limits, recorder, RUN_RULES)
+                else:
+                    done, ev, rate, dd2_run, dt_run, first = stepper.kutta_run(
+                        t, ev, regime, rate, limits, recorder, RUN_RULES)
                 if done:
                     steps += done
                     t = ev.t
@@ -412,16 +416,16 @@ def _ventilation_outputs(samples, switches):
 def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
     """Take one accepted step from ``t``; halve ``dt`` while a regime switch is unlocated.
 
-    ``first``: the result of the first attempt, already computed by ``kernel.kutta_run``.
+    ``first``: the result of the first attempt, already computed by ``kernel.kutta_run`` or
+    ``kernel.rear_run``.
     Returns ``(ev_new, regime_new, dt_used)``.
     """
     dt_event = step / EVENT_REFINEMENT
     while True:
-        if first is not None:
-            regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-1])
+        if regime == WAGNER_REAR:
+            ev_new = (stepper.rear_step(t, ev, dt) if first is None
+                      else stepper.rear_result(t, dt, *first[:-1]))
             first = None
-        elif regime == WAGNER_REAR:
-            ev_new = stepper.rear_step(t, ev, dt)
             regime_new = WAGNER_REAR
             t1 = t + dt
             if ev_new.d1 <= t1:
@@ -430,6 +434,9 @@ def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
                 # d1' turns positive: an event; already creeping or pinned (d1' > 0 with no
                 # root ahead, model.md open question): retry the Kutta phase at every step
                 regime_new = 'try_kutta' if ev.rate_free <= 0.0 else 'creep'
+        elif first is not None:
+            regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-1])
+            first = None
         else:
             regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
         if regime_new == 'creep':

@@ -112,10 +112,10 @@ class Stepper:
         # the Kutta-phase step compiled (kernel.kutta_step) whenever the evaluation is; the
         # Python methods below are its reference (tests set this False to compare)
         self.compiled_step = True
-        # the plain steps of a Kutta phase taken by kernel.kutta_run, the driver's loop
+        # the plain steps taken by kernel.kutta_run and kernel.rear_run, the driver's loop
         # compiled (driver.integrate; tests set this False to compare)
         self.plain_run = True
-        self.run_steps = 0        # steps taken by kernel.kutta_run (bench, tests)
+        self.run_steps = 0        # steps taken by kernel.kutta_run and rear_run (tests)
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -347,6 +347,39 @@ class Stepper:
         ev_c = self.model.evaluation_from(out, t + dt, a, ad, d1, d2, KUTTA)
         return STEP_REGIMES[code], ev_c
 
+    def rear_run(self, t, ev, rate, limits, recorder, rules):
+        """Take the plain steps of the rear Wagner phase from ``ev`` by ``kernel.rear_run``.
+
+        As ``kutta_run`` (the wake truncated at each new ``d1``); ``pending`` is ``(out, a,
+        a', d1, d2, dt)``. Not in a pinned phase.
+        """
+        wake = self.wake
+        wake.view(RUN_STEPS + 1)
+        recorder.reserve(RUN_STEPS)
+        status = np.zeros(6)
+        (done, index, count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
+         pending, *attempt) = kernel.rear_run(
+            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
+            math.nan if rate is None else rate, kernel.REAR_CODE, limits,
+            rules, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
+            wake.block_arrays(), self.model._constants + (NODE_TOL,), status,
+            recorder.buffers())
+        self.model.evaluations += int(status[4])
+        wake.count = count
+        recorder.count = index
+        self.run_steps += done
+        if done:
+            self.history = []
+            ev = self.model.evaluation_from(last, t, a, ad, d1, d2, REAR)
+        if int(status[0]) != kernel.OK:
+            _raise_step_failure(int(status[0]), status[1:4], REAR)
+        return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None
+
+    def rear_result(self, t, dt, out, a, ad, d1, d2):
+        """Return ``rear_step``'s evaluation of a compiled step's result."""
+        return self.model.evaluation_from(out, t + dt, a, ad, d1, d2,
+                                          PINNED if self.pinned else REAR)
+
     def _history_array(self):
         return np.array(self.history, dtype=float).reshape(-1, 2)
 
@@ -395,7 +428,7 @@ class Stepper:
         out, a, ad, d1, d2 = self.call_compiled(
             kernel.rear_step, kind, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2, dt,
             KIND_CODES[kind])
-        return self.model.evaluation_from(out, t + dt, a, ad, d1, d2, kind)
+        return self.rear_result(t, dt, out, a, ad, d1, d2)
 
     def extrapolate_d1(self, t1):
         """Extrapolate ``d1`` to ``t1`` (quadratic), or return ``None``.

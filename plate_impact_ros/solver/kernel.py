@@ -890,6 +890,58 @@ def _compress_due(x, count, d1, low, high, i1, separation, far_block):
     return False
 
 
+@compiled()
+def _plain_step_size(t, d1, d2, dd2, rate, limits, rules):
+    """Return the step size of ``driver.integrate`` if it is plain, else NaN (``kutta_run``)."""
+    step, growth, target = limits[0], limits[1], limits[2]
+    fraction, exit_length, rate_large, min_step = rules[0], rules[1], rules[2], rules[3]
+    dt = min(step, growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
+    closing = (1.0 if math.isnan(rate) else rate) - dd2
+    if d2 - d1 < exit_length and closing > 0.0:
+        return math.nan                     # a small wetted region that closes
+    if dd2 > rate_large or dt < min_step:
+        return math.nan                     # a Wagner turning point may be near
+    if math.ceil((target - t) / dt - 1e-9) <= 2:
+        return math.nan                     # the landing on the next output time
+    return dt
+
+
+@compiled()
+def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
+    """Return True if a result needs of the driver only its commit (see ``kutta_run``).
+
+    ``check_evaluation``, and none of the stops (``alpha < 0``, the plate exit, the leading
+    edge, ``t_end``, the step limit), landings or checks of ``driver.integrate`` after it.
+    """
+    step, next_check, t_end = limits[0], limits[3], limits[4]
+    steps_left, first_target = int(limits[5]), limits[6]
+    exit_length, refinement, landing = rules[1], rules[4], rules[5]
+    dd2_n = out[1]
+    total = dd2_n + out[7] + out[3] + out[4]                # check_evaluation
+    for j in range(m):
+        total += out[17 + j]
+    return not (not math.isfinite(total) or d2_n <= d1_n or dd2_n <= 0.0
+                or d2_n - d1_n < min(exit_length, shrink * step / refinement)
+                or d2_n - t_n >= 1.0 or abs(t_n - first_target) <= landing * 10
+                or t_n >= next_check or t_n >= t_end - landing or done + 1 >= steps_left)
+
+
+@compiled()
+def _record_sample(record, index, t_n, d1_n, d2_n, dd1_n, out, a_n, ad_n, regime):
+    """``driver._Recorder.add`` of a result array (columns ``_Recorder.FIELDS``)."""
+    scalars, rec_a, rec_ad, rec_add, regimes = record[0], record[1], record[2], record[3], \
+        record[4]
+    m = a_n.size
+    row = scalars[index]
+    row[0], row[1], row[2], row[3], row[4], row[5] = t_n, d1_n, d2_n, out[7], out[8], out[6]
+    row[6], row[7], row[8], row[9], row[10], row[11] = out[2], dd1_n, out[1], out[9], \
+        out[10], out[14]
+    rec_a[index] = a_n
+    rec_ad[index] = ad_n
+    rec_add[index] = out[17:17 + m]
+    regimes[index] = regime
+
+
 @compiled(nogil=True)
 def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, ventilation,
               tol, wake, blocks, constants, status, record):
@@ -918,12 +970,10 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     x, phi, big_a, count, compress = wake
     low, high, i1 = blocks[0], blocks[1], blocks[2]
     separation = blocks[7]
-    step, growth, target, next_check, t_end = limits[0], limits[1], limits[2], limits[3], \
-        limits[4]
-    steps_left, first_target = int(limits[5]), limits[6]
-    fraction, exit_length, rate_large, min_step, refinement, landing, far_block, keep = rules
+    steps_left = int(limits[5])
+    far_block, keep = rules[6], rules[7]
     node_tol = constants[-1]
-    scalars, rec_a, rec_ad, rec_add, regimes, index = record
+    index = record[5]
     m = a.size
     hist = np.empty((keep, 2))
     k = history.shape[0]
@@ -934,15 +984,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     pending = False
     p_code, p_d1, p_dt = -1, math.nan, math.nan
     p_out, p_a, p_ad, p_d2 = last, a, ad, d2
-    while done < steps_left and index < scalars.shape[0] and count + 2 < x.size:
-        # the step size of driver.integrate; anything but a plain step returns to it
-        dt = min(step, growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
-        closing = (1.0 if math.isnan(rate) else rate) - dd2
-        if d2 - d1 < exit_length and closing > 0.0:
-            break
-        if dd2 > rate_large or dt < min_step:
-            break
-        if math.ceil((target - t) / dt - 1e-9) <= 2:
+    while done < steps_left and index < record[0].shape[0] and count + 2 < x.size:
+        dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
+        if math.isnan(dt):
             break
         code, d1_n, out, a_n, ad_n, d2_n = kutta_step(
             t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation, tol,
@@ -951,21 +995,13 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         t_n = t + dt
         appended = False
         if plain:
-            add_n = out[17:17 + m]
-            dd2_n = out[1]
-            total = dd2_n + out[7] + out[3] + out[4]              # check_evaluation
-            for j in range(m):
-                total += add_n[j]
             appended = d1_n > x[count - 1] + node_tol
             count_n = count + 1 if appended else count
-            shrink = (d1_n - d1) / dt - dd2_n
-            if (not math.isfinite(total) or d2_n <= d1_n or dd2_n <= 0.0 or a_n[1] < 0.0
-                    or d2_n - d1_n < min(exit_length, shrink * step / refinement)
-                    or d2_n - t_n >= 1.0 or abs(t_n - first_target) <= landing * 10
-                    or t_n >= next_check or t_n >= t_end - landing or done + 1 >= steps_left
-                    or (compress and _compress_due(x, count_n, d1_n, low, high, i1,
-                                                   separation, far_block))):
-                plain = False
+            plain = (a_n[1] >= 0.0
+                     and _plain_after(t_n, d1_n, d2_n, (d1_n - d1) / dt - out[1], out, m,
+                                      done, limits, rules)
+                     and not (compress and _compress_due(x, count_n, d1_n, low, high, i1,
+                                                         separation, far_block)))
         if not plain:
             pending = True
             p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt = code, d1_n, out, a_n, ad_n, d2_n, dt
@@ -987,21 +1023,79 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
             k += 1
         else:
             k = 0
-        # driver._Recorder.add
-        row = scalars[index]
-        row[0], row[1], row[2], row[3], row[4], row[5] = t_n, d1_n, d2_n, out[7], out[8], out[6]
-        row[6], row[7], row[8], row[9], row[10], row[11] = out[2], math.nan, dd2_n, out[9], \
-            out[10], out[14]
-        rec_a[index] = a_n
-        rec_ad[index] = ad_n
-        rec_add[index] = add_n
-        regimes[index] = regime
+        _record_sample(record, index, t_n, d1_n, d2_n, math.nan, out, a_n, ad_n, regime)
         index += 1
-        t, a, ad, add, d1, d2, dd2 = t_n, a_n, ad_n, add_n, d1_n, d2_n, dd2_n
+        t, a, ad, add, d1, d2, dd2 = t_n, a_n, ad_n, out[17:17 + m], d1_n, d2_n, out[1]
         last = out
         done += 1
     return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
             dt_previous, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt)
+
+
+@compiled(nogil=True)
+def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, blocks,
+             constants, status, record):
+    """Consecutive plain steps of the rear Wagner phase (``kutta_run`` for ``rear_step``).
+
+    Plain as in ``kutta_run``, and: ``d1`` stays ahead of the trailing edge and ``d1' =
+    K(d1)/S1 <= 0`` (no return to a Kutta phase), ``c1 >= 0`` (no suction episode, eq. 12)
+    and the truncation of the wake at the new ``d1`` (``Wake.truncate``: the end node
+    interpolated) leaves the far blocks whole. ``kind`` is ``REAR_CODE`` (the driver does not
+    call this in a pinned phase); ``rate`` is the driver's (``d1'`` of the last step).
+    Returns ``(done, index, count, out, t, a, a', d1, d2, rate, previous d2', dt, pending,
+    out, a, a', d1, d2, dt)``.
+    """
+    x, phi, big_a, count, compress = wake
+    i1 = blocks[2]
+    index = record[5]
+    m = a.size
+    done = 0
+    last = np.empty(0)
+    previous_dd2 = dt_previous = math.nan
+    pending = False
+    p_dt = math.nan
+    p_out, p_a, p_ad, p_d1, p_d2 = last, a, ad, d1, d2
+    while done < int(limits[5]) and index < record[0].shape[0] and count + 2 < x.size:
+        dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
+        if math.isnan(dt):
+            break
+        out, a_n, ad_n, d1_n, d2_n = rear_step(t, a, ad, add, d1, d2, dd1, dd2, dt, kind,
+                                               (x, phi, big_a, count, compress), blocks,
+                                               constants, status)
+        t_n = t + dt
+        plain = status[0] == OK and d1_n > t_n
+        if plain:
+            plain = (out[15] <= 0.0 and out[9] >= 0.0 and a_n[1] >= 0.0
+                     and _plain_after(t_n, d1_n, d2_n, out[0] - out[1], out, m, done,
+                                      limits, rules))
+        truncate = False
+        if plain:
+            truncate = d1_n < x[count - 1]
+            if truncate:
+                # Wake.truncate(d1_n): the end node interpolated, later nodes dropped
+                keep = np.searchsorted(x[:count], d1_n)
+                count_n = keep - 1 if keep > 0 and d1_n - x[keep - 1] <= 1e-14 else keep
+                plain = not (i1.size > 0 and i1[i1.size - 1] > count_n - 1)
+        if not plain:
+            pending = True
+            p_out, p_a, p_ad, p_d1, p_d2, p_dt = out, a_n, ad_n, d1_n, d2_n, dt
+            break
+        if truncate:
+            phi_end = np.interp(d1_n, x[:count], phi[:count])
+            a_end = np.interp(d1_n, x[:count], big_a[:count])
+            x[count_n], phi[count_n], big_a[count_n] = d1_n, phi_end, a_end
+            count = count_n + 1
+        previous_dd2, dt_previous = dd2, dt
+        _record_sample(record, index, t_n, d1_n, d2_n, out[0], out, a_n, ad_n,
+                       WAGNER_REAR_CODE)
+        index += 1
+        t, a, ad, add, d1, d2, dd1, dd2 = t_n, a_n, ad_n, out[17:17 + m], d1_n, d2_n, out[0], \
+            out[1]
+        rate = dd1                                  # the driver's rate = d1' in this phase
+        last = out
+        done += 1
+    return (done, index, count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
+            pending, p_out, p_a, p_ad, p_d1, p_d2, p_dt)
 
 
 @compiled()
@@ -1106,4 +1200,9 @@ def warm_up():
         stepper.wake.append(node, 1.0, 0.0)
     stepper.call_compiled(rear_step, REAR, 0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0, 1e-4,
                           REAR_CODE)
+    # the compiled loop of the rear phase: one step, returned pending (steps_left = 1)
+    from plate_impact_ros.solver.driver import _Recorder, RUN_RULES
+    ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
+    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan])
+    stepper.rear_run(0.02, ev, ev.dd1, limits, _Recorder(3), RUN_RULES)
     return time.perf_counter() - clock
