@@ -55,6 +55,11 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None):
     array
         ``eta`` at ``x``.
     """
+    return _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks)[0]
+
+
+def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks):
+    """Return ``(eta, omega)`` at ``x``: ``elevation`` and the plate's ``omega(x - t)``."""
     x = np.asarray(x, dtype=float)
     quad = model.quad
     m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
@@ -79,7 +84,7 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None):
         wake = _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu,
                                separation)
     g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
-    return (wake + plate) / (math.pi * g)
+    return (wake + plate) / (math.pi * g), omega_x
 
 
 NO_BLOCKS = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0),
@@ -192,12 +197,17 @@ def contact_check(stepper, ev):
     span = t + 1.0 - d2
     if span > 1e-6:
         sides.append(('ahead', d2 + span * np.linspace(CHECK_MARGIN, 1.0, CHECK_POINTS)))
+    sides = [(where, x[(x > 0.0) & (x != d1)]) for where, x in sides]
+    sides = [(where, x) for where, x in sides if x.size]
+    if not sides:
+        return found, smallest
+    # both sides in one call (one set of mode values, one pass over the wake)
+    eta, omega = _elevation_and_plate(model, t, ev.a, d1, d2, wx, wphi, wa,
+                                      np.concatenate([x for _where, x in sides]), blocks)
+    start = 0
     for where, x in sides:
-        x = x[(x > 0.0) & (x != d1)]
-        if x.size == 0:
-            continue
-        eta = elevation(model, t, ev.a, d1, d2, wx, wphi, wa, x, blocks)
-        gap = model.modes.values(x - t, derivatives=0)[0] @ ev.a - eta
+        gap = omega[start:start + x.size] - eta[start:start + x.size]
+        start += x.size
         worst = int(np.argmin(gap))
         smallest[where] = float(gap[worst])
         if gap[worst] < -CHECK_TOLERANCE:

@@ -55,6 +55,19 @@ ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10
 SECANT_ITERATIONS = 8
 CORRECTOR_POINTS = 4      # accepted roots extrapolated for the corrector's first guess
 ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
+INTERPOLATE_TOL = 1e-8     # (u2 - u0)(u2 - u1) / u^2 below this: interpolate at the root u2
+
+
+def _interpolable(u0, u1, step, ev0, ev1):
+    """Return True if the secant root ``u1 + step`` may take the interpolated evaluation.
+
+    The linear interpolation of the evaluations at ``u0`` and ``u1`` errs at ``u2 = u1 +
+    step`` by ``f''/2 (u2 - u0)(u2 - u1)`` for each output ``f(u)``; with ``|(u2 - u0)(u2 -
+    u1)| <= INTERPOLATE_TOL u^2`` that is the relative size of the root tolerance (for ``f''
+    u^2 / f = O(1)``). Both evaluations must have the same Chebyshev rule.
+    """
+    return (abs((u1 + step - u0) * step) <= INTERPOLATE_TOL * u1 * u1
+            and ev0.omega_tt.size == ev1.omega_tt.size)
 
 
 def _lagrange_extrapolate(points, t1):
@@ -174,7 +187,7 @@ class Stepper:
 
         u_small = math.sqrt(1e-12 * max(delta, 1e-300)) + 1e-7
         if guess is not None and low + 4.0 * u_small ** 2 < guess < low + 0.9 * u_max ** 2:
-            found = self._secant(energy, math.sqrt(guess - low), 4.0 * u_small, u_max)
+            found = self._secant(energy, low, math.sqrt(guess - low), 4.0 * u_small, u_max)
             if found is not None:
                 return BRILLOUIN_VILLAT, found
         ev_small = energy(u_small)
@@ -226,8 +239,8 @@ class Stepper:
             raise NumericalFailure.not_converged(t)
         return BRILLOUIN_VILLAT, best
 
-    def _secant(self, energy, u0, u_low, u_high):
-        """Solve ``E(u) = 0`` by secant iteration from ``u0``.
+    def _secant(self, energy, low, u0, u_low, u_high):
+        """Solve ``E(u) = 0`` (``d1 = low + u^2``) by secant iteration from ``u0``.
 
         Returns the evaluation at the root, or ``None`` unless it converges inside ``(u_low,
         u_high)`` to a root where ``E`` decreases (the Brillouin-Villat root). The slope
@@ -239,6 +252,7 @@ class Stepper:
         if slope is None:
             u_prev = u0 * (1.0 - 1e-3)
             slope = (ev.e - energy(u_prev).e) / (u - u_prev)
+        u_prev = ev_prev = None
         for _ in range(SECANT_ITERATIONS):
             if not slope < 0.0:
                 return None
@@ -246,11 +260,19 @@ class Stepper:
             if abs(step) < ROOT_TOL * max(1.0, u) or ev.e == 0.0:
                 self._slope = slope
                 return ev
+            if ev_prev is not None and _interpolable(u_prev, u, step, ev_prev, ev):
+                # the secant root lies so close to the last two evaluations that their
+                # linear interpolation there is as accurate as an evaluation (see
+                # INTERPOLATE_TOL)
+                self._slope = slope
+                root = u + step
+                return ev.interpolated(ev_prev, step / (u - u_prev), low + root * root)
             u_new = u + step
             if not u_low < u_new < u_high:
                 return None
             ev_new = energy(u_new)
             slope = (ev_new.e - ev.e) / (u_new - u)
+            u_prev, ev_prev = u, ev
             u, ev = u_new, ev_new
             if abs(step) < ACCEPT_STEP * max(1.0, u) and slope < 0.0:
                 # the last correction was tiny: the error of u is ~ACCEPT_STEP times the
@@ -465,7 +487,7 @@ class Stepper:
         return ev_c
 
 
-STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS)
+STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS, INTERPOLATE_TOL)
 STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
                 kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
 STEP_CODES = {TRAILING_EDGE: kernel.TRAILING_EDGE_CODE,

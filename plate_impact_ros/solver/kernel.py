@@ -656,10 +656,11 @@ def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
 def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, status, tol):
     """``Stepper._secant``: ``E(u) = 0`` from ``u0``; returns ``(found, d1, out)``.
 
-    ``tol = (root_tol, accept_step, iterations)``; ``status[5]`` holds the slope at the last
-    root (NaN: none yet) and is updated on success.
+    ``tol = (root_tol, accept_step, iterations, interpolate_tol)``; ``status[5]`` holds the
+    slope at the last root (NaN: none yet) and is updated on success. A root close enough to
+    the last two iterates takes their linear interpolation (``integrator._interpolable``).
     """
-    root_tol, accept_step, iterations = tol
+    root_tol, accept_step, iterations, interpolate_tol = tol
     u = u0
     out = _kutta_eval(t, a, ad, d2, low + u * u, wake, blocks, constants, status)
     if status[0] != OK:
@@ -672,6 +673,8 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
         if status[0] != OK:
             return False, 0.0, out
         slope = (out[6] - out_prev[6]) / (u - u_prev)
+    u_back = math.nan
+    out_back = out
     for _ in range(iterations):
         if not slope < 0.0:
             return False, 0.0, out
@@ -679,6 +682,12 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
         if abs(step) < root_tol * max(1.0, u) or out[6] == 0.0:
             status[5] = slope
             return True, low + u * u, out
+        if (not math.isnan(u_back) and abs((u + step - u_back) * step) <= interpolate_tol * u * u
+                and out_back.size == out.size):
+            status[5] = slope
+            w = step / (u - u_back)
+            root = u + step
+            return True, low + root * root, out + w * (out - out_back)
         u_new = u + step
         if not u_low < u_new < u_high:
             return False, 0.0, out
@@ -687,6 +696,7 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
         if status[0] != OK:
             return False, 0.0, out_new
         slope = (out_new[6] - out[6]) / (u_new - u)
+        u_back, out_back = u, out
         u, out = u_new, out_new
         if abs(step) < accept_step * max(1.0, u) and slope < 0.0:
             status[5] = slope
