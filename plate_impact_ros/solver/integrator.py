@@ -417,7 +417,8 @@ class Stepper:
         (done, ev, rate, previous_dd2, dt_previous, pending)
             The number of steps taken, the last accepted evaluation and the driver's
             variables after it, and the first step that was not plain (``None``: the run
-            stopped before a step), unapplied: ``(code, d1, out, a, a', d2, dt)``.
+            stopped before a step or after a compression), unapplied: ``(code, d1, out, a,
+            a', d2, dt)``.
         """
         wake = self.wake
         wake.view(RUN_STEPS + 1)                  # room for the nodes and the Kutta node
@@ -425,7 +426,7 @@ class Stepper:
         status = np.zeros(6)
         status[5] = math.nan if self._slope is None else self._slope
         (done, index, count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         pending, *attempt) = kernel.kutta_run(
+         compress_now, pending, *attempt) = kernel.kutta_run(
             t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
             math.nan if rate is None else rate, self._history_array(), limits, rules,
             self.ventilation, STEP_TOLERANCES,
@@ -440,6 +441,8 @@ class Stepper:
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
+        if compress_now:
+            wake.compress(ev.d1)          # commit_kutta's compression of the last step
         if int(status[0]) != kernel.OK:
             _raise_step_failure(int(status[0]), status[1:4], KUTTA)
         return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None

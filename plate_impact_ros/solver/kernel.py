@@ -962,10 +962,11 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
     the step (``kutta_step``) stays in ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
-    ``t_end``, the step limit), is not followed by a free-surface check or a landing and
-    leaves ``Wake.compress`` nothing to do. For each plain step this does what the driver does
-    (the wake node committed, ``rate``, the Brillouin-Villat history of
-    ``Stepper.remember``, one output sample written to ``record``) and goes on. The first step
+    ``t_end``, the step limit) and is not followed by a free-surface check or a landing. For
+    each plain step this does what the driver does (the wake node committed, ``rate``, the
+    Brillouin-Villat history of ``Stepper.remember``, one output sample written to
+    ``record``) and goes on; after a step that leaves ``Wake.compress`` something to do it
+    returns with ``compress_now`` (the driver compresses and calls again). The first step
     that is not plain is returned unapplied as ``pending`` (its regime code, ``d1``, result
     array, ``a``, ``a'``, ``d2`` and ``dt``): the driver carries it out with the Python code
     (``_advance(..., first=pending)``), so that every event, switch and stop has one
@@ -991,7 +992,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     done = 0
     last = np.empty(0)
     previous_dd2 = dt_previous = math.nan
-    pending = False
+    pending = compress_now = False
     p_code, p_d1, p_dt = -1, math.nan, math.nan
     p_out, p_a, p_ad, p_d2 = last, a, ad, d2
     while done < steps_left and index < record[0].shape[0] and count + 2 < x.size:
@@ -1009,9 +1010,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
             count_n = count + 1 if appended else count
             plain = (a_n[1] >= 0.0
                      and _plain_after(t_n, d1_n, d2_n, (d1_n - d1) / dt - out[1], out, m,
-                                      done, limits, rules)
-                     and not (compress and _compress_due(x, count_n, d1_n, low, high, i1,
-                                                         separation, far_block)))
+                                      done, limits, rules))
         if not plain:
             pending = True
             p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt = code, d1_n, out, a_n, ad_n, d2_n, dt
@@ -1038,8 +1037,11 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         t, a, ad, add, d1, d2, dd2 = t_n, a_n, ad_n, out[17:17 + m], d1_n, d2_n, out[1]
         last = out
         done += 1
+        if compress and _compress_due(x, count, d1, low, high, i1, separation, far_block):
+            compress_now = True             # the driver compresses, then runs on
+            break
     return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
-            dt_previous, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt)
+            dt_previous, compress_now, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt)
 
 
 @compiled(nogil=True)
