@@ -44,11 +44,14 @@ def _cases(runs):
 
 def _settings(runs):
     st = next(iter(runs.values())).solution.settings
+    adaptive = ' (adaptive: 16 to 96 nodes by the wetted length)' if not st.chebyshev_nodes \
+        else ''
     return (f'Solver settings of the paper\'s cases (the "half step" twins halve dt and dt_max '
             f'and double steps_per_period): t_end = {st.t_end:g}, dt_max = {st.dt_max:g}, '
             f'steps_per_period = {st.steps_per_period:g}, dt = {st.dt:g} (0 = automatic: '
             f'min(dt_max, T_(M-1) / steps_per_period)), chebyshev_nodes = '
-            f'{st.chebyshev_nodes}, wake_gauss = {st.wake_gauss}, t_start = {st.t_start:g}.')
+            f'{st.chebyshev_nodes}{adaptive}, wake_gauss = {st.wake_gauss}, '
+            f't_start = {st.t_start:g}.')
 
 
 def render(runs, rows, claims, figures, revision, command):
