@@ -53,7 +53,7 @@ NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
-CORRECTOR_POINTS = 6      # accepted roots extrapolated (degree 5) for the corrector's first guess
+CORRECTOR_POINTS = 4      # accepted roots extrapolated for the corrector's first guess
 ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
 INTERPOLATE_TOL = 1e-8     # (u2 - u0)(u2 - u1) / u^2 below this: interpolate at the root u2
 
