@@ -139,7 +139,6 @@ class HydroModel:
         # largest lambda_max r of each rule (the last one takes every larger r)
         self.reach = np.array([reach(count) if not nodes else math.inf
                                for count in counts[:-1]] + [math.inf])
-        self.rule = self.rules[-1]            # the largest rule (free-surface profiles)
         self.quad = WakeQuadrature(wake_points)
         self.stiffness = theta * self.modes.lambdas ** 4
         self.gravity = np.zeros(modes)

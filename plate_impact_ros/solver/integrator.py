@@ -337,22 +337,39 @@ class Stepper:
     def call_compiled(self, step, kind, *args):
         """Call ``kernel.kutta_step`` or ``kernel.rear_step`` with ``args`` and this state.
 
-        Appends the wake's buffers and far blocks, the model's constants and the status
-        array (failure, its values, the evaluations, the secant's last slope), counts the
-        evaluations, keeps the slope and raises the Python methods' exceptions.
+        ``_call``, then the Python methods' exception for a failed step.
+        """
+        result, status = self._call(step, args)
+        _raise_failure(status, kind)
+        return result
+
+    def _call(self, step, args, room=1, recorder=None):
+        """Call a compiled step or run with ``args`` and this state; return its result, status.
+
+        Appends the wake's buffers (with ``room`` free slots: the Kutta node, and the nodes of
+        a run) and far blocks, the model's constants, the status array (failure, its values,
+        the evaluations, the secant's last slope) and the ``recorder``'s buffers of a run;
+        counts the evaluations and keeps the slope.
         """
         wake = self.wake
-        wake.view(1)                              # room for the Kutta node
+        wake.view(room)
         status = np.zeros(6)
         status[5] = math.nan if self._slope is None else self._slope
+        record = () if recorder is None else (recorder.buffers(),)
         result = step(*args, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
-                      wake.block_arrays(), self.model._constants + (NODE_TOL,), status)
+                      wake.block_arrays(), self.model._constants + (NODE_TOL,), status, *record)
         self.model.evaluations += int(status[4])
         if not math.isnan(status[5]):
             self._slope = float(status[5])
-        if int(status[0]) != kernel.OK:
-            _raise_step_failure(int(status[0]), status[1:4], kind)
-        return result
+        return result, status
+
+    def _run(self, run, args, recorder):
+        """Call ``kernel.kutta_run`` or ``kernel.rear_run``; keep the wake and samples it added."""
+        recorder.reserve(RUN_STEPS)
+        result, status = self._call(run, args, RUN_STEPS + 1, recorder)
+        done, recorder.count, self.wake.count = result[:3]
+        self.run_steps += done
+        return result, status
 
     def _kutta_step_compiled(self, t, ev, dt, guess_rate):
         """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
@@ -375,26 +392,15 @@ class Stepper:
         As ``kutta_run`` (the wake truncated at each new ``d1``); ``pending`` is ``(out, a,
         a', d1, d2, dt)``. Not in a pinned phase.
         """
-        wake = self.wake
-        wake.view(RUN_STEPS + 1)
-        recorder.reserve(RUN_STEPS)
-        status = np.zeros(6)
-        (done, index, count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         pending, *attempt) = kernel.rear_run(
-            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
-            math.nan if rate is None else rate, kernel.REAR_CODE, limits,
-            rules, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
-            wake.block_arrays(), self.model._constants + (NODE_TOL,), status,
-            recorder.buffers())
-        self.model.evaluations += int(status[4])
-        wake.count = count
-        recorder.count = index
-        self.run_steps += done
+        (done, _index, _count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
+         pending, *attempt), status = self._run(
+            kernel.rear_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
+                              math.nan if rate is None else rate, kernel.REAR_CODE, limits,
+                              rules), recorder)
         if done:
             self.history = []
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, REAR)
-        if int(status[0]) != kernel.OK:
-            _raise_step_failure(int(status[0]), status[1:4], REAR)
+        _raise_failure(status, REAR)
         return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None
 
     def rear_result(self, t, dt, out, a, ad, d1, d2):
@@ -420,31 +426,17 @@ class Stepper:
             stopped before a step or after a compression), unapplied: ``(code, d1, out, a,
             a', d2, dt)``.
         """
-        wake = self.wake
-        wake.view(RUN_STEPS + 1)                  # room for the nodes and the Kutta node
-        recorder.reserve(RUN_STEPS)
-        status = np.zeros(6)
-        status[5] = math.nan if self._slope is None else self._slope
-        (done, index, count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         compress_now, pending, *attempt) = kernel.kutta_run(
-            t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
-            math.nan if rate is None else rate, self._history_array(), limits, rules,
-            self.ventilation, STEP_TOLERANCES,
-            (wake.x, wake.phi, wake.big_a, wake.count, self.compress), wake.block_arrays(),
-            self.model._constants + (NODE_TOL,), status, recorder.buffers())
-        self.model.evaluations += int(status[4])
-        if not math.isnan(status[5]):
-            self._slope = float(status[5])
-        wake.count = count
-        recorder.count = index
-        self.run_steps += done
+        (done, _index, _count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
+         compress_now, pending, *attempt), status = self._run(
+            kernel.kutta_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
+                               math.nan if rate is None else rate, self._history_array(),
+                               limits, rules, self.ventilation, STEP_TOLERANCES), recorder)
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
         if compress_now:
-            wake.compress(ev.d1)          # commit_kutta's compression of the last step
-        if int(status[0]) != kernel.OK:
-            _raise_step_failure(int(status[0]), status[1:4], KUTTA)
+            self.wake.compress(ev.d1)     # commit_kutta's compression of the last step
+        _raise_failure(status, KUTTA)
         return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None
 
     def _rear_step_compiled(self, t, ev, dt):
@@ -496,6 +488,12 @@ STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
 STEP_CODES = {TRAILING_EDGE: kernel.TRAILING_EDGE_CODE,
               BRILLOUIN_VILLAT: kernel.BRILLOUIN_VILLAT_CODE}
 RUN_STEPS = 512           # most steps of one kernel.kutta_run call (buffer room)
+
+
+def _raise_failure(status, kind):
+    """Raise the exception of the Python methods if a compiled step's ``status`` says so."""
+    if int(status[0]) != kernel.OK:
+        _raise_step_failure(int(status[0]), status[1:4], kind)
 
 
 def _raise_step_failure(failure, values, kind):
