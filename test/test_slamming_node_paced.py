@@ -53,6 +53,9 @@ def test_paced_publishing_follows_the_sim_clock_and_reports_lag(harness):
     # a jump to T0 + 1 s releases the rest, all late; the first of them the most
     publish_clock(h, T0_NS + 10 ** 9)
     assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    # the status and the last samples travel on different topics, so the status may be
+    # taken first: wait for the samples too (a lost sample still fails the comparison)
+    h.wait_for(lambda: len(h.messages('wrench')) >= len(stamps))
     wrenches = h.messages('wrench')
     assert [conv.stamp_ns(w.header.stamp) for w in wrenches] == stamps.tolist()
     values = values_of(h.impact_statuses()[0])
