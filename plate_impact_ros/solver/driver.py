@@ -29,7 +29,7 @@ D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part
 D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
-# the rules of this loop that kernel.kutta_run applies to its plain steps
+# the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
 
@@ -82,7 +82,7 @@ class _Recorder:
         """Return the arrays and the count, as ``kernel.kutta_run`` takes them."""
         return (self.scalars, self.a, self.a_dot, self.a_ddot, self.regimes, self.count)
 
-    def arrays(self, modes):
+    def arrays(self):
         n = self.count
         out = {name: self.scalars[:n, j].copy() for j, name in enumerate(self.FIELDS)}
         out['regime'] = [self.REGIMES[code] for code in self.regimes[:n].tolist()]
@@ -206,7 +206,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
         t, ev, _similar = start_state(stepper)
         check_evaluation(ev)
     except NumericalFailure as failure:
-        return Solution(problem, settings, stepper.model, recorder.arrays(settings.modes),
+        return Solution(problem, settings, stepper.model, recorder.arrays(),
                         'numerical_failure', str(failure), settings.t_start, warnings, [])
     regime = TRAILING_EDGE
     recorder.add(ev, regime)
@@ -382,7 +382,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
               'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
               'step_nominal': step, 'switches': stepper.switches,
               'free_surface': surfaces, 'violations': violations}
-    samples = recorder.arrays(settings.modes)
+    samples = recorder.arrays()
     extras.update(_ventilation_outputs(samples, stepper.switches))
     return Solution(problem, settings, stepper.model, samples, stop_reason, message,
                     stop_time, warnings, snapshots, extras)
