@@ -219,18 +219,20 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
             first = None
-            if run and bracket is None and not stepper.pinned and not (
-                    violations and violations[-1].get('open')):
+            if run and not stepper.pinned and not (
+                    violations and violations[-1].get('open')) and (
+                    regime != WAGNER_REAR or bracket is None):
                 # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
                 # step that is not plain comes back unapplied and is carried out below
                 limits = np.array([step, settings.start_growth, target, next_check,
                                    settings.t_end, settings.max_steps - steps,
-                                   targets[0] if targets[:-1] else math.nan])
+                                   targets[0] if targets[:-1] else math.nan,
+                                   math.nan if bracket is None else bracket])
                 if regime == WAGNER_REAR:
                     done, ev, rate, dd2_run, dt_run, first = stepper.rear_run(
                         t, ev, rate, limits, recorder, RUN_RULES)
                 else:
-                    done, ev, rate, dd2_run, dt_run, first = stepper.kutta_run(
+                    done, ev, rate, dd2_run, dt_run, bracket, first = stepper.kutta_run(
                         t, ev, regime, rate, limits, recorder, RUN_RULES)
                 if done:
                     steps += done
@@ -265,8 +267,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                 # ahead: bisect on that bracket instead of overshooting from the nominal step
                 dt = min(dt, bracket)
             attempted = dt
-            if first is not None and first[-1] != dt:
-                first = None          # not expected: the run's step size is this one
+            if first is not None:
+                # the run attempted this step size and halved it to first[-2] while the regime
+                # changed (a mismatch is not expected: then the step is taken from scratch)
+                dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
             ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate, first)
             bracket = dt if (dt < attempted and regime_new == regime) else None
             if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
@@ -418,15 +422,15 @@ def _ventilation_outputs(samples, switches):
 def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
     """Take one accepted step from ``t``; halve ``dt`` while a regime switch is unlocated.
 
-    ``first``: the result of the first attempt, already computed by ``kernel.kutta_run`` or
-    ``kernel.rear_run``.
+    ``first``: the result of the attempt at ``dt``, already computed by ``kernel.kutta_run``
+    (after its halvings) or ``kernel.rear_run``.
     Returns ``(ev_new, regime_new, dt_used)``.
     """
     dt_event = step / EVENT_REFINEMENT
     while True:
         if regime == WAGNER_REAR:
             ev_new = (stepper.rear_step(t, ev, dt) if first is None
-                      else stepper.rear_result(t, dt, *first[:-1]))
+                      else stepper.rear_result(t, dt, *first[:-2]))
             first = None
             regime_new = WAGNER_REAR
             t1 = t + dt
@@ -437,7 +441,7 @@ def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
                 # root ahead, model.md open question): retry the Kutta phase at every step
                 regime_new = 'try_kutta' if ev.rate_free <= 0.0 else 'creep'
         elif first is not None:
-            regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-1])
+            regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-2])
             first = None
         else:
             regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)

@@ -389,8 +389,8 @@ class Stepper:
     def rear_run(self, t, ev, rate, limits, recorder, rules):
         """Take the plain steps of the rear Wagner phase from ``ev`` by ``kernel.rear_run``.
 
-        As ``kutta_run`` (the wake truncated at each new ``d1``); ``pending`` is ``(out, a,
-        a', d1, d2, dt)``. Not in a pinned phase.
+        As ``kutta_run`` (the wake truncated at each new ``d1``, no bracket); ``pending`` is
+        ``(out, a, a', d1, d2, dt, dt)``. Not in a pinned phase.
         """
         (done, _index, _count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
          pending, *attempt), status = self._run(
@@ -420,14 +420,14 @@ class Stepper:
 
         Returns
         -------
-        (done, ev, rate, previous_dd2, dt_previous, pending)
+        (done, ev, rate, previous_dd2, dt_previous, bracket, pending)
             The number of steps taken, the last accepted evaluation and the driver's
             variables after it, and the first step that was not plain (``None``: the run
             stopped before a step or after a compression), unapplied: ``(code, d1, out, a,
-            a', d2, dt)``.
+            a', d2, dt, dt attempted)``.
         """
         (done, _index, _count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         compress_now, pending, *attempt), status = self._run(
+         compress_now, bracket, pending, *attempt), status = self._run(
             kernel.kutta_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
                                math.nan if rate is None else rate, self._history_array(),
                                limits, rules, self.ventilation, STEP_TOLERANCES), recorder)
@@ -437,7 +437,8 @@ class Stepper:
         if compress_now:
             self.wake.compress(ev.d1)     # commit_kutta's compression of the last step
         _raise_failure(status, KUTTA)
-        return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None
+        return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
+                bracket, tuple(attempt) if pending else None)
 
     def _rear_step_compiled(self, t, ev, dt):
         """``rear_step`` by ``kernel.rear_step``; same results, same exceptions."""

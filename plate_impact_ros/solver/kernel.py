@@ -960,7 +960,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     A plain step is one in which nothing but the step happens: its step size is the
     ``min(step, start_growth t, 0.1 (d2 - d1)/d2')`` of the driver with no landing within two
     steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
-    the step (``kutta_step``) stays in ``regime`` (0 trailing edge, 1 Brillouin-Villat),
+    the step (``kutta_step``, halved while the regime changes as in ``driver._advance``, the
+    next step then bounded by the shorter one as by the driver's bracket) stays in
+    ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
     ``t_end``, the step limit) and is not followed by a free-surface check or a landing. For
     each plain step this does what the driver does (the wake node committed, ``rate``, the
@@ -968,12 +970,15 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``record``) and goes on; after a step that leaves ``Wake.compress`` something to do it
     returns with ``compress_now`` (the driver compresses and calls again). The first step
     that is not plain is returned unapplied as ``pending`` (its regime code, ``d1``, result
-    array, ``a``, ``a'``, ``d2`` and ``dt``): the driver carries it out with the Python code
+    array, ``a``, ``a'``, ``d2``, ``dt`` and the step size first attempted; a switch located
+    to ``dt_nominal / EVENT_REFINEMENT`` comes back so): the driver carries it out with the
+    Python code
     (``_advance(..., first=pending)``), so that every event, switch and stop has one
     implementation. Returns before a step (nothing pending) when the step size is not plain or
     the buffers are full.
 
-    ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target]``,
+    ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target,
+    bracket]``,
     ``rules = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
     LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)``; ``record = (scalars, a, a', a'', regimes,
     index)`` with the ``driver._Recorder`` columns.
@@ -993,15 +998,24 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     last = np.empty(0)
     previous_dd2 = dt_previous = math.nan
     pending = compress_now = False
-    p_code, p_d1, p_dt = -1, math.nan, math.nan
+    p_code, p_d1, p_dt, p_attempted = -1, math.nan, math.nan, math.nan
     p_out, p_a, p_ad, p_d2 = last, a, ad, d2
+    bracket = limits[7]                     # driver.integrate's bracket (NaN: None)
+    dt_event = limits[0] / rules[4]
     while done < steps_left and index < record[0].shape[0] and count + 2 < x.size:
         dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
         if math.isnan(dt):
             break
-        code, d1_n, out, a_n, ad_n, d2_n = kutta_step(
-            t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation, tol,
-            (x, phi, big_a, count, compress), blocks, constants, status)
+        if not math.isnan(bracket):
+            dt = min(dt, bracket)
+        attempted = dt
+        while True:                         # driver._advance: halve while the regime changes
+            code, d1_n, out, a_n, ad_n, d2_n = kutta_step(
+                t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation, tol,
+                (x, phi, big_a, count, compress), blocks, constants, status)
+            if status[0] != OK or code == regime or not dt > dt_event:
+                break
+            dt *= 0.5
         plain = status[0] == OK and code == regime
         t_n = t + dt
         appended = False
@@ -1014,7 +1028,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         if not plain:
             pending = True
             p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt = code, d1_n, out, a_n, ad_n, d2_n, dt
+            p_attempted = attempted
             break
+        bracket = dt if dt < attempted else math.nan
         # Stepper.commit_kutta (compress has nothing to do), rate, Stepper.remember
         if appended:
             x[count], phi[count], big_a[count] = d1_n, out[11], out[12]
@@ -1041,7 +1057,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
             compress_now = True             # the driver compresses, then runs on
             break
     return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
-            dt_previous, compress_now, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt)
+            dt_previous, compress_now, bracket, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2,
+            p_dt, p_attempted)
 
 
 @compiled(nogil=True)
@@ -1055,7 +1072,7 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
     interpolated) leaves the far blocks whole. ``kind`` is ``REAR_CODE`` (the driver does not
     call this in a pinned phase); ``rate`` is the driver's (``d1'`` of the last step).
     Returns ``(done, index, count, out, t, a, a', d1, d2, rate, previous d2', dt, pending,
-    out, a, a', d1, d2, dt)``.
+    out, a, a', d1, d2, dt, dt)`` (the last: the step size attempted, the same here).
     """
     x, phi, big_a, count, compress = wake
     i1 = blocks[2]
@@ -1107,7 +1124,7 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
         last = out
         done += 1
     return (done, index, count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-            pending, p_out, p_a, p_ad, p_d1, p_d2, p_dt)
+            pending, p_out, p_a, p_ad, p_d1, p_d2, p_dt, p_dt)
 
 
 @compiled()
@@ -1215,6 +1232,6 @@ def warm_up():
     # the compiled loop of the rear phase: one step, returned pending (steps_left = 1)
     from plate_impact_ros.solver.driver import _Recorder, RUN_RULES
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
-    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan])
+    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan])
     stepper.rear_run(0.02, ev, ev.dd1, limits, _Recorder(3), RUN_RULES)
     return time.perf_counter() - clock
