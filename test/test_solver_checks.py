@@ -33,6 +33,10 @@ def test_bad_settings():
               SolverSettings(modes=2))
     with pytest.raises(SolverInputError, match='output time'):
         solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.1), pressure_times=(0.2,))
+    # Chebyshev nodes: 0 (adaptive, the default) or a fixed count of at least 8
+    with pytest.raises(SolverInputError, match=r'solver\.chebyshev_nodes = 5.*0 \(adaptive\)'):
+        SolverSettings(chebyshev_nodes=5)
+    assert SolverSettings().chebyshev_nodes == 0 and SolverSettings(chebyshev_nodes=8)
 
 
 def test_from_parameters_uses_the_table_names():
