@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 960226770
+    nanoseconds: 894125316
   starting_time:
-    nanoseconds_since_epoch: 1797171906307476563
-  message_count: 1340
+    nanoseconds_since_epoch: 1797180636159371742
+  message_count: 1339
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -204,7 +204,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 27
+    message_count: 26
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_non_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797171906307476563
+      nanoseconds_since_epoch: 1797180636159371742
     duration:
-      nanoseconds: 960226770
-    message_count: 1340
+      nanoseconds: 894125316
+    message_count: 1339
   custom_data: null
   ros_distro: jazzy

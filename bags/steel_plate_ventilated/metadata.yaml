@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 1014538957
+    nanoseconds: 859102675
   starting_time:
-    nanoseconds_since_epoch: 1797171903613760323
+    nanoseconds_since_epoch: 1797180633455129288
   message_count: 1310
   topics_with_message_count:
   - topic_metadata:
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797171903613760323
+      nanoseconds_since_epoch: 1797180633455129288
     duration:
-      nanoseconds: 1014538957
+      nanoseconds: 859102675
     message_count: 1310
   custom_data: null
   ros_distro: jazzy
