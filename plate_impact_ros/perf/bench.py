@@ -274,14 +274,17 @@ def scaling_modes(quick=False, repeat=1):
 
 
 def scaling_nodes(quick=False, repeat=1):
-    """Cost against the number N of Chebyshev nodes (M = 10 non-vent, t_end 0.1)."""
+    """Cost against the number N of Chebyshev nodes (M = 10 non-vent, t_end 0.1).
+
+    The first row is the adaptive rule (``chebyshev_nodes = 0``, the default).
+    """
     t_end = 0.02 if quick else 0.1
-    nodes = (16, 32, 64) if quick else (16, 32, 64, 128)
+    nodes = (0, 16, 32, 64) if quick else (0, 16, 32, 64, 128)
     rows = []
     for n in nodes:
         settings = SolverSettings(modes=10, ventilation=False, chebyshev_nodes=n, t_end=t_end)
         wall, _walls, sol = time_solve(settings, repeat)
-        rows.append([n, sol.steps, _fmt(wall * 1e3, '.1f'),
+        rows.append([n or 'adaptive (0)', sol.steps, _fmt(wall * 1e3, '.1f'),
                      _fmt(wall / sol.evaluations * 1e6, '.1f'),
                      _fmt(sol.peak('force_per_span')[0] / 1e3, '.6f')])
     return _table([f'N Chebyshev nodes (M = 10 non-vent, t_end = {t_end:g})', 'steps',
