@@ -64,15 +64,19 @@ def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks):
     quad = model.quad
     m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
     rule = model.rule_for(r)
-    nodes = m + r * rule.y
-    omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
-    omega_x = model.modes.values(x - t, derivatives=0)[0] @ a
-    z = (x - m) / r
-    # plate part: r * int sqrt(1-eta^2) omega / (eta - z) d eta
-    difference = (omega_nodes[None, :] - omega_x[:, None]) / (rule.y[None, :] - z[:, None])
-    regular = difference @ (rule.w_root * rule.root)          # (pi/N) sum (1 - y^2) f
-    singular = -math.pi * (z - np.sign(z) * np.sqrt(z * z - 1.0))
-    plate = r * (regular + omega_x * singular)
+    weights = rule.w_root * rule.root                           # (pi/N) (1 - y^2)
+    if model.compiled:
+        plate, omega_x = kernel.plate_elevation(x, t, a, m, r, rule.y, weights,
+                                                model.modes.lam, model.modes.by_mode)
+    else:
+        nodes = m + r * rule.y
+        omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
+        omega_x = model.modes.values(x - t, derivatives=0)[0] @ a
+        z = (x - m) / r
+        # plate part: r * int sqrt(1-eta^2) omega / (eta - z) d eta
+        difference = (omega_nodes[None, :] - omega_x[:, None]) / (rule.y[None, :] - z[:, None])
+        singular = -math.pi * (z - np.sign(z) * np.sqrt(z * z - 1.0))
+        plate = r * (difference @ weights + omega_x * singular)
     # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
     big_phi = t * wphi + wa
     low, high, last, xq, nu, *_rest, separation, _points = (

@@ -33,9 +33,9 @@ Savings of arithmetic, by exact identities:
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
   P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path.
 
-``wake_elevation`` is the wake sum of the free-surface elevation (``free_surface.py``) for
-the along-the-way checks of eq. (11): node by node near ``d1`` and near the point, by the
-far blocks' moments elsewhere.
+``wake_elevation`` and ``plate_elevation`` are the wake and plate sums of the free-surface
+elevation (``free_surface.py``) for the along-the-way checks of eq. (11): the wake node by
+node near ``d1`` and near the point, by the far blocks' moments elsewhere.
 
 All of it lives in this one file on purpose: numba's disk cache is invalidated by a change of
 the file that holds a function, not of the functions it calls, so a kernel split over two
@@ -505,6 +505,44 @@ def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq,
             total += f_x * math.log((d1 - xv) / xv)
         out[k] = total
     return out
+
+
+@compiled()
+def _omega_at(s, a, lam, by_mode):
+    """``omega = sum_k a_k psi_k(s)`` at one point (``ModeSet.values`` of order 0, eq. 25)."""
+    total = a[0] + a[1] * SQRT3 * (2.0 * s - 1.0)
+    for j in range(lam.size):
+        ls = lam[j] * s
+        total += a[j + 2] * (by_mode[j, 0, 0] * math.exp(ls - lam[j])
+                             + by_mode[j, 1, 0] * math.exp(-ls)
+                             + by_mode[j, 2, 0] * math.cos(ls) + by_mode[j, 3, 0] * math.sin(ls))
+    return total
+
+
+@compiled(nogil=True)
+def plate_elevation(x, t, a, m, r, y, weights, lam, by_mode):
+    """Plate part of ``K_Phi`` and ``omega(x - t)`` at the points ``x`` (``free_surface``).
+
+    ``r int sqrt(1 - eta^2) omega / (eta - z) d eta`` with ``omega(z)`` subtracted (Gauss-
+    Chebyshev with the ``weights`` (pi/N)(1 - y^2)) and added back exactly,
+    ``-pi (z - sign(z) sqrt(z^2 - 1))``, for ``|z| > 1``; the sums of
+    ``free_surface._elevation_and_plate``.
+    """
+    n, points = y.size, x.size
+    omega_nodes = np.empty(n)
+    for i in range(n):
+        omega_nodes[i] = _omega_at(m + r * y[i] - t, a, lam, by_mode)
+    omega_x = np.empty(points)
+    plate = np.empty(points)
+    for k in range(points):
+        omega_x[k] = _omega_at(x[k] - t, a, lam, by_mode)
+        z = (x[k] - m) / r
+        regular = 0.0
+        for i in range(n):
+            regular += (omega_nodes[i] - omega_x[k]) / (y[i] - z) * weights[i]
+        singular = -math.pi * (z - math.copysign(math.sqrt(z * z - 1.0), z))
+        plate[k] = r * (regular + omega_x[k] * singular)
+    return plate, omega_x
 
 
 @compiled()
@@ -1215,6 +1253,9 @@ def warm_up():
     for node in np.linspace(0.0, 1.0, 129):
         blocks.append(node, node, 1.0 - node)
     blocks.compress(3.0)                                    # block_leaf and block_merge
+    plate_elevation(np.array([0.03, 0.06]), 0.02, a, 0.035, 0.015, model.rules[0].y,
+                    model.rules[0].w_root * model.rules[0].root, model.modes.lam,
+                    model.modes.by_mode)
     empty = np.zeros(0)
     wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
                    model.quad.point_weights, 0.02, empty, empty, np.zeros(0, dtype=np.int64),
