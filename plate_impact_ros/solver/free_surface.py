@@ -173,8 +173,8 @@ def profile(stepper, ev, behind=60, ahead=60, reach=0.4):
     u = (np.arange(behind) + 0.5) / behind
     v = (np.arange(ahead) + 0.5) / ahead
     x = np.concatenate([ev.d1 * u, ev.d2 + (ev.t + 1.0 + reach - ev.d2) * v ** 2])
-    eta = elevation(model, ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa, x, _blocks(stepper))
-    omega = model.modes.values(x - ev.t, derivatives=0)[0] @ ev.a
+    eta, omega = _elevation_and_plate(model, ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa, x,
+                                      _blocks(stepper))
     on_plate = (x >= ev.t) & (x <= ev.t + 1.0)
     return {'t': ev.t, 'x': x, 'eta': eta, 'omega': np.where(on_plate, omega, np.nan),
             'd1': ev.d1, 'd2': ev.d2}

@@ -488,18 +488,15 @@ STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
                 kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
 STEP_CODES = {TRAILING_EDGE: kernel.TRAILING_EDGE_CODE,
               BRILLOUIN_VILLAT: kernel.BRILLOUIN_VILLAT_CODE}
-RUN_STEPS = 512           # most steps of one kernel.kutta_run call (buffer room)
+RUN_STEPS = 512           # most steps of one kernel.kutta_run or rear_run call (buffer room)
 
 
 def _raise_failure(status, kind):
     """Raise the exception of the Python methods if a compiled step's ``status`` says so."""
-    if int(status[0]) != kernel.OK:
-        _raise_step_failure(int(status[0]), status[1:4], kind)
-
-
-def _raise_step_failure(failure, values, kind):
-    """Raise the exception of the Python methods for a failure code of the compiled step."""
-    t, x1, x2 = (float(v) for v in values)
+    failure = int(status[0])
+    if failure == kernel.OK:
+        return
+    t, x1, x2 = (float(v) for v in status[1:4])
     if failure == kernel.OUT_OF_DOMAIN:
         raise StateOutOfDomain.at(kind, t, x1, x2)
     if failure == kernel.SINGULAR:

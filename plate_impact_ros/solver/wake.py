@@ -118,6 +118,10 @@ class Wake:
         self.big_a = np.empty(capacity)
         self.count = 0
         self.blocks = []          # FarBlock list covering nodes 0..blocks[-1].i1
+        self._blocks_changed()
+
+    def _blocks_changed(self):
+        """Drop what is derived from the blocks (after a new leaf, a merge, a truncation)."""
         self._far = None          # cached concatenation of the blocks' points and moments
         self._checked = None      # (d1, leading usable blocks) of the last count (far_field)
         self._arrays = None       # the blocks as arrays (block_arrays)
@@ -172,7 +176,7 @@ class Wake:
         self.append(x, phi, big_a)
         if self.blocks and self.blocks[-1].i1 > self.count - 2:
             self.blocks = [b for b in self.blocks if b.i1 <= self.count - 2]
-            self._far = self._checked = self._arrays = None
+            self._blocks_changed()
 
     def compress(self, d1):
         """Group far committed nodes into blocks (see the module docstring) for this ``d1``.
@@ -187,7 +191,7 @@ class Wake:
                 break
             blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end,
                                         self.compiled))
-            self._far = self._checked = self._arrays = None
+            self._blocks_changed()
             start = end
         # merge equal neighbours once their union is far enough (sizes fall towards d1)
         i = len(blocks) - 2
@@ -196,7 +200,7 @@ class Wake:
             if (first.segments == second.segments
                     and d1 - second.high >= FAR_SEPARATION * (second.high - first.low)):
                 blocks[i:i + 2] = [FarBlock.merge(first, second, self.compiled)]
-                self._far = self._checked = self._arrays = None
+                self._blocks_changed()
                 i = min(i, len(blocks) - 2)
             else:
                 i -= 1
