@@ -159,6 +159,23 @@ def test_plate_state_and_si_outputs(steel_elastic):
     assert abs(integral - sol.force[i]) < 1e-8 * abs(sol.force[i])
 
 
+def test_peak_stress_search_in_blocks_equals_the_whole_table(steel_elastic):
+    # Solution._stress_max searches |sigma| over the stations a block of samples at a time;
+    # it must pick the same station and value as the whole (samples x stations) table,
+    # also with blocks that do not divide the samples (11) and a block larger than all of them
+    sol = steel_elastic
+    stations = np.linspace(0.0, 1.0, sol.settings.stress_stations)
+    table = np.abs(sol._stress(stations))
+    where = np.argmax(table, axis=1)
+    assert len(sol.t) % 11 != 0
+    for rows in (11, 256, len(sol.t) + 1):
+        peak, index = sol._stress_max(stations, rows)
+        assert np.array_equal(index, where)
+        assert np.array_equal(peak, table[np.arange(len(where)), where])
+    assert np.array_equal(sol.sigma_max_position, stations[where])
+    assert sol.sigma_max.max() > 80e6            # the case bends (not a trivial zero table)
+
+
 def test_slow_descent_plate_exit_is_a_physical_stop():
     # V = 1 m/s: d2' falls below the trailing edge's speed 1 and the wetted region closes
     # (the paper: "for small vertical velocity V, the plate may also exit the fluid")
