@@ -71,6 +71,8 @@ def compiled(**options):
     without a writable home): the kernels are then compiled in every process instead of
     making the solver unimportable.
     """
+    options.setdefault('error_model', 'numpy')
+
     def decorate(function):
         try:
             return njit(cache=True, **options)(function)
@@ -221,6 +223,132 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
     return add, modal, ok
 
 
+@compiled()
+def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
+    """The near wake's sums of ``evaluate_compiled``: product integration in ``v``.
+
+    On segment ``j`` (``wake.py``, model.md 1.8) ``d1 - xi = v^2`` with ``v`` between
+    ``sqrt(d1 - x_{j+1})`` and ``sqrt(d1 - x_j)``; at each Gauss point the kernels
+    ``(d1-xi)^{+-1/2} (d2-xi)^{+-1/2}`` (and ``(d2-xi)^{-3/2}``) times the linear splines
+    ``phibar_x`` and ``A``. Returns the sums ``mp, pm, r2`` (both splines), the rear
+    phases' ``mm`` sums and the box-weighted slope of ``S1`` (17)', and in a Kutta phase
+    (``kutta``) the weights ``w_last`` of the last node, whose values are unknown (zero in
+    ``wphi``, ``wa``).
+
+    Gauss point by Gauss point, every segment's terms go into its own partial sum (loops
+    over the segments without branches or reductions, which the compiler vectorises with
+    IEEE arithmetic: the same results in every calling context); the partial sums are then
+    added in segment order. ``work`` holds the per-segment columns side by side.
+    """
+    nodes = wx.size
+    n = nodes - 1                                # segments
+    if n < 1:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    work = np.zeros((15, nodes))
+    # rows: 0 span, 1 1/length, 2 d1 - x_j, 3 dphi, 4 dA, 5-13 partial sums, 14 roots
+    for j in range(nodes):
+        work[14, j] = math.sqrt(max(d1 - wx[j], 0.0))
+    for j in range(n):
+        work[0, j] = work[14, j] - work[14, j + 1]
+        work[1, j] = 1.0 / (wx[j + 1] - wx[j])
+        work[2, j] = d1 - wx[j]
+        work[3, j] = wphi[j + 1] - wphi[j]
+        work[4, j] = wa[j + 1] - wa[j]
+    w_last0 = w_last1 = w_last2 = 0.0
+    for g in range(unit.size):
+        unit_g, weight_g = unit[g], weights2[g]
+        for j in range(n):
+            span = work[0, j]
+            v = work[14, j + 1] + unit_g * span
+            v2 = v * v
+            tau = (work[2, j] - v2) * work[1, j]
+            base_minus = weight_g * span
+            gap = delta + v2
+            root_gap = math.sqrt(gap)
+            inv_root_gap = 1.0 / root_gap
+            f_mp = base_minus * root_gap
+            f_pm = base_minus * v2 * inv_root_gap
+            f_r2 = f_pm / gap
+            f_mm = base_minus * inv_root_gap
+            phi_g = wphi[j] + tau * work[3, j]
+            a_g = wa[j] + tau * work[4, j]
+            work[5, j] += f_mp * phi_g
+            work[6, j] += f_mp * a_g
+            work[7, j] += f_pm * phi_g
+            work[8, j] += f_pm * a_g
+            work[9, j] += f_r2 * phi_g
+            work[10, j] += f_r2 * a_g
+            work[11, j] += f_mm * phi_g
+            work[12, j] += f_mm * a_g
+            work[13, j] += f_mp                 # box weight of the segment
+        if kutta:                 # the last node's weights (its values are zero in phi_g)
+            j = n - 1
+            span = work[0, j]
+            v = work[14, j + 1] + unit_g * span
+            v2 = v * v
+            tau = (work[2, j] - v2) * work[1, j]
+            base_minus = weight_g * span
+            gap = delta + v2
+            root_gap = math.sqrt(gap)
+            f_pm = base_minus * v2 * (1.0 / root_gap)
+            w_last0 += base_minus * root_gap * tau
+            w_last1 += f_pm * tau
+            w_last2 += f_pm / gap * tau
+    mp_phi = mp_a = pm_phi = pm_a = r2_phi = r2_a = 0.0
+    mm_phi = mm_a = box_slope = 0.0              # rear phases: S1 of eq. (17)'
+    for j in range(n):
+        mp_phi += work[5, j]
+        mp_a += work[6, j]
+        pm_phi += work[7, j]
+        pm_a += work[8, j]
+        r2_phi += work[9, j]
+        r2_a += work[10, j]
+    if not kutta:
+        for j in range(n):
+            mm_phi += work[11, j]
+            mm_a += work[12, j]
+            slope = ((t * wphi[j + 1] + wa[j + 1]) - (t * wphi[j] + wa[j])) * work[1, j]
+            box_slope += work[13, j] * slope
+    return (mp_phi, mp_a, pm_phi, pm_a, r2_phi, r2_a, mm_phi, mm_a, box_slope, w_last0,
+            w_last1, w_last2)
+
+
+
+@compiled()
+def _far_wake(xq, nu, d1, d2, t, kutta):
+    """The far blocks' sums of ``evaluate_compiled``: kernels at the points times moments.
+
+    ``(d1-xi)^-1/2 (d2-xi)^-1/2`` first (one square root, one division), the other kernels
+    from it (``wake.py``, ``FarBlock``); returns the ``mp, pm, r2`` sums of both splines and,
+    outside a Kutta phase, the far part of ``S1`` (17)'. The kernels at all points first (a
+    vectorised loop), then the sums in point order.
+    """
+    points = xq.size
+    kernels = np.empty(3 * points)            # (d1-xi)^-1/2 (d2-xi)^-1/2, k_mp, k_pm
+    for q in range(points):
+        dist_d = d1 - xq[q]
+        dist_g = d2 - xq[q]
+        inverse = 1.0 / math.sqrt(dist_d * dist_g)
+        kernels[q] = inverse
+        kernels[points + q] = dist_g * inverse
+        kernels[2 * points + q] = dist_d * inverse
+    mp_phi = mp_a = pm_phi = pm_a = r2_phi = r2_a = s1 = 0.0
+    for q in range(points):
+        k_mp, k_pm = kernels[points + q], kernels[2 * points + q]
+        k_r2 = k_pm / (d2 - xq[q])
+        mp_phi += k_mp * nu[0, q]
+        mp_a += k_mp * nu[1, q]
+        pm_phi += k_pm * nu[0, q]
+        pm_a += k_pm * nu[1, q]
+        r2_phi += k_r2 * nu[0, q]
+        r2_a += k_r2 * nu[1, q]
+    if not kutta:
+        for q in range(points):
+            s1 += (kernels[points + q] * (t * nu[2, q] + nu[3, q])
+                   - 0.5 * kernels[q] * (t * nu[0, q] + nu[1, q]))
+    return mp_phi, mp_a, pm_phi, pm_a, r2_phi, r2_a, s1
+
+
 @compiled(nogil=True)
 def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi0, a0,
                       lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
@@ -288,73 +416,19 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     if kutta:
         wphi[nodes - 1] = 0.0
         wa[nodes - 1] = 0.0
-    mp_phi = mp_a = pm_phi = pm_a = r2_phi = r2_a = 0.0
-    mm_phi = mm_a = box_slope = 0.0              # rear phases: S1 of eq. (17)'
-    w_last0 = w_last1 = w_last2 = 0.0
-    points = unit.size
-    root_b = math.sqrt(max(d1 - wx[0], 0.0))
-    for j in range(nodes - 1):
-        root_a = root_b
-        root_b = math.sqrt(max(d1 - wx[j + 1], 0.0))
-        span = root_a - root_b
-        length = wx[j + 1] - wx[j]
-        inv_length = 1.0 / length
-        left = d1 - wx[j]
-        dphi = wphi[j + 1] - wphi[j]
-        da = wa[j + 1] - wa[j]
-        box = 0.0
-        last = j == nodes - 2
-        for g in range(points):
-            v = root_b + unit[g] * span
-            v2 = v * v
-            tau = (left - v2) * inv_length
-            base_minus = weights2[g] * span
-            base_plus = base_minus * v2
-            gap = delta + v2
-            root_gap = math.sqrt(gap)
-            inv_root_gap = 1.0 / root_gap
-            f_mp = base_minus * root_gap
-            f_pm = base_plus * inv_root_gap
-            f_r2 = f_pm / gap
-            phi_g = wphi[j] + tau * dphi
-            a_g = wa[j] + tau * da
-            mp_phi += f_mp * phi_g
-            mp_a += f_mp * a_g
-            pm_phi += f_pm * phi_g
-            pm_a += f_pm * a_g
-            r2_phi += f_r2 * phi_g
-            r2_a += f_r2 * a_g
-            if not kutta:
-                f_mm = base_minus * inv_root_gap
-                mm_phi += f_mm * phi_g
-                mm_a += f_mm * a_g
-                box += f_mp
-            if kutta and last:
-                w_last0 += f_mp * tau
-                w_last1 += f_pm * tau
-                w_last2 += f_r2 * tau
-        if not kutta:
-            slope = ((t * wphi[j + 1] + wa[j + 1]) - (t * wphi[j] + wa[j])) * inv_length
-            box_slope += box * slope
+    (mp_phi, mp_a, pm_phi, pm_a, r2_phi, r2_a, mm_phi, mm_a, box_slope, w_last0, w_last1,
+     w_last2) = _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta)
     # --- far blocks: interpolated kernels times moments (wake.py, FarBlock) -------------
     far_s1 = 0.0
     if has_far:
-        for q in range(xq.size):
-            dist_d = d1 - xq[q]
-            dist_g = d2 - xq[q]
-            k_mm = 1.0 / math.sqrt(dist_d * dist_g)     # (d1-xi)^-1/2 (d2-xi)^-1/2
-            k_mp = dist_g * k_mm
-            k_pm = dist_d * k_mm
-            k_r2 = k_pm / dist_g
-            mp_phi += k_mp * nu[0, q]
-            mp_a += k_mp * nu[1, q]
-            pm_phi += k_pm * nu[0, q]
-            pm_a += k_pm * nu[1, q]
-            r2_phi += k_r2 * nu[0, q]
-            r2_a += k_r2 * nu[1, q]
-            if not kutta:
-                far_s1 += (k_mp * (t * nu[2, q] + nu[3, q])
-                           - 0.5 * k_mm * (t * nu[0, q] + nu[1, q]))
+        (far_mp_phi, far_mp_a, far_pm_phi, far_pm_a, far_r2_phi, far_r2_a,
+         far_s1) = _far_wake(xq, nu, d1, d2, t, kutta)
+        mp_phi += far_mp_phi
+        mp_a += far_mp_a
+        pm_phi += far_pm_phi
+        pm_a += far_pm_a
+        r2_phi += far_r2_phi
+        r2_a += far_r2_a
     nan = math.nan
     phi_new = a_new = nan
     if kutta:
