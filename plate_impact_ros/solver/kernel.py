@@ -225,7 +225,7 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
 
 @compiled()
 def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
-    """The near wake's sums of ``evaluate_compiled``: product integration in ``v``.
+    """Return the near wake's sums of ``evaluate_compiled``: product integration in ``v``.
 
     On segment ``j`` (``wake.py``, model.md 1.8) ``d1 - xi = v^2`` with ``v`` between
     ``sqrt(d1 - x_{j+1})`` and ``sqrt(d1 - x_j)``; at each Gauss point the kernels
@@ -313,10 +313,9 @@ def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
             w_last1, w_last2)
 
 
-
 @compiled()
 def _far_wake(xq, nu, d1, d2, t, kutta):
-    """The far blocks' sums of ``evaluate_compiled``: kernels at the points times moments.
+    """Return the far blocks' sums of ``evaluate_compiled``: kernels at points times moments.
 
     ``(d1-xi)^-1/2 (d2-xi)^-1/2`` first (one square root, one division), the other kernels
     from it (``wake.py``, ``FarBlock``); returns the ``mp, pm, r2`` sums of both splines and,
