@@ -110,6 +110,23 @@ class Evaluation:
         return self.ad, self.add, self.dd2, self.dd1
 
 
+
+def _packed_rules(rules):
+    """Return the rules as ``(table, operators, counts)`` for the compiled kernel.
+
+    ``table[level] = (y, w_minus, w_plus)`` and ``operators[level]`` the weighted operator
+    flattened (row-major), zero-padded to the largest node count; ``counts[level] = N``.
+    """
+    size = max(rule.count for rule in rules)
+    table = np.zeros((len(rules), 3, size))
+    operators = np.zeros((len(rules), size * size))
+    for level, rule in enumerate(rules):
+        n = rule.count
+        table[level, :, :n] = (rule.y, rule.w_minus, rule.w_plus)
+        operators[level, :n * n] = rule.weighted_operator.ravel()
+    return table, operators, np.array([rule.count for rule in rules], dtype=np.int64)
+
+
 class HydroModel:
     """Coupled plate-fluid right-hand side for one problem and mode count.
 
@@ -148,14 +165,12 @@ class HydroModel:
         if compiled and not kernel.AVAILABLE:
             raise ImportError('the compiled kernel needs numba (pip install numba)')
         self.compiled = compiled
-        # constants of the compiled kernel, in its argument order
-        rules = self.rules
-        self._constants = (self.modes.lam, self.modes.by_mode, tuple(rule.y for rule in rules),
-                           tuple(rule.w_minus for rule in rules),
-                           tuple(rule.w_plus for rule in rules),
-                           tuple(rule.weighted_operator for rule in rules), self.reach,
-                           self.lam_max, self.quad.unit, self.quad.point_weights, float(mu),
-                           self.stiffness, self.gravity)
+        # constants of the compiled kernel, in its argument order; the rules packed into
+        # two arrays (``kernel._rule_arrays``): every array passed down the kernel's calls
+        # costs a reference count in and out
+        self._constants = (self.modes.lam, self.modes.by_mode) + _packed_rules(self.rules) + (
+            self.reach, self.lam_max, self.quad.unit, self.quad.point_weights, float(mu),
+            self.stiffness, self.gravity)
 
     def rule_for(self, r):
         """Return the Chebyshev rule for the wetted half-length ``r``.
@@ -347,8 +362,8 @@ class HydroModel:
             wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
         code = KIND_CODES[kind]
         rule = self.rule_for(0.5 * (d2 - d1))
-        lam, by_mode, *_rules, _reach, _lam_max, unit, weights, mu, stiffness, gravity = \
-            self._constants
+        lam, by_mode, _table, _operators, _counts, _reach, _lam_max, unit, weights, mu, \
+            stiffness, gravity = self._constants
         out = kernel.evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu,
                                        phi0, a0, lam, by_mode, rule.y, rule.w_minus,
                                        rule.w_plus, rule.weighted_operator, unit, weights, mu,

@@ -43,7 +43,7 @@ from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.hydro import (HydroModel, KIND_CODES, KUTTA, PINNED, REAR,
                                            StateOutOfDomain)
 from plate_impact_ros.solver.selfsimilar import self_similar
-from plate_impact_ros.solver.wake import Wake
+from plate_impact_ros.solver.wake import LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
 BRILLOUIN_VILLAT = 'brillouin_villat'
@@ -427,15 +427,16 @@ class Stepper:
             a', d2, dt, dt attempted)``.
         """
         (done, _index, _count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         compress_now, bracket, pending, *attempt), status = self._run(
+         compressed, blocks, bracket, pending, *attempt), status = self._run(
             kernel.kutta_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
                                math.nan if rate is None else rate, self._history_array(),
-                               limits, rules, self.ventilation, STEP_TOLERANCES), recorder)
+                               limits, rules, self.ventilation, STEP_TOLERANCES, LEAF_RULE),
+            recorder)
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
-        if compress_now:
-            self.wake.compress(ev.d1)     # commit_kutta's compression of the last step
+        if compressed:
+            self.wake.set_blocks(blocks)  # the run's compressions (commit_kutta's)
         _raise_failure(status, KUTTA)
         return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
                 bracket, tuple(attempt) if pending else None)

@@ -708,6 +708,18 @@ OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4
 
 
 @compiled()
+def _rule_arrays(table, operators, counts, reach, x):
+    """Return ``(y, w_minus, w_plus, weighted_operator)`` of the rule for ``x = lambda r``.
+
+    The rules packed by ``hydro._packed_rules`` (the level of ``_rule_level``).
+    """
+    level = _rule_level(reach, x)
+    n = counts[level]
+    return (table[level, 0, :n], table[level, 1, :n], table[level, 2, :n],
+            operators[level, :n * n].reshape((n, n)))
+
+
+@compiled()
 def _rule_level(reach, x):
     """``HydroModel.rule_for``: the index of the first rule whose reach covers ``x``."""
     for level in range(reach.size):
@@ -738,11 +750,10 @@ def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
     """
     x, phi, big_a, count, compress = wake
     low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
-    (lam, by_mode, ys, w_minuses, w_pluses, operators, reach, lam_max, unit, weights2, mu,
-     stiffness, gravity, node_tol) = constants
-    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
-    y, w_minus, w_plus, weighted_operator = (ys[level], w_minuses[level], w_pluses[level],
-                                             operators[level])
+    (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
+     gravity, node_tol) = constants
+    y, w_minus, w_plus, weighted_operator = _rule_arrays(table, operators, counts, reach,
+                                                         lam_max * (0.5 * (d2 - d1)))
     nodes = count
     if d1 > x[count - 1] + node_tol:
         x[count] = d1
@@ -995,20 +1006,72 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
 
 
 @compiled()
-def _compress_due(x, count, d1, low, high, i1, separation, far_block):
-    """Return True if ``Wake.compress(d1)`` would add a leaf or merge a pair (its tests)."""
-    blocks = low.size
-    start = i1[blocks - 1] if blocks > 0 else 0
-    if start + far_block <= count - 2:
+def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
+    """``Wake.compress(d1)`` on the block arrays: returns ``(changed, blocks)``.
+
+    The same tests in the same order as the Python method: leaves of ``far_block``
+    segments while the next one is far enough from ``d1`` (never the last node), then equal
+    neighbours merged from the newest pair backwards (``block_leaf``, ``block_merge``, the
+    points ``xq`` as ``FarBlock`` computes them), so the moments are the same numbers.
+    ``blocks`` as ``Wake.block_arrays()`` gives them; ``leaf_rule = (cheb_y, bary, gauss
+    nodes, gauss weights)`` of ``wake.py``.
+    """
+    low, high, i1, xq, nu, phi0, a0, separation, points = blocks
+    cheb_y, bary, gauss_nodes, gauss_weights = leaf_rule
+    nb = low.size
+    start = i1[nb - 1] if nb > 0 else 0
+    room = nb + max(count - 2 - start, 0) // far_block + 1
+    b_low = np.empty(room)
+    b_high = np.empty(room)
+    b_i1 = np.empty(room, dtype=np.int64)
+    b_nu = np.empty((room, 4, points))
+    for b in range(nb):
+        b_low[b], b_high[b], b_i1[b] = low[b], high[b], i1[b]
+        b_nu[b] = nu[:, b * points:(b + 1) * points]
+    changed = False
+    while start + far_block <= count - 2:
         end = start + far_block
-        if not d1 - x[end] < separation * (x[end] - x[start]):
-            return True
-    for b in range(blocks - 1):
-        first = i1[b] - (i1[b - 1] if b > 0 else 0)
-        second = i1[b + 1] - i1[b]
-        if first == second and d1 - high[b + 1] >= separation * (high[b + 1] - low[b]):
-            return True
-    return False
+        if d1 - x[end] < separation * (x[end] - x[start]):
+            break
+        b_nu[nb] = block_leaf(x, phi, big_a, start, end, cheb_y, bary, gauss_nodes,
+                              gauss_weights)
+        b_low[nb], b_high[nb], b_i1[nb] = x[start], x[end], end
+        nb += 1
+        start = end
+        changed = True
+    i = nb - 2
+    while i >= 0:
+        first = b_i1[i] - (b_i1[i - 1] if i > 0 else 0)
+        second = b_i1[i + 1] - b_i1[i]
+        if first == second and d1 - b_high[i + 1] >= separation * (b_high[i + 1] - b_low[i]):
+            b_nu[i] = block_merge(b_nu[i], _block_points(b_low[i], b_high[i], cheb_y),
+                                  b_nu[i + 1],
+                                  _block_points(b_low[i + 1], b_high[i + 1], cheb_y),
+                                  b_low[i], b_high[i + 1], cheb_y, bary)
+            b_high[i], b_i1[i] = b_high[i + 1], b_i1[i + 1]
+            for b in range(i + 2, nb):
+                b_low[b - 1], b_high[b - 1], b_i1[b - 1] = b_low[b], b_high[b], b_i1[b]
+                b_nu[b - 1] = b_nu[b]
+            nb -= 1
+            changed = True
+            i = min(i, nb - 2)
+        else:
+            i -= 1
+    if not changed:
+        return False, blocks
+    xq_new = np.empty(nb * points)
+    nu_new = np.empty((4, nb * points))
+    for b in range(nb):
+        xq_new[b * points:(b + 1) * points] = _block_points(b_low[b], b_high[b], cheb_y)
+        nu_new[:, b * points:(b + 1) * points] = b_nu[b]
+    return True, (b_low[:nb].copy(), b_high[:nb].copy(), b_i1[:nb].copy(), xq_new, nu_new,
+                  phi0, a0, separation, points)
+
+
+@compiled()
+def _block_points(low, high, cheb_y):
+    """``FarBlock.xq``: the block's Chebyshev points (the same expression)."""
+    return 0.5 * (low + high) + 0.5 * (high - low) * cheb_y
 
 
 @compiled()
@@ -1065,7 +1128,7 @@ def _record_sample(record, index, t_n, d1_n, d2_n, dd1_n, out, a_n, ad_n, regime
 
 @compiled(nogil=True)
 def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, ventilation,
-              tol, wake, blocks, constants, status, record):
+              tol, leaf_rule, wake, blocks, constants, status, record):
     """Consecutive plain steps of a Kutta phase: the loop of ``driver.integrate``, compiled.
 
     A plain step is one in which nothing but the step happens: its step size is the
@@ -1078,8 +1141,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``t_end``, the step limit) and is not followed by a free-surface check or a landing. For
     each plain step this does what the driver does (the wake node committed, ``rate``, the
     Brillouin-Villat history of ``Stepper.remember``, one output sample written to
-    ``record``) and goes on; after a step that leaves ``Wake.compress`` something to do it
-    returns with ``compress_now`` (the driver compresses and calls again). The first step
+    ``record``, ``Wake.compress`` by ``_compress``: the blocks come back with ``compressed``
+    True if they changed) and goes on. The first step
     that is not plain is returned unapplied as ``pending`` (its regime code, ``d1``, result
     array, ``a``, ``a'``, ``d2``, ``dt`` and the step size first attempted; a switch located
     to ``dt_nominal / EVENT_REFINEMENT`` comes back so): the driver carries it out with the
@@ -1095,8 +1158,6 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     index)`` with the ``driver._Recorder`` columns.
     """
     x, phi, big_a, count, compress = wake
-    low, high, i1 = blocks[0], blocks[1], blocks[2]
-    separation = blocks[7]
     steps_left = int(limits[5])
     far_block, keep = rules[6], rules[7]
     node_tol = constants[-1]
@@ -1108,7 +1169,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     done = 0
     last = np.empty(0)
     previous_dd2 = dt_previous = math.nan
-    pending = compress_now = False
+    pending = compressed = False
     p_code, p_d1, p_dt, p_attempted = -1, math.nan, math.nan, math.nan
     p_out, p_a, p_ad, p_d2 = last, a, ad, d2
     bracket = limits[7]                     # driver.integrate's bracket (NaN: None)
@@ -1164,12 +1225,12 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         t, a, ad, add, d1, d2, dd2 = t_n, a_n, ad_n, out[17:17 + m], d1_n, d2_n, out[1]
         last = out
         done += 1
-        if compress and _compress_due(x, count, d1, low, high, i1, separation, far_block):
-            compress_now = True             # the driver compresses, then runs on
-            break
+        if compress:                        # Stepper.commit_kutta's Wake.compress
+            changed, blocks = _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule)
+            compressed = compressed or changed
     return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
-            dt_previous, compress_now, bracket, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2,
-            p_dt, p_attempted)
+            dt_previous, compressed, blocks, bracket, pending, p_code, p_d1, p_out, p_a, p_ad,
+            p_d2, p_dt, p_attempted)
 
 
 @compiled(nogil=True)
@@ -1243,11 +1304,10 @@ def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     """``Stepper.rear_eval``: the frozen wake truncated at ``d1``, its end interpolated."""
     x, phi, big_a, count, compress = wake
     low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
-    (lam, by_mode, ys, w_minuses, w_pluses, operators, reach, lam_max, unit, weights2, mu,
-     stiffness, gravity, node_tol) = constants
-    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
-    y, w_minus, w_plus, weighted_operator = (ys[level], w_minuses[level], w_pluses[level],
-                                             operators[level])
+    (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
+     gravity, node_tol) = constants
+    y, w_minus, w_plus, weighted_operator = _rule_arrays(table, operators, counts, reach,
+                                                         lam_max * (0.5 * (d2 - d1)))
     keep = np.searchsorted(x[:count], d1 - node_tol, side='left')
     phi_end = np.interp(d1, x[:count], phi[:count])
     a_end = np.interp(d1, x[:count], big_a[:count])

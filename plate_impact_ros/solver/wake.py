@@ -36,6 +36,7 @@ _ANGLES = (2.0 * np.arange(FAR_POINTS) + 1.0) * np.pi / (2.0 * FAR_POINTS)
 _CHEB_Y = np.cos(_ANGLES)
 _CHEB_BARY = (-1.0) ** np.arange(FAR_POINTS) * np.sin(_ANGLES)     # barycentric weights
 _LEAF_GAUSS = np.polynomial.legendre.leggauss(FAR_POINTS // 2 + 1)  # exact: degree 24
+LEAF_RULE = (_CHEB_Y, _CHEB_BARY) + _LEAF_GAUSS       # the compiled compression's constants
 
 
 def _lagrange(y):
@@ -204,6 +205,19 @@ class Wake:
                 i = min(i, len(blocks) - 2)
             else:
                 i -= 1
+
+    def set_blocks(self, arrays):
+        """Replace the blocks by those of ``kernel.kutta_run``'s compressions.
+
+        ``arrays`` as ``block_arrays()`` gives them; the blocks are rebuilt from their ends
+        and moments (``FarBlock`` recomputes the same points).
+        """
+        low, high, last, _xq, nu = arrays[:5]
+        starts = [0] + [int(v) for v in last[:-1]]
+        self.blocks = [FarBlock(i0, int(i1), float(lo), float(hi),
+                                np.ascontiguousarray(nu[:, b * FAR_POINTS:(b + 1) * FAR_POINTS]))
+                       for b, (i0, i1, lo, hi) in enumerate(zip(starts, last, low, high))]
+        self._blocks_changed()
 
     def far_field(self, d1):
         """Return the far wake usable at ``d1``, or None.
