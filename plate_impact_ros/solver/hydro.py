@@ -110,7 +110,6 @@ class Evaluation:
         return self.ad, self.add, self.dd2, self.dd1
 
 
-
 def _packed_rules(rules):
     """Return the rules as ``(table, operators, counts)`` for the compiled kernel.
 
