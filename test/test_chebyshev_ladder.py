@@ -46,7 +46,7 @@ def test_rule_grows_with_the_wetted_length_and_the_modes():
     rigid, elastic, fine = (HydroModel(0.16, 0.24, 0.28, m, nodes=0) for m in (2, 10, 20))
     assert rigid.rule_for(0.5).count == LADDER[0]           # polynomial plate functions
     counts = [elastic.rule_for(r).count for r in (0.01, 0.2, 0.3, 0.45, 0.5)]
-    assert counts == sorted(counts) and counts[0] == 16 and counts[-1] == 32
+    assert counts == sorted(counts) and counts[0] == 8 and counts[-1] == 32
     assert fine.rule_for(0.5).count == 48                   # lambda_19 r = 29 at r = 0.5
     fixed = HydroModel(0.16, 0.24, 0.28, 20, nodes=32)
     assert {fixed.rule_for(r).count for r in (0.01, 0.5)} == {32}

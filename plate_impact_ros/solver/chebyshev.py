@@ -23,7 +23,7 @@ from numpy.polynomial import chebyshev as cheb
 
 # Node counts of the adaptive rule (SolverSettings.chebyshev_nodes = 0) and the bound it
 # keeps on the highest Chebyshev coefficient of the modes on the wetted interval.
-LADDER = (16, 24, 32, 48, 64, 96)
+LADDER = (8, 10, 12, 16, 24, 32, 48, 64, 96)
 COEFFICIENT_BOUND = 1e-5
 
 
