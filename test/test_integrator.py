@@ -159,21 +159,37 @@ def test_plate_state_and_si_outputs(steel_elastic):
     assert abs(integral - sol.force[i]) < 1e-8 * abs(sol.force[i])
 
 
-def test_peak_stress_search_in_blocks_equals_the_whole_table(steel_elastic):
-    # Solution._stress_max searches |sigma| over the stations a block of samples at a time;
-    # it must pick the same station and value as the whole (samples x stations) table,
-    # also with blocks that do not divide the samples (11) and a block larger than all of them
+def test_peak_stress_search_equals_the_whole_table(steel_elastic):
+    # Solution._stress_max searches |sigma| over the stations: by numpy a block of samples at
+    # a time, which must pick the same station and value as the whole (samples x stations)
+    # table, also with blocks that do not divide the samples (11) and a block larger than all
+    # of them; by the compiled kernel (no BLAS, sums in mode order) the same stations and
+    # values to round-off
     sol = steel_elastic
     stations = np.linspace(0.0, 1.0, sol.settings.stress_stations)
     table = np.abs(sol._stress(stations))
     where = np.argmax(table, axis=1)
+    best = table[np.arange(len(where)), where]
     assert len(sol.t) % 11 != 0
     for rows in (11, 256, len(sol.t) + 1):
-        peak, index = sol._stress_max(stations, rows)
+        peak, index = sol._stress_max(stations, rows, compiled=False)
         assert np.array_equal(index, where)
-        assert np.array_equal(peak, table[np.arange(len(where)), where])
-    assert np.array_equal(sol.sigma_max_position, stations[where])
+        assert np.array_equal(peak, best)
+    if sol._model.compiled:
+        peak, index = sol._stress_max(stations, compiled=True)
+        assert np.allclose(peak, best, rtol=1e-12, atol=1e-9 * best.max())
+        # the station may differ only where two stations tie to round-off
+        assert np.mean(index == where) > 0.99
+        assert np.allclose(table[np.arange(len(index)), index], best, rtol=1e-12,
+                           atol=1e-9 * best.max())
+    assert np.array_equal(sol.sigma_max_position, stations[sol._stress_max(stations)[1]])
     assert sol.sigma_max.max() > 80e6            # the case bends (not a trivial zero table)
+    # the stress at mid-plate and the trailing-edge depth (einsum) against the products
+    assert np.allclose(sol.sigma_mid, sol._stress(np.array([0.5]))[:, 0], rtol=1e-12,
+                       atol=1e-9 * best.max())
+    edge = sol._model.modes.values(np.array([0.0]), derivatives=0)[0][0]
+    assert np.allclose(sol.trailing_edge_depth, sol.groups['eps'] * (sol.a @ edge),
+                       rtol=1e-12, atol=1e-15)
 
 
 def test_slow_descent_plate_exit_is_a_physical_stop():

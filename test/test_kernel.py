@@ -1,5 +1,7 @@
 """The compiled right-hand side (solver/kernel.py) against the numpy path (hydro.py)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -172,3 +174,15 @@ def test_unknown_kernel_is_refused_by_name():
     from plate_impact_ros.solver import SolverInputError
     with pytest.raises(SolverInputError, match="kernel = 'fast': valid values are 'auto'"):
         SolverSettings(kernel='fast')
+
+
+def test_stress_peaks_first_maximum_and_nan():
+    # kernel.stress_peaks as numpy's abs-argmax: the first of equal maxima, and a NaN sample
+    # gives NaN at its first NaN station
+    a = np.array([[1.0, 0.0], [0.0, -2.0], [np.nan, 1.0]])
+    table = np.array([[1.0, -3.0, 3.0], [0.5, 0.5, -1.0]])
+    peak, where = kernel.stress_peaks(a, table, 2.0)
+    reference = np.abs((a @ table) * 2.0)
+    assert list(where[:2]) == list(np.argmax(reference[:2], axis=1)) == [1, 2]
+    assert np.array_equal(peak[:2], reference[[0, 1], [1, 2]])
+    assert math.isnan(peak[2]) and where[2] == 0

@@ -701,6 +701,38 @@ def block_merge(first_nu, first_xq, second_nu, second_xq, low, high, cheb_y, bar
     return nu
 
 
+@compiled(nogil=True)
+def stress_peaks(a, table, scale):
+    """``Solution``'s peak bending stress: ``max_s |scale sum_k a_k psi_k''(s)|`` per sample.
+
+    ``a`` (samples, M), ``table[k, s] = psi_k''(s_s)`` at the stations; returns the peaks
+    and the first station of each (``argmax``; a NaN sample gives NaN at its first NaN).
+    The sums over the modes in mode order, a sample at a time (no BLAS: its threads would
+    spin on the other core after the call).
+    """
+    count, modes = a.shape
+    stations = table.shape[1]
+    peak = np.empty(count)
+    where = np.zeros(count, dtype=np.int64)
+    row = np.empty(stations)
+    for i in range(count):
+        for s in range(stations):
+            row[s] = 0.0
+        for k in range(modes):
+            ak = a[i, k]
+            for s in range(stations):
+                row[s] += ak * table[k, s]
+        best, index = -1.0, 0
+        for s in range(stations):
+            value = abs(row[s] * scale)
+            if not value <= best:
+                best, index = value, s
+                if value != value:
+                    break
+        peak[i], where[i] = best, index
+    return peak, where
+
+
 # regimes of a stage (integrator: TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR, 'mixed')
 TRAILING_EDGE_CODE, BRILLOUIN_VILLAT_CODE, WAGNER_REAR_CODE, MIXED_CODE = 0, 1, 2, 3
 # outcome of a step: OK, or the failure that Stepper turns into its exception
