@@ -117,7 +117,7 @@ class Stepper:
         self.ventilation = settings.ventilation
         self.wake = Wake(compiled=self.model.compiled)
         self.switches = []
-        self._slope = None        # dE/du at the last Brillouin-Villat root
+        self._slope = None        # dE/dd1 at the last Brillouin-Villat root (_secant)
         self.rear_rule = settings.rear_rule
         self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
         self.history = []         # (t, d1) of the last accepted Brillouin-Villat samples
@@ -244,7 +244,10 @@ class Stepper:
 
         Returns the evaluation at the root, or ``None`` unless it converges inside ``(u_low,
         u_high)`` to a root where ``E`` decreases (the Brillouin-Villat root). The slope
-        at the previous root starts the iteration (one evaluation saved).
+        at the previous root starts the iteration (one evaluation saved). It is kept as
+        ``dE/dd1`` (``self._slope``): ``u`` is measured from the last wake node, which moves
+        every step, so ``dE/du = 2 u dE/dd1`` changes with ``u`` while ``dE/dd1`` changes only
+        with the state (M = 10 ventilated: 7589 -> 7294 evaluations).
         """
         u = u0
         ev = energy(u)
@@ -252,20 +255,22 @@ class Stepper:
         if slope is None:
             u_prev = u0 * (1.0 - 1e-3)
             slope = (ev.e - energy(u_prev).e) / (u - u_prev)
+        else:
+            slope *= 2.0 * u0                 # dE/du at the guess
         u_prev = ev_prev = None
         for _ in range(SECANT_ITERATIONS):
             if not slope < 0.0:
                 return None
             step = -ev.e / slope
             if abs(step) < ROOT_TOL * max(1.0, u) or ev.e == 0.0:
-                self._slope = slope
+                self._slope = slope / (2.0 * u)
                 return ev
             if ev_prev is not None and _interpolable(u_prev, u, step, ev_prev, ev):
                 # the secant root lies so close to the last two evaluations that their
                 # linear interpolation there is as accurate as an evaluation (see
                 # INTERPOLATE_TOL)
-                self._slope = slope
                 root = u + step
+                self._slope = slope / (2.0 * root)
                 return ev.interpolated(ev_prev, step / (u - u_prev), low + root * root)
             u_new = u + step
             if not u_low < u_new < u_high:
@@ -277,7 +282,7 @@ class Stepper:
             if abs(step) < ACCEPT_STEP * max(1.0, u) and slope < 0.0:
                 # the last correction was tiny: the error of u is ~ACCEPT_STEP times the
                 # relative error of the slope (superlinear convergence), below ROOT_TOL
-                self._slope = slope
+                self._slope = slope / (2.0 * u)
                 return ev
         return None
 

@@ -811,8 +811,9 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
     """``Stepper._secant``: ``E(u) = 0`` from ``u0``; returns ``(found, d1, out)``.
 
     ``tol = (root_tol, accept_step, iterations, interpolate_tol)``; ``status[5]`` holds the
-    slope at the last root (NaN: none yet) and is updated on success. A root close enough to
-    the last two iterates takes their linear interpolation (``integrator._interpolable``).
+    slope ``dE/dd1`` at the last root (NaN: none yet) and is updated on success. A root close
+    enough to the last two iterates takes their linear interpolation
+    (``integrator._interpolable``).
     """
     root_tol, accept_step, iterations, interpolate_tol = tol
     u = u0
@@ -827,6 +828,8 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
         if status[0] != OK:
             return False, 0.0, out
         slope = (out[6] - out_prev[6]) / (u - u_prev)
+    else:
+        slope *= 2.0 * u0                     # dE/du at the guess
     u_back = math.nan
     out_back = out
     for _ in range(iterations):
@@ -834,13 +837,13 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
             return False, 0.0, out
         step = -out[6] / slope
         if abs(step) < root_tol * max(1.0, u) or out[6] == 0.0:
-            status[5] = slope
+            status[5] = slope / (2.0 * u)
             return True, low + u * u, out
         if (not math.isnan(u_back) and abs((u + step - u_back) * step) <= interpolate_tol * u * u
                 and out_back.size == out.size):
-            status[5] = slope
             w = step / (u - u_back)
             root = u + step
+            status[5] = slope / (2.0 * root)
             return True, low + root * root, out + w * (out - out_back)
         u_new = u + step
         if not u_low < u_new < u_high:
@@ -853,7 +856,7 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
         u_back, out_back = u, out
         u, out = u_new, out_new
         if abs(step) < accept_step * max(1.0, u) and slope < 0.0:
-            status[5] = slope
+            status[5] = slope / (2.0 * u)
             return True, low + u * u, out
     return False, 0.0, out
 
