@@ -187,15 +187,13 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
     """
     n_modes, n = pt.shape
     projector = np.zeros((n_modes, n))
-    for k in range(n_modes):
-        row = projector[k]
+    for k in range(n_modes):                 # 2-d indexing: a row view costs two atomics
         for j in range(n):
             pk = pt[k, j]
-            weights = weighted_operator[j]
             for i in range(n):
-                row[i] += pk * weights[i]
+                projector[k, i] += pk * weighted_operator[j, i]
         for i in range(n):
-            row[i] *= rr
+            projector[k, i] *= rr
     f0 = np.empty(n_modes)
     matrix = np.empty((n_modes, n_modes))
     minus_m_add = np.empty((n_modes, n_modes))
@@ -1041,6 +1039,23 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
 
 
 @compiled()
+def _compress_due(x, count, d1, low, high, i1, separation, far_block):
+    """Return True if ``Wake.compress(d1)`` would add a leaf or merge a pair (its tests)."""
+    blocks = low.size
+    start = i1[blocks - 1] if blocks > 0 else 0
+    if start + far_block <= count - 2:
+        end = start + far_block
+        if not d1 - x[end] < separation * (x[end] - x[start]):
+            return True
+    for b in range(blocks - 1):
+        first = i1[b] - (i1[b - 1] if b > 0 else 0)
+        second = i1[b + 1] - i1[b]
+        if first == second and d1 - high[b + 1] >= separation * (high[b + 1] - low[b]):
+            return True
+    return False
+
+
+@compiled()
 def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
     """``Wake.compress(d1)`` on the block arrays: returns ``(changed, blocks)``.
 
@@ -1052,6 +1067,8 @@ def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
     nodes, gauss weights)`` of ``wake.py``.
     """
     low, high, i1, xq, nu, phi0, a0, separation, points = blocks
+    if not _compress_due(x, count, d1, low, high, i1, separation, far_block):
+        return False, blocks                # the common case: nothing copied
     cheb_y, bary, gauss_nodes, gauss_weights = leaf_rule
     nb = low.size
     start = i1[nb - 1] if nb > 0 else 0
