@@ -124,7 +124,7 @@ SOLVER = (
                   'steps_per_period); must resolve T_(M-1) with at least 10 steps'),
     ParameterSpec('solver.chebyshev_nodes', int, 0, 0, 256, '',
                   'Chebyshev nodes on the wetted interval (hydrodynamic quadrature); 0 = '
-                  'adaptive: 16 to 96 nodes by the wetted length and the highest mode; '
+                  'adaptive: 8 to 96 nodes by the wetted length and the highest mode; '
                   'otherwise at least 8'),
 )
 

@@ -54,9 +54,9 @@ def test_rule_grows_with_the_wetted_length_and_the_modes():
 
 @pytest.mark.parametrize('ventilation', [True, False])
 def test_adaptive_rule_reproduces_64_nodes(ventilation):
-    # the paper's steel plate (M = 10): the ventilated case wets at most 0.36 (16 nodes
-    # throughout), the non-ventilated one the whole plate (16 to 32 nodes). Measured against
-    # 64 fixed nodes: 4.7e-14 and 3.5e-14 relative in the key outputs, the same switches;
+    # the paper's steel plate (M = 10): the ventilated case wets at most 0.36 (8 to 16
+    # nodes), the non-ventilated one the whole plate (8 to 32 nodes). Measured against 64
+    # fixed nodes: 1.4e-13 and 4.4e-14 relative in the key outputs, the same switches;
     # 1e-11 leaves room for the root solves of E = 0 (tolerance 1e-9 in u)
     runs = [solve(ImpactProblem(), SolverSettings(modes=10, ventilation=ventilation,
                                                   chebyshev_nodes=n)) for n in (64, 0)]

@@ -6,6 +6,7 @@ package that produced it.
 """
 
 from plate_impact_ros.report.table import markdown_table
+from plate_impact_ros.solver.chebyshev import LADDER
 
 PHYSICAL = (('plate.length', 'L', 'm', 1.0), ('plate.thickness', 'h', 'm', 1.0),
             ('plate.density', 'rho_S', 'kg/m^3', 1.0),
@@ -44,8 +45,8 @@ def _cases(runs):
 
 def _settings(runs):
     st = next(iter(runs.values())).solution.settings
-    adaptive = ' (adaptive: 16 to 96 nodes by the wetted length)' if not st.chebyshev_nodes \
-        else ''
+    adaptive = (f' (adaptive: {LADDER[0]} to {LADDER[-1]} nodes by the wetted length)'
+                if not st.chebyshev_nodes else '')
     return (f'Solver settings of the paper\'s cases (the "half step" twins halve dt and dt_max '
             f'and double steps_per_period): t_end = {st.t_end:g}, dt_max = {st.dt_max:g}, '
             f'steps_per_period = {st.steps_per_period:g}, dt = {st.dt:g} (0 = automatic: '
