@@ -134,11 +134,12 @@ def test_compiled_free_surface_matches_numpy():
         else stepper.kutta_eval(t, a, sol.a_dot[-1], d2, d1)
     wx, wphi, wa = wake_arrays(stepper, ev)
     x = np.concatenate([np.linspace(t + 1e-3, d1 - 1e-3, 9), np.linspace(d2 + 0.01, t + 1, 9)])
-    for blocks in (None, stepper.wake.block_arrays()):
+    for blocks, leaves in ((None, None), (stepper.wake.block_arrays(), None),
+                           (stepper.wake.block_arrays(), stepper.wake.leaf_arrays())):
         stepper.model.compiled = True
-        compiled = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks)
+        compiled = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)
         stepper.model.compiled = False
-        reference = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks)
+        reference = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)
         # same sums in another order (and the principal-value mask): round-off only
         assert np.max(np.abs(compiled - reference)) <= 1e-12 * np.max(np.abs(reference))
 

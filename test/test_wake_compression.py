@@ -134,3 +134,13 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum(compiled):
     # relative; the node-by-node Gauss sums (4 points in v per segment) and round-off over
     # ~5600 terms differ by ~1e-14 (measured 5e-15): 1e-12 of the largest |eta|
     assert np.max(np.abs(far - near)) <= 1e-12 * np.max(np.abs(near))
+    # the blocks too close to a point by their leaves far from it: the same to 1e-12
+    leaves = stepper.wake.leaf_arrays()
+    assert leaves[1] * FAR_BLOCK == stepper.wake.blocks[-1].i1 and leaves[1] >= 8
+    for leaf in range(leaves[1]):          # the stored moments are the leaves' own
+        reference = FarBlock.leaf(stepper.wake.x, stepper.wake.phi, stepper.wake.big_a,
+                                  leaf * FAR_BLOCK, (leaf + 1) * FAR_BLOCK).nu
+        assert np.allclose(leaves[0][leaf], reference, rtol=1e-13, atol=1e-15)
+    by_leaves = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)
+    assert np.max(np.abs(by_leaves - near)) <= 1e-12 * np.max(np.abs(near))
+    assert not np.array_equal(by_leaves, far)          # the leaves were used

@@ -25,10 +25,10 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import kernel
-from plate_impact_ros.solver.wake import FAR_POINTS, FAR_SEPARATION
+from plate_impact_ros.solver.wake import CHEB_Y, FAR_BLOCK, FAR_POINTS, FAR_SEPARATION
 
 
-def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None):
+def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None, leaves=None):
     """Return ``eta(x, t)`` (units of eps L) at points ``x`` outside ``[d1, d2]``.
 
     Parameters
@@ -49,16 +49,19 @@ def elevation(model, t, a, d1, d2, wx, wphi, wa, x, blocks=None):
         The wake's far blocks, ``Wake.block_arrays()`` (their node indices are those of
         ``wx``). A block usable at ``d1`` (``wake.py``) and as far from a point ``x`` is
         integrated by its moments: O(blocks) instead of O(wake nodes) per point.
+    leaves : tuple, optional
+        ``Wake.leaf_arrays()``: a block too close to a point is summed by those of its leaves
+        (``FAR_BLOCK`` segments) that are far enough from it, by their moments.
 
     Returns
     -------
     array
         ``eta`` at ``x``.
     """
-    return _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks)[0]
+    return _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)[0]
 
 
-def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks):
+def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves=None):
     """Return ``(eta, omega)`` at ``x``: ``elevation`` and the plate's ``omega(x - t)``."""
     x = np.asarray(x, dtype=float)
     quad = model.quad
@@ -81,22 +84,27 @@ def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks):
     big_phi = t * wphi + wa
     low, high, last, xq, nu, *_rest, separation, _points = (
         blocks if blocks is not None else NO_BLOCKS)
+    leaf_nu, leaf_count, far_block = leaves if leaves is not None else NO_LEAVES
     if model.compiled:
         wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit, quad.point_weights,
-                                     t, low, high, last, xq, nu, separation)
+                                     t, low, high, last, xq, nu, separation, leaf_nu,
+                                     leaf_count, far_block, CHEB_Y)
     else:
         wake = _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu,
-                               separation)
+                               separation, (leaf_nu, leaf_count, far_block))
     g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
     return (wake + plate) / (math.pi * g), omega_x
 
 
 NO_BLOCKS = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0),
              np.zeros((4, 0)), 0.0, 0.0, FAR_SEPARATION, FAR_POINTS)
+NO_LEAVES = (np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK)
 
 
-def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, separation):
+def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, separation,
+                    leaves):
     """Return the wake sum of ``kernel.wake_elevation`` by numpy (same sums, same blocks)."""
+    leaf_nu, leaf_count, far_block = leaves
     tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
     behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
     dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
@@ -116,6 +124,19 @@ def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, se
         for b in range(usable):
             width = high[b] - low[b]
             if not (xv - high[b] >= separation * width or low[b] - xv >= separation * width):
+                # too close: its leaves that are far from x by their moments
+                for leaf in range(start[b] // far_block, min(last[b] // far_block, leaf_count)):
+                    i0, i1 = leaf * far_block, (leaf + 1) * far_block
+                    lo, hi = wx[i0], wx[i1]
+                    lw = hi - lo
+                    if not (xv - hi >= separation * lw or lo - xv >= separation * lw):
+                        continue
+                    near[i0:i1] = False
+                    points = 0.5 * (lo + hi) + 0.5 * (hi - lo) * CHEB_Y
+                    kernel_q = np.sqrt((d1 - points) * (d2 - points)) / (points - xv)
+                    total += float(kernel_q @ (t * leaf_nu[leaf, 0] + leaf_nu[leaf, 1]))
+                    if principal:
+                        total -= f_x * math.log((hi - xv) / (lo - xv))
                 continue
             near[start[b]:last[b]] = False
             q = slice(b * per_block, (b + 1) * per_block)
@@ -150,6 +171,11 @@ def _blocks(stepper):
     return stepper.wake.block_arrays() if stepper.compress else None
 
 
+def _leaves(stepper):
+    """Return the stepper's leaves for ``elevation`` (None: the wake is not compressed)."""
+    return stepper.wake.leaf_arrays() if stepper.compress else None
+
+
 def wake_arrays(stepper, ev):
     """Return the wake nodes ``(x, phibar_x, A)`` ending at ``ev.d1`` for an evaluation."""
     wake = stepper.wake
@@ -174,7 +200,7 @@ def profile(stepper, ev, behind=60, ahead=60, reach=0.4):
     v = (np.arange(ahead) + 0.5) / ahead
     x = np.concatenate([ev.d1 * u, ev.d2 + (ev.t + 1.0 + reach - ev.d2) * v ** 2])
     eta, omega = _elevation_and_plate(model, ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa, x,
-                                      _blocks(stepper))
+                                      _blocks(stepper), _leaves(stepper))
     on_plate = (x >= ev.t) & (x <= ev.t + 1.0)
     return {'t': ev.t, 'x': x, 'eta': eta, 'omega': np.where(on_plate, omega, np.nan),
             'd1': ev.d1, 'd2': ev.d2}
@@ -207,7 +233,8 @@ def contact_check(stepper, ev):
         return found, smallest
     # both sides in one call (one set of mode values, one pass over the wake)
     eta, omega = _elevation_and_plate(model, t, ev.a, d1, d2, wx, wphi, wa,
-                                      np.concatenate([x for _where, x in sides]), blocks)
+                                      np.concatenate([x for _where, x in sides]), blocks,
+                                      _leaves(stepper))
     start = 0
     for where, x in sides:
         gap = omega[start:start + x.size] - eta[start:start + x.size]

@@ -431,12 +431,13 @@ class Stepper:
             stopped before a step or after a compression), unapplied: ``(code, d1, out, a,
             a', d2, dt, dt attempted)``.
         """
+        self.wake.view(RUN_STEPS + 1)    # the buffers (and leaf_nu) grown before the call
         (done, _index, _count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
          compressed, blocks, bracket, pending, *attempt), status = self._run(
             kernel.kutta_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
                                math.nan if rate is None else rate, self._history_array(),
-                               limits, rules, self.ventilation, STEP_TOLERANCES, LEAF_RULE),
-            recorder)
+                               limits, rules, self.ventilation, STEP_TOLERANCES,
+                               LEAF_RULE + (self.wake.leaf_nu,)), recorder)
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)

@@ -501,7 +501,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
 
 @compiled(nogil=True)
 def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq, nu,
-                   separation):
+                   separation, leaf_nu, leaf_count, far_block, cheb_y):
     """Wake part ``int_0^{d1} F(xi) / (xi - x) dxi`` of ``K_Phi`` (``free_surface.py``).
 
     ``F = sqrt((d1 - xi)(d2 - xi)) Phi_x`` at the Gauss points of the wake segments (in
@@ -515,39 +515,39 @@ def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq,
     interpolated on it (``wake.py``), so that a point costs O(blocks + near segments)
     instead of O(wake nodes); its ``F(x) int_block dxi/(xi - x)`` of the principal value is
     the exact ``F(x) ln((high - x)/(low - x))``.
+
+    Leaves (``Wake.leaf_arrays``: the moments ``leaf_nu`` of the first ``leaf_count`` leaves,
+    ``far_block`` segments each, leaf ``l`` from node ``l far_block``): a block too close to
+    ``x`` is summed by those of its leaves that are ``separation`` widths away from ``x`` in
+    the same way, so that only the leaves around ``x`` go node by node. The factors of the
+    moment sums that do not depend on ``x`` are computed once per call, the Gauss data of a
+    segment when a node-by-node sum first needs it.
     """
     segments = wx.size - 1
     points = unit.size
     usable = _usable_blocks(d1, low, high, separation, True)
-    # the segments summed node by node for some point: from the first block too close to
-    # one of the points (or from the end of the usable blocks)
-    needed = i1[usable - 1] if usable > 0 else 0
-    for b in range(usable):
-        width = high[b] - low[b]
-        for k in range(x.size):
-            if not (x[k] - high[b] >= separation * width or low[b] - x[k] >= separation * width):
-                needed = min(needed, i1[b - 1] if b > 0 else 0)
+    # the Gauss data of a segment, computed the first time a point sums it node by node
     xi = np.empty(points * segments)
     f_xi = np.empty(points * segments)
     dxi = np.empty(points * segments)
-    delta = d2 - d1
-    for g in range(points):
-        root_b = math.sqrt(max(d1 - wx[needed], 0.0))
-        for j in range(needed, segments):
-            root_a = root_b
-            root_b = math.sqrt(max(d1 - wx[j + 1], 0.0))
-            span = root_a - root_b
-            v = root_b + unit[g] * span
-            v2 = v * v
-            tau = ((d1 - wx[j]) - v2) / (wx[j + 1] - wx[j])
-            gap = delta + v2
-            behind = max(gap - delta, 0.0)                  # d1 - xi = v^2
-            k = j * points + g
-            dxi[k] = weights2[g] * span * math.sqrt(behind)
-            xi[k] = d2 - gap
-            f_xi[k] = math.sqrt(behind * gap) * (big_phi[j] + (big_phi[j + 1] - big_phi[j])
-                                                 * tau)
+    ready = np.zeros(segments, dtype=np.bool_)
+    gauss = (xi, f_xi, dxi, ready, wx, big_phi, d1, d2, unit, weights2)
     per_block = xq.size // max(low.size, 1)
+    # the parts of the moment sums that do not depend on the point: sqrt((d1-xi)(d2-xi))
+    # (t nu_0 + nu_1) at the blocks' points, and at the leaves' (leaf_count of them)
+    block_w = np.empty(usable * per_block)
+    for q in range(usable * per_block):
+        block_w[q] = math.sqrt((d1 - xq[q]) * (d2 - xq[q])) * (t * nu[0, q] + nu[1, q])
+    leaf_x = np.empty((leaf_count, cheb_y.size))
+    leaf_w = np.empty((leaf_count, cheb_y.size))
+    for leaf in range(leaf_count):
+        lo, hi = wx[leaf * far_block], wx[(leaf + 1) * far_block]
+        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        for q in range(cheb_y.size):
+            xq_q = centre + half * cheb_y[q]
+            leaf_x[leaf, q] = xq_q
+            leaf_w[leaf, q] = (math.sqrt((d1 - xq_q) * (d2 - xq_q))
+                               * (t * leaf_nu[leaf, 0, q] + leaf_nu[leaf, 1, q]))
     out = np.empty(x.size)
     for k in range(x.size):
         xv = x[k]
@@ -559,19 +559,30 @@ def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq,
         first = 0                           # first segment not yet summed
         for b in range(usable):
             width = high[b] - low[b]
-            if not (xv - high[b] >= separation * width or low[b] - xv >= separation * width):
-                continue                    # too close to x: summed node by node below
             begin = i1[b - 1] if b > 0 else 0
-            total += _segment_sum(xi, f_xi, dxi, first * points, begin * points, xv, f_x,
-                                  principal)
+            if not (xv - high[b] >= separation * width or low[b] - xv >= separation * width):
+                # too close to x: its leaves far from x by their moments, the rest node by
+                # node below
+                for leaf in range(begin // far_block, min(i1[b] // far_block, leaf_count)):
+                    start, end = leaf * far_block, (leaf + 1) * far_block
+                    lo, hi = wx[start], wx[end]
+                    lw = hi - lo
+                    if not (xv - hi >= separation * lw or lo - xv >= separation * lw):
+                        continue
+                    total += _segment_sum(gauss, first, start, xv, f_x, principal)
+                    for q in range(cheb_y.size):
+                        total += leaf_w[leaf, q] / (leaf_x[leaf, q] - xv)
+                    if principal:
+                        total -= f_x * math.log((hi - xv) / (lo - xv))
+                    first = end
+                continue
+            total += _segment_sum(gauss, first, begin, xv, f_x, principal)
             for q in range(b * per_block, (b + 1) * per_block):
-                k_q = math.sqrt((d1 - xq[q]) * (d2 - xq[q])) / (xq[q] - xv)
-                total += k_q * (t * nu[0, q] + nu[1, q])
+                total += block_w[q] / (xq[q] - xv)
             if principal:
                 total -= f_x * math.log((high[b] - xv) / (low[b] - xv))
             first = i1[b]
-        total += _segment_sum(xi, f_xi, dxi, first * points, segments * points, xv, f_x,
-                              principal)
+        total += _segment_sum(gauss, first, segments, xv, f_x, principal)
         if principal:
             total += f_x * math.log((d1 - xv) / xv)
         out[k] = total
@@ -617,10 +628,36 @@ def plate_elevation(x, t, a, m, r, y, weights, lam, by_mode):
 
 
 @compiled()
-def _segment_sum(xi, f_xi, dxi, begin, end, xv, f_x, principal):
-    """Gauss sum of ``F / (xi - x)`` (or ``(F - F(x)) / (xi - x)``) over points begin..end."""
+def _segment_sum(gauss, begin, end, xv, f_x, principal):
+    """Gauss sum of ``F / (xi - x)`` (or ``(F - F(x)) / (xi - x)``) over segments begin..end.
+
+    ``gauss = (xi, f_xi, dxi, ready, wx, big_phi, d1, d2, unit, weights2)``: the Gauss points
+    of a segment (``v = sqrt(d1 - xi)``, as ``WakeQuadrature.prepare``), ``F`` and the weights
+    there are computed when a sum first needs them (``ready``).
+    """
+    xi, f_xi, dxi, ready, wx, big_phi, d1, d2, unit, weights2 = gauss
+    points = unit.size
+    delta = d2 - d1
+    for j in range(begin, end):
+        if ready[j]:
+            continue
+        root_a = math.sqrt(max(d1 - wx[j], 0.0))
+        root_b = math.sqrt(max(d1 - wx[j + 1], 0.0))
+        span = root_a - root_b
+        for g in range(points):
+            v = root_b + unit[g] * span
+            v2 = v * v
+            tau = ((d1 - wx[j]) - v2) / (wx[j + 1] - wx[j])
+            gap = delta + v2
+            behind = max(gap - delta, 0.0)                  # d1 - xi = v^2
+            k = j * points + g
+            dxi[k] = weights2[g] * span * math.sqrt(behind)
+            xi[k] = d2 - gap
+            f_xi[k] = math.sqrt(behind * gap) * (big_phi[j] + (big_phi[j + 1] - big_phi[j])
+                                                 * tau)
+        ready[j] = True
     total = 0.0
-    for q in range(begin, end):
+    for q in range(begin * points, end * points):
         if principal:
             if xi[q] != xv:
                 total += (f_xi[q] - f_x) / (xi[q] - xv) * dxi[q]
@@ -1064,12 +1101,13 @@ def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
     neighbours merged from the newest pair backwards (``block_leaf``, ``block_merge``, the
     points ``xq`` as ``FarBlock`` computes them), so the moments are the same numbers.
     ``blocks`` as ``Wake.block_arrays()`` gives them; ``leaf_rule = (cheb_y, bary, gauss
-    nodes, gauss weights)`` of ``wake.py``.
+    nodes, gauss weights)`` of ``wake.py`` and the wake's ``leaf_nu``, into which the new
+    leaves' moments go.
     """
     low, high, i1, xq, nu, phi0, a0, separation, points = blocks
     if not _compress_due(x, count, d1, low, high, i1, separation, far_block):
         return False, blocks                # the common case: nothing copied
-    cheb_y, bary, gauss_nodes, gauss_weights = leaf_rule
+    cheb_y, bary, gauss_nodes, gauss_weights, leaf_store = leaf_rule
     nb = low.size
     start = i1[nb - 1] if nb > 0 else 0
     room = nb + max(count - 2 - start, 0) // far_block + 1
@@ -1087,6 +1125,8 @@ def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
             break
         b_nu[nb] = block_leaf(x, phi, big_a, start, end, cheb_y, bary, gauss_nodes,
                               gauss_weights)
+        if start // far_block < leaf_store.shape[0]:
+            leaf_store[start // far_block] = b_nu[nb]   # Wake.leaf_nu
         b_low[nb], b_high[nb], b_i1[nb] = x[start], x[end], end
         nb += 1
         start = end
@@ -1442,9 +1482,11 @@ def warm_up():
                     model.rules[0].w_root * model.rules[0].root, model.modes.lam,
                     model.modes.by_mode)
     empty = np.zeros(0)
+    from plate_impact_ros.solver.wake import CHEB_Y, FAR_BLOCK, FAR_POINTS
     wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
                    model.quad.point_weights, 0.02, empty, empty, np.zeros(0, dtype=np.int64),
-                   empty, np.zeros((4, 0)), 1.0)
+                   empty, np.zeros((4, 0)), 1.0, np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK,
+                   CHEB_Y)
     # the compiled Kutta-phase step through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
     from plate_impact_ros.solver.integrator import Stepper

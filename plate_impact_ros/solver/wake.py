@@ -37,6 +37,7 @@ _CHEB_Y = np.cos(_ANGLES)
 _CHEB_BARY = (-1.0) ** np.arange(FAR_POINTS) * np.sin(_ANGLES)     # barycentric weights
 _LEAF_GAUSS = np.polynomial.legendre.leggauss(FAR_POINTS // 2 + 1)  # exact: degree 24
 LEAF_RULE = (_CHEB_Y, _CHEB_BARY) + _LEAF_GAUSS       # the compiled compression's constants
+CHEB_Y = _CHEB_Y            # the blocks' Chebyshev points on [-1, 1] (free_surface.py)
 
 
 def _lagrange(y):
@@ -119,6 +120,9 @@ class Wake:
         self.big_a = np.empty(capacity)
         self.count = 0
         self.blocks = []          # FarBlock list covering nodes 0..blocks[-1].i1
+        # the moments of every leaf (FAR_BLOCK segments, leaf l from node l FAR_BLOCK) of the
+        # blocks: leaves tile 0..blocks[-1].i1, since blocks start and end on leaf bounds
+        self.leaf_nu = np.empty((capacity // FAR_BLOCK + 2, 4, FAR_POINTS))
         self._blocks_changed()
 
     def _blocks_changed(self):
@@ -136,6 +140,9 @@ class Wake:
             new = np.empty(size)
             new[:self.count] = old[:self.count]
             setattr(self, name, new)
+        leaves = np.empty((size // FAR_BLOCK + 2, 4, FAR_POINTS))
+        leaves[:self.leaf_nu.shape[0]] = self.leaf_nu
+        self.leaf_nu = leaves
 
     def append(self, x, phi, big_a):
         """Commit a node (``x`` must exceed the last node)."""
@@ -192,6 +199,7 @@ class Wake:
                 break
             blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end,
                                         self.compiled))
+            self.leaf_nu[start // FAR_BLOCK] = blocks[-1].nu
             self._blocks_changed()
             start = end
         # merge equal neighbours once their union is far enough (sizes fall towards d1)
@@ -256,6 +264,14 @@ class Wake:
             self._far = far
         return far[1:]
 
+    def leaf_arrays(self):
+        """Return ``(leaf_nu, leaf_count, FAR_BLOCK)`` for ``kernel.wake_elevation``.
+
+        The moments of the leaves that tile the blocks (their first ``leaf_count``).
+        """
+        count = self.blocks[-1].i1 // FAR_BLOCK if self.blocks else 0
+        return self.leaf_nu, count, FAR_BLOCK
+
     def block_arrays(self):
         """Return the far blocks as arrays for the compiled step (``kernel.kutta_step``).
 
@@ -284,6 +300,7 @@ class Wake:
         other.big_a[:n] = self.big_a[:n]
         other.count = n
         other.blocks = list(self.blocks)
+        other.leaf_nu = self.leaf_nu.copy()
         return other
 
 
