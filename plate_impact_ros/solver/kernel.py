@@ -1317,7 +1317,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         t, a, ad, add, d1, d2, dd2 = t_n, a_n, ad_n, out[17:17 + m], d1_n, d2_n, out[1]
         last = out
         done += 1
-        if compress:                        # Stepper.commit_kutta's Wake.compress
+        if compress and _compress_due(x, count, d1, blocks[0], blocks[1], blocks[2],
+                                      blocks[7], far_block):
+            # Stepper.commit_kutta's Wake.compress (tested first: fewer arrays passed)
             changed, blocks = _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule)
             compressed = compressed or changed
     return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
