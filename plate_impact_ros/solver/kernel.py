@@ -221,6 +221,25 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
     return add, modal, ok
 
 
+@compiled(inline='always')
+def _gauss_point(work, j, unit_g, weight_g, delta):
+    """Return ``(tau, f_mp, f_pm, f_r2, f_mm)`` at one Gauss point of segment ``j``.
+
+    ``_near_wake``: ``v`` between the roots of the segment's ends (``work`` rows 14 and 0),
+    the spline coordinate ``tau`` and the four kernels times the weight ``dxi``.
+    """
+    span = work[0, j]
+    v = work[14, j + 1] + unit_g * span
+    v2 = v * v
+    tau = (work[2, j] - v2) * work[1, j]
+    base_minus = weight_g * span
+    gap = delta + v2
+    root_gap = math.sqrt(gap)
+    inv_root_gap = 1.0 / root_gap
+    f_pm = base_minus * v2 * inv_root_gap
+    return tau, base_minus * root_gap, f_pm, f_pm / gap, base_minus * inv_root_gap
+
+
 @compiled()
 def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
     """Return the near wake's sums of ``evaluate_compiled``: product integration in ``v``.
@@ -256,18 +275,7 @@ def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
     for g in range(unit.size):
         unit_g, weight_g = unit[g], weights2[g]
         for j in range(n):
-            span = work[0, j]
-            v = work[14, j + 1] + unit_g * span
-            v2 = v * v
-            tau = (work[2, j] - v2) * work[1, j]
-            base_minus = weight_g * span
-            gap = delta + v2
-            root_gap = math.sqrt(gap)
-            inv_root_gap = 1.0 / root_gap
-            f_mp = base_minus * root_gap
-            f_pm = base_minus * v2 * inv_root_gap
-            f_r2 = f_pm / gap
-            f_mm = base_minus * inv_root_gap
+            tau, f_mp, f_pm, f_r2, f_mm = _gauss_point(work, j, unit_g, weight_g, delta)
             phi_g = wphi[j] + tau * work[3, j]
             a_g = wa[j] + tau * work[4, j]
             work[5, j] += f_mp * phi_g
@@ -280,18 +288,10 @@ def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
             work[12, j] += f_mm * a_g
             work[13, j] += f_mp                 # box weight of the segment
         if kutta:                 # the last node's weights (its values are zero in phi_g)
-            j = n - 1
-            span = work[0, j]
-            v = work[14, j + 1] + unit_g * span
-            v2 = v * v
-            tau = (work[2, j] - v2) * work[1, j]
-            base_minus = weight_g * span
-            gap = delta + v2
-            root_gap = math.sqrt(gap)
-            f_pm = base_minus * v2 * (1.0 / root_gap)
-            w_last0 += base_minus * root_gap * tau
+            tau, f_mp, f_pm, f_r2, _f_mm = _gauss_point(work, n - 1, unit_g, weight_g, delta)
+            w_last0 += f_mp * tau
             w_last1 += f_pm * tau
-            w_last2 += f_pm / gap * tau
+            w_last2 += f_r2 * tau
     mp_phi = mp_a = pm_phi = pm_a = r2_phi = r2_a = 0.0
     mm_phi = mm_a = box_slope = 0.0              # rear phases: S1 of eq. (17)'
     for j in range(n):
