@@ -239,7 +239,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                     t = ev.t
                     previous_dd2, dt_previous = dd2_run, dt_run
                     if first is None:
-                        continue      # stopped after a compression, or before a step: on
+                        continue      # stopped before a step: run again or step below
             # the forward contact point moves at most D2_STEP_FRACTION of the wetted length
             dt = min(step, settings.start_growth * t,
                      D2_STEP_FRACTION * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300))

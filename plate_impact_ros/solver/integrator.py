@@ -428,7 +428,7 @@ class Stepper:
         (done, ev, rate, previous_dd2, dt_previous, bracket, pending)
             The number of steps taken, the last accepted evaluation and the driver's
             variables after it, and the first step that was not plain (``None``: the run
-            stopped before a step or after a compression), unapplied: ``(code, d1, out, a,
+            stopped before a step), unapplied: ``(code, d1, out, a,
             a', d2, dt, dt attempted)``.
         """
         self.wake.view(RUN_STEPS + 1)    # the buffers (and leaf_nu) grown before the call

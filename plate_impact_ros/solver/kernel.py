@@ -1096,17 +1096,16 @@ def _compress_due(x, count, d1, low, high, i1, separation, far_block):
 def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
     """``Wake.compress(d1)`` on the block arrays: returns ``(changed, blocks)``.
 
-    The same tests in the same order as the Python method: leaves of ``far_block``
-    segments while the next one is far enough from ``d1`` (never the last node), then equal
-    neighbours merged from the newest pair backwards (``block_leaf``, ``block_merge``, the
+    Called when ``_compress_due`` (the blocks are copied). The same tests in the same order
+    as the Python method: leaves of ``far_block`` segments while the next one is far enough
+    from ``d1`` (never the last node), then equal neighbours merged from the newest pair
+    backwards (``block_leaf``, ``block_merge``, the
     points ``xq`` as ``FarBlock`` computes them), so the moments are the same numbers.
     ``blocks`` as ``Wake.block_arrays()`` gives them; ``leaf_rule = (cheb_y, bary, gauss
     nodes, gauss weights)`` of ``wake.py`` and the wake's ``leaf_nu``, into which the new
     leaves' moments go.
     """
     low, high, i1, xq, nu, phi0, a0, separation, points = blocks
-    if not _compress_due(x, count, d1, low, high, i1, separation, far_block):
-        return False, blocks                # the common case: nothing copied
     cheb_y, bary, gauss_nodes, gauss_weights, leaf_store = leaf_rule
     nb = low.size
     start = i1[nb - 1] if nb > 0 else 0
