@@ -816,23 +816,34 @@ def _kutta_eval(t, a, ad, d2, d1, wake, blocks, constants, status):
     is set (``OUT_OF_DOMAIN`` or ``SINGULAR``) with ``status[1:]`` = ``t, d1, d2``.
     """
     x, phi, big_a, count, compress = wake
-    low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
-    (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
-     gravity, node_tol) = constants
-    y, w_minus, w_plus, weighted_operator = _rule_arrays(table, operators, counts, reach,
-                                                         lam_max * (0.5 * (d2 - d1)))
     nodes = count
-    if d1 > x[count - 1] + node_tol:
+    if d1 > x[count - 1] + constants[-1]:
         x[count] = d1
         nodes = count + 1
     status[4] += 1.0                         # evaluations (counted as HydroModel.evaluate)
     if not 0.0 < d1 < d2:
         status[0], status[1], status[2], status[3] = OUT_OF_DOMAIN, t, d1, d2
         return np.empty(0)
-    usable = _usable_blocks(d1, low, high, separation, compress)
-    start = i1[usable - 1] if usable > 0 else 0
-    out = evaluate_compiled(t, a, ad, d1, d2, x[start:nodes], phi[start:nodes],
-                            big_a[start:nodes], KUTTA_CODE, usable > 0,
+    usable = _usable_blocks(d1, blocks[0], blocks[1], blocks[7], compress)
+    start = blocks[2][usable - 1] if usable > 0 else 0
+    return _evaluate_on(t, a, ad, d1, d2, x[start:nodes], phi[start:nodes],
+                        big_a[start:nodes], KUTTA_CODE, usable, blocks, constants, status)
+
+
+@compiled(inline='always')
+def _evaluate_on(t, a, ad, d1, d2, wx, wphi, wa, kind, usable, blocks, constants, status):
+    """``evaluate_compiled`` on the near wake ``wx, wphi, wa`` and the ``usable`` far blocks.
+
+    The Chebyshev rule of the state from the packed ``constants``; a singular mass matrix
+    sets ``status`` (``SINGULAR``). Shared by ``_kutta_eval`` and ``_rear_eval`` (inlined:
+    no call that would count the references of its arrays).
+    """
+    xq_all, nu_all, phi0, a0, points = blocks[3], blocks[4], blocks[5], blocks[6], blocks[8]
+    (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
+     gravity, _node_tol) = constants
+    y, w_minus, w_plus, weighted_operator = _rule_arrays(table, operators, counts, reach,
+                                                         lam_max * (0.5 * (d2 - d1)))
+    out = evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, usable > 0,
                             xq_all[:usable * points], nu_all[:, :usable * points], phi0, a0,
                             lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
                             weights2, mu, stiffness, gravity)
@@ -1396,16 +1407,11 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
 def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     """``Stepper.rear_eval``: the frozen wake truncated at ``d1``, its end interpolated."""
     x, phi, big_a, count, compress = wake
-    low, high, i1, xq_all, nu_all, phi0, a0, separation, points = blocks
-    (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
-     gravity, node_tol) = constants
-    y, w_minus, w_plus, weighted_operator = _rule_arrays(table, operators, counts, reach,
-                                                         lam_max * (0.5 * (d2 - d1)))
-    keep = np.searchsorted(x[:count], d1 - node_tol, side='left')
+    keep = np.searchsorted(x[:count], d1 - constants[-1], side='left')
     phi_end = np.interp(d1, x[:count], phi[:count])
     a_end = np.interp(d1, x[:count], big_a[:count])
-    usable = _usable_blocks(d1, low, high, separation, compress)
-    start = i1[usable - 1] if usable > 0 else 0
+    usable = _usable_blocks(d1, blocks[0], blocks[1], blocks[7], compress)
+    start = blocks[2][usable - 1] if usable > 0 else 0
     size = max(keep - start, 0) + 1
     wx = np.empty(size)
     wphi = np.empty(size)
@@ -1419,13 +1425,8 @@ def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     if not 0.0 < d1 < d2:
         status[0], status[1], status[2], status[3] = OUT_OF_DOMAIN, t, d1, d2
         return np.empty(0)
-    out = evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, usable > 0,
-                            xq_all[:usable * points], nu_all[:, :usable * points], phi0, a0,
-                            lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
-                            weights2, mu, stiffness, gravity)
-    if out[16] == 0.0:
-        status[0], status[1], status[2], status[3] = SINGULAR, t, d1, d2
-    return out
+    return _evaluate_on(t, a, ad, d1, d2, wx, wphi, wa, kind, usable, blocks, constants,
+                        status)
 
 
 @compiled(nogil=True)
