@@ -144,3 +144,21 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum(compiled):
     by_leaves = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)
     assert np.max(np.abs(by_leaves - near)) <= 1e-12 * np.max(np.abs(near))
     assert not np.array_equal(by_leaves, far)          # the leaves were used
+
+
+def test_blocks_of_the_compiled_runs_are_those_of_the_farblocks():
+    # kernel.kutta_run compresses the wake itself and Wake.set_blocks keeps its arrays as
+    # block_arrays()'s cache: they must equal the arrays built from the FarBlock objects
+    from plate_impact_ros.solver import kernel
+    from plate_impact_ros.solver.driver import integrate
+    from plate_impact_ros.solver.integrator import Stepper
+    if not kernel.AVAILABLE:
+        pytest.skip('numba not installed')
+    stepper = Stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
+    integrate(stepper)
+    assert stepper.run_steps > 0 and len(stepper.wake.blocks) >= 4
+    kept = stepper.wake.block_arrays()
+    stepper.wake._arrays = None
+    built = stepper.wake.block_arrays()
+    assert all(np.array_equal(k, b) for k, b in zip(kept, built))
+    assert kept[2].dtype == built[2].dtype

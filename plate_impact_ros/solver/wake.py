@@ -218,7 +218,8 @@ class Wake:
         """Replace the blocks by those of ``kernel.kutta_run``'s compressions.
 
         ``arrays`` as ``block_arrays()`` gives them; the blocks are rebuilt from their ends
-        and moments (``FarBlock`` recomputes the same points).
+        and moments (``FarBlock`` recomputes the same points), and the arrays are kept as
+        ``block_arrays``'s cache (the concatenation it would build again).
         """
         low, high, last, _xq, nu = arrays[:5]
         starts = [0] + [int(v) for v in last[:-1]]
@@ -226,6 +227,7 @@ class Wake:
                                 np.ascontiguousarray(nu[:, b * FAR_POINTS:(b + 1) * FAR_POINTS]))
                        for b, (i0, i1, lo, hi) in enumerate(zip(starts, last, low, high))]
         self._blocks_changed()
+        self._arrays = tuple(arrays[:5])
 
     def far_field(self, d1):
         """Return the far wake usable at ``d1``, or None.
