@@ -219,9 +219,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
             first = None
-            if run and not stepper.pinned and not (
-                    violations and violations[-1].get('open')) and (
-                    regime != WAGNER_REAR or bracket is None):
+            if run and not stepper.pinned and not (violations and violations[-1].get('open')):
                 # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
                 # step that is not plain comes back unapplied and is carried out below
                 limits = np.array([step, settings.start_growth, target, next_check,
@@ -229,7 +227,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                                    targets[0] if targets[:-1] else math.nan,
                                    math.nan if bracket is None else bracket])
                 if regime == WAGNER_REAR:
-                    done, ev, rate, dd2_run, dt_run, first = stepper.rear_run(
+                    done, ev, rate, dd2_run, dt_run, bracket, first = stepper.rear_run(
                         t, ev, rate, limits, recorder, RUN_RULES)
                 else:
                     done, ev, rate, dd2_run, dt_run, bracket, first = stepper.kutta_run(

@@ -160,6 +160,8 @@ class Stepper:
         ``wagner_rear`` (``ev = None``) if no Brillouin-Villat root lies ahead of the last
         wake node.
         """
+        if self.compiled_step and self.model.compiled:
+            return self._resolve_compiled(t, a, ad, d2, guess, math.nan)
         wake = self.wake
         last = wake.x[wake.count - 1]
         if t >= last - NODE_TOL:
@@ -177,6 +179,8 @@ class Stepper:
         Returns ``(brillouin_villat, ev)``, or ``(wagner_rear, None)`` when ``E(low+) < 0``
         (``E`` decreases through its root, so there is no root ahead).
         """
+        if self.compiled_step and self.model.compiled:
+            return self._resolve_compiled(t, a, ad, d2, guess, low)
         delta = d2 - low
         if not delta > 0.0:
             raise NumericalFailure.no_interval(t, low, d2)
@@ -238,6 +242,16 @@ class Stepper:
         else:
             raise NumericalFailure.not_converged(t)
         return BRILLOUIN_VILLAT, best
+
+    def _resolve_compiled(self, t, a, ad, d2, guess, low):
+        """``resolve_kutta`` (``low`` NaN) or ``brillouin_villat_root`` by
+        ``kernel.resolve_kutta``: the same evaluations, results and exceptions."""
+        code, d1, out = self.call_compiled(
+            kernel.resolve_kutta, KUTTA, t, a, ad, d2, math.nan if guess is None else guess,
+            self.ventilation, low, STEP_TOLERANCES)
+        if code == kernel.WAGNER_REAR_CODE:
+            return WAGNER_REAR, None
+        return STEP_REGIMES[code], self.model.evaluation_from(out, t, a, ad, d1, d2, KUTTA)
 
     def _secant(self, energy, low, u0, u_low, u_high):
         """Solve ``E(u) = 0`` (``d1 = low + u^2``) by secant iteration from ``u0``.
@@ -394,11 +408,11 @@ class Stepper:
     def rear_run(self, t, ev, rate, limits, recorder, rules):
         """Take the plain steps of the rear Wagner phase from ``ev`` by ``kernel.rear_run``.
 
-        As ``kutta_run`` (the wake truncated at each new ``d1``, no bracket); ``pending`` is
-        ``(out, a, a', d1, d2, dt, dt)``. Not in a pinned phase.
+        As ``kutta_run`` (the wake truncated at each new ``d1``); ``pending`` is ``(out, a,
+        a', d1, d2, dt, dt attempted)``. Not in a pinned phase.
         """
         (done, _index, _count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         pending, *attempt), status = self._run(
+         bracket, pending, *attempt), status = self._run(
             kernel.rear_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
                               math.nan if rate is None else rate, kernel.REAR_CODE, limits,
                               rules), recorder)
@@ -406,7 +420,8 @@ class Stepper:
             self.history = []
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, REAR)
         _raise_failure(status, REAR)
-        return done, ev, rate, previous_dd2, dt_previous, tuple(attempt) if pending else None
+        return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
+                bracket, tuple(attempt) if pending else None)
 
     def rear_result(self, t, dt, out, a, ad, d1, d2):
         """Return ``rear_step``'s evaluation of a compiled step's result."""

@@ -346,7 +346,7 @@ def _far_wake(xq, nu, d1, d2, t, kutta):
     return mp_phi, mp_a, pm_phi, pm_a, r2_phi, r2_a, s1
 
 
-@compiled(nogil=True)
+@compiled(nogil=True, inline='always')
 def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi0, a0,
                       lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
                       mu, stiffness, gravity):
@@ -1013,6 +1013,18 @@ def _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants, st
                                   tol)
 
 
+@compiled(nogil=True)
+def resolve_kutta(t, a, ad, d2, guess, ventilation, low, tol, wake, blocks, constants,
+                  status):
+    """``Stepper.resolve_kutta`` (``low`` NaN) or ``Stepper.brillouin_villat_root`` from
+    ``low``, for the driver's single stages; returns ``(regime code, d1, out)``."""
+    if math.isnan(low):
+        return _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants,
+                              status, tol)
+    return _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status,
+                                  tol)
+
+
 @compiled()
 def _extrapolate(history, t1):
     """``Stepper.extrapolate_d1`` (quadratic, last three) and ``_lagrange_extrapolate``.
@@ -1345,10 +1357,13 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
     Plain as in ``kutta_run``, and: ``d1`` stays ahead of the trailing edge and ``d1' =
     K(d1)/S1 <= 0`` (no return to a Kutta phase), ``c1 >= 0`` (no suction episode, eq. 12)
     and the truncation of the wake at the new ``d1`` (``Wake.truncate``: the end node
-    interpolated) leaves the far blocks whole. ``kind`` is ``REAR_CODE`` (the driver does not
-    call this in a pinned phase); ``rate`` is the driver's (``d1'`` of the last step).
-    Returns ``(done, index, count, out, t, a, a', d1, d2, rate, previous d2', dt, pending,
-    out, a, a', d1, d2, dt, dt)`` (the last: the step size attempted, the same here).
+    interpolated) leaves the far blocks whole. A step that reaches the trailing edge or turns
+    ``d1'`` positive is halved as by ``driver._advance`` (not when ``d1' > 0`` already at its
+    start: the creep of ``_try_kutta``), and the next steps are bounded by the driver's
+    bracket as in ``kutta_run``. ``kind`` is ``REAR_CODE`` (the driver does not call this in a
+    pinned phase); ``rate`` is the driver's (``d1'`` of the last step).
+    Returns ``(done, index, count, out, t, a, a', d1, d2, rate, previous d2', dt, bracket,
+    pending, out, a, a', d1, d2, dt, dt attempted)``.
     """
     x, phi, big_a, count, compress = wake
     i1 = blocks[2]
@@ -1358,15 +1373,28 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
     last = np.empty(0)
     previous_dd2 = dt_previous = math.nan
     pending = False
-    p_dt = math.nan
+    p_dt = p_attempted = math.nan
     p_out, p_a, p_ad, p_d1, p_d2 = last, a, ad, d1, d2
+    bracket = limits[7]                     # driver.integrate's bracket (NaN: None)
+    dt_event = limits[0] / rules[4]
     while done < int(limits[5]) and index < record[0].shape[0] and count + 2 < x.size:
         dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
         if math.isnan(dt):
             break
-        out, a_n, ad_n, d1_n, d2_n = rear_step(t, a, ad, add, d1, d2, dd1, dd2, dt, kind,
-                                               (x, phi, big_a, count, compress), blocks,
-                                               constants, status)
+        if not math.isnan(bracket):
+            dt = min(dt, bracket)
+        attempted = dt
+        while True:                         # driver._advance: halve while the regime changes
+            out, a_n, ad_n, d1_n, d2_n = rear_step(t, a, ad, add, d1, d2, dd1, dd2, dt, kind,
+                                                   (x, phi, big_a, count, compress), blocks,
+                                                   constants, status)
+            if status[0] != OK:
+                break
+            # the regime of the step's end ('to_edge', 'try_kutta'; 'creep' is not halved)
+            switch = not d1_n > t + dt or (out[15] > 0.0 and not dd1 > 0.0)
+            if not switch or not dt > dt_event:
+                break
+            dt *= 0.5
         t_n = t + dt
         plain = status[0] == OK and d1_n > t_n
         if plain:
@@ -1384,7 +1412,9 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
         if not plain:
             pending = True
             p_out, p_a, p_ad, p_d1, p_d2, p_dt = out, a_n, ad_n, d1_n, d2_n, dt
+            p_attempted = attempted
             break
+        bracket = dt if dt < attempted else math.nan
         if truncate:
             phi_end = np.interp(d1_n, x[:count], phi[:count])
             a_end = np.interp(d1_n, x[:count], big_a[:count])
@@ -1400,7 +1430,7 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
         last = out
         done += 1
     return (done, index, count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-            pending, p_out, p_a, p_ad, p_d1, p_d2, p_dt, p_dt)
+            bracket, pending, p_out, p_a, p_ad, p_d1, p_d2, p_dt, p_attempted)
 
 
 @compiled()
