@@ -68,30 +68,26 @@ def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves=No
     m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
     rule = model.rule_for(r)
     weights = rule.w_root * rule.root                           # (pi/N) (1 - y^2)
-    if model.compiled:
-        plate, omega_x = kernel.plate_elevation(x, t, a, m, r, rule.y, weights,
-                                                model.modes.lam, model.modes.by_mode)
-    else:
-        nodes = m + r * rule.y
-        omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
-        omega_x = model.modes.values(x - t, derivatives=0)[0] @ a
-        z = (x - m) / r
-        # plate part: r * int sqrt(1-eta^2) omega / (eta - z) d eta
-        difference = (omega_nodes[None, :] - omega_x[:, None]) / (rule.y[None, :] - z[:, None])
-        singular = -math.pi * (z - np.sign(z) * np.sqrt(z * z - 1.0))
-        plate = r * (difference @ weights + omega_x * singular)
-    # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
-    big_phi = t * wphi + wa
     low, high, last, xq, nu, *_rest, separation, _points = (
         blocks if blocks is not None else NO_BLOCKS)
-    leaf_nu, leaf_count, far_block = leaves if leaves is not None else NO_LEAVES
+    leaves = leaves if leaves is not None else NO_LEAVES
     if model.compiled:
-        wake = kernel.wake_elevation(x, wx, big_phi, d1, d2, quad.unit, quad.point_weights,
-                                     t, low, high, last, xq, nu, separation, leaf_nu,
-                                     leaf_count, far_block, CHEB_Y)
-    else:
-        wake = _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu,
-                               separation, (leaf_nu, leaf_count, far_block))
+        return kernel.surface_elevation(x, t, a, d1, d2, rule.y, weights, model.modes.lam,
+                                        model.modes.by_mode, wx, wphi, wa, quad.unit,
+                                        quad.point_weights, (low, high, last, xq, nu,
+                                                             separation), leaves, CHEB_Y)
+    nodes = m + r * rule.y
+    omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
+    omega_x = model.modes.values(x - t, derivatives=0)[0] @ a
+    z = (x - m) / r
+    # plate part: r * int sqrt(1-eta^2) omega / (eta - z) d eta
+    difference = (omega_nodes[None, :] - omega_x[:, None]) / (rule.y[None, :] - z[:, None])
+    singular = -math.pi * (z - np.sign(z) * np.sqrt(z * z - 1.0))
+    plate = r * (difference @ weights + omega_x * singular)
+    # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
+    big_phi = t * wphi + wa
+    wake = _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu,
+                           separation, leaves)
     g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
     return (wake + plate) / (math.pi * g), omega_x
 
@@ -164,6 +160,8 @@ def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, se
 CHECK_POINTS = 24
 CHECK_MARGIN = 0.02
 CHECK_TOLERANCE = 1e-4
+BEHIND = np.linspace(0.0, 1.0 - CHECK_MARGIN, CHECK_POINTS)    # fractions of the spans
+AHEAD = np.linspace(CHECK_MARGIN, 1.0, CHECK_POINTS)
 
 
 def _blocks(stepper):
@@ -177,10 +175,18 @@ def _leaves(stepper):
 
 
 def wake_arrays(stepper, ev):
-    """Return the wake nodes ``(x, phibar_x, A)`` ending at ``ev.d1`` for an evaluation."""
+    """Return the wake nodes ``(x, phibar_x, A)`` ending at ``ev.d1`` for an evaluation.
+
+    Views of the wake's buffers when its last node is the evaluation's (a committed step:
+    ``Stepper.commit_kutta`` or ``Wake.truncate`` put it there); otherwise copies with the end
+    node of the evaluation.
+    """
     wake = stepper.wake
     n = wake.count
     xs = wake.x[:n]
+    if xs[n - 1] == ev.d1 and (ev.kind != 'kutta' or ev.phi_new is None or (
+            wake.phi[n - 1] == ev.phi_new and wake.big_a[n - 1] == ev.a_new)):
+        return xs, wake.phi[:n], wake.big_a[:n]
     keep = int(np.searchsorted(xs, ev.d1 - 1e-13, side='left'))
     phi_end, a_end = wake.values_at(ev.d1)
     if ev.kind == 'kutta' and ev.phi_new is not None:
@@ -223,10 +229,10 @@ def contact_check(stepper, ev):
     sides = []
     if d1 - t > 1e-6:
         span = d1 - t
-        sides.append(('behind', t + span * np.linspace(0.0, 1.0 - CHECK_MARGIN, CHECK_POINTS)))
+        sides.append(('behind', t + span * BEHIND))
     span = t + 1.0 - d2
     if span > 1e-6:
-        sides.append(('ahead', d2 + span * np.linspace(CHECK_MARGIN, 1.0, CHECK_POINTS)))
+        sides.append(('ahead', d2 + span * AHEAD))
     sides = [(where, x[(x > 0.0) & (x != d1)]) for where, x in sides]
     sides = [(where, x) for where, x in sides if x.size]
     if not sides:

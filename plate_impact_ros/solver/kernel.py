@@ -589,6 +589,33 @@ def wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq,
     return out
 
 
+@compiled(nogil=True)
+def surface_elevation(x, t, a, d1, d2, y, weights, lam, by_mode, wx, wphi, wa, unit, weights2,
+                      blocks, leaves, cheb_y):
+    """``free_surface._elevation_and_plate``: ``(eta, omega)`` at the points ``x``.
+
+    ``eta = K_Phi / (pi g)`` with the plate part of ``plate_elevation`` and the wake part of
+    ``wake_elevation`` (``Phi_x = t phibar_x + A`` on the wake nodes ``wx``), ``g = sign(x -
+    d2) sqrt(|(x - d1)(x - d2)|)``: one call, the same operations as the numpy expressions.
+    ``blocks = (low, high, i1, xq, nu, separation)``, ``leaves = (leaf_nu, leaf_count,
+    far_block)``.
+    """
+    m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
+    plate, omega_x = plate_elevation(x, t, a, m, r, y, weights, lam, by_mode)
+    big_phi = np.empty(wx.size)
+    for i in range(wx.size):
+        big_phi[i] = t * wphi[i] + wa[i]
+    low, high, i1, xq, nu, separation = blocks
+    leaf_nu, leaf_count, far_block = leaves
+    wake = wake_elevation(x, wx, big_phi, d1, d2, unit, weights2, t, low, high, i1, xq, nu,
+                          separation, leaf_nu, leaf_count, far_block, cheb_y)
+    eta = np.empty(x.size)
+    for k in range(x.size):
+        g = (1.0 if x[k] > d2 else -1.0) * math.sqrt(abs((x[k] - d1) * (x[k] - d2)))
+        eta[k] = (wake[k] + plate[k]) / (math.pi * g)
+    return eta, omega_x
+
+
 @compiled()
 def _omega_at(s, a, lam, by_mode):
     """``omega = sum_k a_k psi_k(s)`` at one point (``ModeSet.values`` of order 0, eq. 25)."""
@@ -1510,15 +1537,13 @@ def warm_up():
     for node in np.linspace(0.0, 1.0, 129):
         blocks.append(node, node, 1.0 - node)
     blocks.compress(3.0)                                    # block_leaf and block_merge
-    plate_elevation(np.array([0.03, 0.06]), 0.02, a, 0.035, 0.015, model.rules[0].y,
-                    model.rules[0].w_root * model.rules[0].root, model.modes.lam,
-                    model.modes.by_mode)
     empty = np.zeros(0)
     from plate_impact_ros.solver.wake import CHEB_Y, FAR_BLOCK, FAR_POINTS
-    wake_elevation(np.array([0.03, 0.06]), x, x, 0.02, 0.05, model.quad.unit,
-                   model.quad.point_weights, 0.02, empty, empty, np.zeros(0, dtype=np.int64),
-                   empty, np.zeros((4, 0)), 1.0, np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK,
-                   CHEB_Y)
+    surface_elevation(np.array([0.03, 0.06]), 0.02, a, 0.02, 0.05, model.rules[0].y,
+                      model.rules[0].w_root * model.rules[0].root, model.modes.lam,
+                      model.modes.by_mode, x, x, x, model.quad.unit, model.quad.point_weights,
+                      (empty, empty, np.zeros(0, dtype=np.int64), empty, np.zeros((4, 0)), 1.0),
+                      (np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK), CHEB_Y)
     # the compiled Kutta-phase step through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
     from plate_impact_ros.solver.integrator import Stepper
@@ -1529,6 +1554,7 @@ def warm_up():
         stepper.wake.append(node, 1.0, 0.0)
     stepper.call_compiled(rear_step, REAR, 0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0, 1e-4,
                           REAR_CODE)
+    stepper.resolve_kutta(0.02, a, ad, 0.05)              # the driver's single stages
     # the compiled loop of the rear phase: one step, returned pending (steps_left = 1)
     from plate_impact_ros.solver.driver import _Recorder, RUN_RULES
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
