@@ -182,8 +182,30 @@ def test_stress_peaks_first_maximum_and_nan():
     # gives NaN at its first NaN station
     a = np.array([[1.0, 0.0], [0.0, -2.0], [np.nan, 1.0]])
     table = np.array([[1.0, -3.0, 3.0], [0.5, 0.5, -1.0]])
-    peak, where = kernel.stress_peaks(a, table, 2.0)
+    peak, where = kernel.stress_peaks(a, table, 2.0, np.ones((2, 2)), 0.5)
     reference = np.abs((a @ table) * 2.0)
     assert list(where[:2]) == list(np.argmax(reference[:2], axis=1)) == [1, 2]
     assert np.array_equal(peak[:2], reference[[0, 1], [1, 2]])
     assert math.isnan(peak[2]) and where[2] == 0
+
+
+def test_stress_peaks_skip_only_intervals_that_cannot_hold_the_maximum():
+    # the paper's elastic case: the stations between every 8th one are evaluated only where
+    # the curvature bound allows the maximum; the result equals the full table's (infinite
+    # bounds: every station evaluated), value and first station, for every sample
+    solution = solve(ImpactProblem(), SolverSettings(modes=10, t_end=0.25))
+    modes = solution._model.modes
+    stations = np.linspace(0.0, 1.0, solution.settings.stress_stations)
+    table = np.ascontiguousarray(modes.values(stations)[2].T)
+    bounds = np.zeros((2, modes.count))
+    bounds[:, 2:] = np.abs(modes.by_mode[:, :, [2, 4]]).sum(axis=1).T
+    scale = float(solution.groups['stress_scale'])
+    a = np.ascontiguousarray(solution.a)
+    full = kernel.stress_peaks(a, table, scale, np.full((2, modes.count), np.inf), 0.0025)
+    pruned = kernel.stress_peaks(a, table, scale, bounds, float(stations[1]))
+    assert np.array_equal(pruned[0], full[0]) and np.array_equal(pruned[1], full[1])
+    assert np.array_equal(solution.sigma_max, full[0] * 1.0)
+    # the bound is not vacuous: psi^(4) = lambda^4 psi, |psi| <= 2 on [0, 1] for these modes
+    psi = modes.values(np.linspace(0.0, 1.0, 2001), derivatives=4)
+    assert np.all(np.abs(psi[4]).max(axis=0)[2:] <= bounds[1, 2:])
+    assert np.all(np.abs(psi[2]).max(axis=0)[2:] <= bounds[0, 2:])
