@@ -442,7 +442,10 @@ def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
             regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-2])
             first = None
         else:
-            regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
+            # an attempt longer than the event resolution is repeated shorter whatever its
+            # regime if it leaves this one: kept to it, it stops at the first stage that does
+            regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate,
+                                                    regime if dt > dt_event else None)
         if regime_new == 'creep':
             return _try_kutta(stepper, t + dt, ev_new, dt)
         if regime_new == regime:

@@ -48,6 +48,7 @@ from plate_impact_ros.solver.wake import LEAF_RULE, Wake
 TRAILING_EDGE = 'trailing_edge'
 BRILLOUIN_VILLAT = 'brillouin_villat'
 WAGNER_REAR = 'wagner_rear'
+ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (kutta_step)
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
@@ -153,14 +154,15 @@ class Stepper:
         if self.compress:
             wake.compress(ev.d1)
 
-    def resolve_kutta(self, t, a, ad, d2, guess=None):
+    def resolve_kutta(self, t, a, ad, d2, guess=None, keep=None):
         """Return ``(regime, ev)`` for a Kutta phase stage at time ``t``.
 
         ``regime`` is ``trailing_edge`` or ``brillouin_villat`` with its evaluation, or
         ``wagner_rear`` (``ev = None``) if no Brillouin-Villat root lies ahead of the last
-        wake node.
+        wake node. ``keep`` ``trailing_edge``: ``(abandoned, None)`` instead of the
+        Brillouin-Villat root when ``E > 0`` at the trailing edge.
         """
-        if self.compiled_step and self.model.compiled:
+        if self.compiled_step and self.model.compiled and keep is None:
             return self._resolve_compiled(t, a, ad, d2, guess, math.nan)
         wake = self.wake
         last = wake.x[wake.count - 1]
@@ -168,6 +170,8 @@ class Stepper:
             ev = self.kutta_eval(t, a, ad, d2, max(t, last))
             if not self.ventilation or ev.e <= 0.0:
                 return TRAILING_EDGE, ev
+            if keep == TRAILING_EDGE:
+                return ABANDONED, None
             low = max(t, last)
         else:
             low = last
@@ -319,10 +323,15 @@ class Stepper:
         return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind, far)
 
     # --- one step ------------------------------------------------------------------------
-    def kutta_step(self, t, ev, dt, guess_rate):
-        """Heun step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``."""
+    def kutta_step(self, t, ev, dt, guess_rate, keep=None):
+        """Heun step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``.
+
+        ``keep`` (a regime): the step is wanted only if it stays in it; ``(abandoned, None)``
+        as soon as a stage shows that it does not (the driver's attempts longer than the event
+        resolution, which are repeated shorter whatever their regime).
+        """
         if self.compiled_step and self.model.compiled:
-            return self._kutta_step_compiled(t, ev, dt, guess_rate)
+            return self._kutta_step_compiled(t, ev, dt, guess_rate, keep)
         a, ad, d2 = ev.a, ev.ad, ev.d2
         t1 = t + dt
         a_p = a + dt * ad
@@ -339,16 +348,18 @@ class Stepper:
                 else history
         else:
             guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
-            regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess)
-            if ev_p is None:
+            regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess, keep)
+            if regime_p == WAGNER_REAR:
                 return WAGNER_REAR, None
-            guess_c = ev_p.d1
+            guess_c = ev_p.d1 if ev_p is not None else None
+        if keep is not None and regime_p != keep:
+            return ABANDONED, None
         a_c = a + 0.5 * dt * (ad + ev_p.ad)
         ad_c = ad + 0.5 * dt * (ev.add + ev_p.add)
         d2_c = d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2)
-        regime_c, ev_c = self.resolve_kutta(t1, a_c, ad_c, d2_c, guess_c)
+        regime_c, ev_c = self.resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, keep)
         if ev_c is None:
-            return WAGNER_REAR, None
+            return regime_c, None
         if regime_c != regime_p:
             regime_c = 'mixed'
         return regime_c, ev_c
@@ -390,18 +401,21 @@ class Stepper:
         self.run_steps += done
         return result, status
 
-    def _kutta_step_compiled(self, t, ev, dt, guess_rate):
+    def _kutta_step_compiled(self, t, ev, dt, guess_rate, keep=None):
         """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
         rate = math.nan if guess_rate is None else guess_rate
         code, d1, out, a, ad, d2 = self.call_compiled(
             kernel.kutta_step, KUTTA, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, dt, rate,
-            self._history_array(), self.ventilation, STEP_TOLERANCES)
+            self._history_array(), self.ventilation, -1 if keep is None else STEP_CODES[keep],
+            STEP_TOLERANCES)
         return self.kutta_result(t, dt, code, d1, out, a, ad, d2)
 
     def kutta_result(self, t, dt, code, d1, out, a, ad, d2):
         """Return ``kutta_step``'s ``(regime, ev)`` of a compiled step's result."""
         if code == kernel.WAGNER_REAR_CODE:
             return WAGNER_REAR, None
+        if code == kernel.ABANDONED_CODE:
+            return ABANDONED, None
         ev_c = self.model.evaluation_from(out, t + dt, a, ad, d1, d2, KUTTA)
         return STEP_REGIMES[code], ev_c
 

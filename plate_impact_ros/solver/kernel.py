@@ -843,7 +843,9 @@ def stress_peaks(a, table, scale, bounds, spacing):
 
 
 # regimes of a stage (integrator: TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR, 'mixed')
+# and ABANDONED: a stage outside the regime that the step must keep (kutta_step's keep)
 TRAILING_EDGE_CODE, BRILLOUIN_VILLAT_CODE, WAGNER_REAR_CODE, MIXED_CODE = 0, 1, 2, 3
+ABANDONED_CODE = 4
 # outcome of a step: OK, or the failure that Stepper turns into its exception
 OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4, 5
 
@@ -1069,8 +1071,13 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
 
 
 @compiled()
-def _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants, status, tol):
-    """``Stepper.resolve_kutta``: returns ``(regime code, d1, out)``."""
+def _resolve_kutta(t, a, ad, d2, guess, ventilation, keep, wake, blocks, constants, status,
+                   tol):
+    """``Stepper.resolve_kutta``: returns ``(regime code, d1, out)``.
+
+    ``keep`` ``TRAILING_EDGE_CODE``: ``ABANDONED_CODE`` instead of the Brillouin-Villat root
+    when ``E > 0`` at the trailing edge (the step is repeated shorter whatever the root).
+    """
     x, count, node_tol = wake[0], wake[3], constants[-1]
     last = x[count - 1]
     if t >= last - node_tol:
@@ -1080,6 +1087,8 @@ def _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants, st
             return WAGNER_REAR_CODE, math.nan, out
         if not ventilation or out[6] <= 0.0:
             return TRAILING_EDGE_CODE, d1, out
+        if keep == TRAILING_EDGE_CODE:
+            return ABANDONED_CODE, math.nan, out
         low = max(t, last)
     else:
         low = last
@@ -1093,7 +1102,7 @@ def resolve_kutta(t, a, ad, d2, guess, ventilation, low, tol, wake, blocks, cons
     """``Stepper.resolve_kutta`` (``low`` NaN) or ``Stepper.brillouin_villat_root`` from
     ``low``, for the driver's single stages; returns ``(regime code, d1, out)``."""
     if math.isnan(low):
-        return _resolve_kutta(t, a, ad, d2, guess, ventilation, wake, blocks, constants,
+        return _resolve_kutta(t, a, ad, d2, guess, ventilation, -1, wake, blocks, constants,
                               status, tol)
     return _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status,
                                   tol)
@@ -1127,13 +1136,16 @@ def _extrapolate(history, t1):
 
 
 @compiled(nogil=True)
-def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation, tol, wake,
-               blocks, constants, status):
+def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation, keep, tol,
+               wake, blocks, constants, status):
     """``Stepper.kutta_step``: one Heun step in a Kutta phase (see the module docstring).
 
     Returns ``(regime code, d1, out, a, a', d2)`` of the corrector (``out`` the kernel's
     result array there); ``WAGNER_REAR_CODE`` when a stage finds no Brillouin-Villat root
     ahead; ``MIXED_CODE`` when predictor and corrector disagree. ``guess_rate`` NaN: none.
+    ``keep`` (a regime code, -1: none): the step is wanted only if it stays in that regime;
+    ``ABANDONED_CODE`` as soon as a stage shows that it does not (``driver._advance``'s
+    attempts longer than the event resolution).
     """
     node_tol = constants[-1]
     empty = np.empty(0)
@@ -1154,19 +1166,23 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
             return WAGNER_REAR_CODE, math.nan, out_p, a_p, ad_p, d2_p
     else:
         guess = d1 + dt * guess_rate
-        regime_p, d1_p, out_p = _resolve_kutta(t1, a_p, ad_p, d2_p, guess, ventilation, wake,
-                                               blocks, constants, status, tol)
+        regime_p, d1_p, out_p = _resolve_kutta(t1, a_p, ad_p, d2_p, guess, ventilation, keep,
+                                               wake, blocks, constants, status, tol)
         if status[0] != OK or regime_p == WAGNER_REAR_CODE:
             return WAGNER_REAR_CODE, math.nan, empty, a_p, ad_p, d2_p
         guess_c = d1_p
+    if keep >= 0 and regime_p != keep:
+        return ABANDONED_CODE, math.nan, empty, a_p, ad_p, d2_p
     add_p = out_p[17:17 + m]
     a_c = a + 0.5 * dt * (ad + ad_p)
     ad_c = ad + 0.5 * dt * (add + add_p)
     d2_c = d2 + 0.5 * dt * (dd2 + out_p[1])
-    regime_c, d1_c, out_c = _resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, ventilation, wake,
-                                           blocks, constants, status, tol)
+    regime_c, d1_c, out_c = _resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, ventilation, keep,
+                                           wake, blocks, constants, status, tol)
     if status[0] != OK or regime_c == WAGNER_REAR_CODE:
         return WAGNER_REAR_CODE, math.nan, empty, a_c, ad_c, d2_c
+    if regime_c == ABANDONED_CODE:
+        return ABANDONED_CODE, math.nan, empty, a_c, ad_c, d2_c
     if regime_c != regime_p:
         regime_c = MIXED_CODE
     return regime_c, d1_c, out_c, a_c, ad_c, d2_c
@@ -1371,7 +1387,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         attempted = dt
         while True:                         # driver._advance: halve while the regime changes
             code, d1_n, out, a_n, ad_n, d2_n = kutta_step(
-                t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation, tol,
+                t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation,
+                regime if dt > dt_event else -1, tol,
                 (x, phi, big_a, count, compress), blocks, constants, status)
             if status[0] != OK or code == regime or not dt > dt_event:
                 break
