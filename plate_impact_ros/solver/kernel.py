@@ -194,10 +194,10 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
                 projector[k, i] += pk * weighted_operator[j, i]
         for i in range(n):
             projector[k, i] *= rr
-    f0 = np.empty(n_modes)
-    matrix = np.empty((n_modes, n_modes))
-    minus_m_add = np.empty((n_modes, n_modes))
-    rhs = np.empty(n_modes)
+    vectors = np.empty((3, n_modes))             # f0, the right-hand side, the modal forces
+    matrices = np.empty((2, n_modes, n_modes))   # mu I + M_add, -M_add (one allocation each)
+    f0, rhs, modal = vectors[0], vectors[1], vectors[2]
+    matrix, minus_m_add = matrices[0], matrices[1]
     for k in range(n_modes):
         total = 0.0
         for i in range(n):
@@ -212,7 +212,6 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
         matrix[k, k] += mu
         rhs[k] = f0[k] - (stiffness[k] * a[k] + gravity[k])
     add, ok = _solve(matrix, rhs)
-    modal = np.empty(n_modes)
     for k in range(n_modes):
         total = f0[k]
         for ll in range(n_modes):
@@ -373,11 +372,10 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     # --- plate functions at the nodes ----------------------------------------------------
     values = np.empty((3, n, n_modes))
     _modes(lam, by_mode, y, m - t, r, values)
-    x = np.empty(n)
-    omega = np.empty(n)
-    omega_x = np.empty(n)
-    omega_t = np.empty(n)
-    omega_tt0 = np.empty(n)
+    # the plate's node functions in one allocation (each costs a malloc, a free and an
+    # atomic reference count): x, omega, omega_x, omega_t, omega_tt0, singular, omega_tt
+    plate = np.empty((7, n))
+    x, omega, omega_x, omega_t, omega_tt0 = plate[0], plate[1], plate[2], plate[3], plate[4]
     for i in range(n):
         x[i] = m + r * y[i]
         s0 = 0.0
@@ -463,7 +461,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         c1 = dd1 * k1 / (math.pi * delta)
     c2 = dd2 * k2 / (math.pi * delta)
     # --- modal forces and the mass system (30)-(31) -------------------------------------
-    singular = np.empty(n)
+    singular = plate[5]
     for i in range(n):
         singular[i] = (r * c2) * w_plus[i]
         if c1 != 0.0:
@@ -474,7 +472,7 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
             pt[k, i] = values[0, i, k]
     add, modal, ok = _mass_system(pt, weighted_operator, singular, omega_tt0, r * r, mu,
                                   stiffness, gravity, a)
-    omega_tt = np.empty(n)
+    omega_tt = plate[6]
     e_sum = 0.0
     for i in range(n):
         total = omega_tt0[i]
