@@ -119,11 +119,37 @@ class Wake:
         self.phi = np.empty(capacity)
         self.big_a = np.empty(capacity)
         self.count = 0
-        self.blocks = []          # FarBlock list covering nodes 0..blocks[-1].i1
+        self._blocks = []         # FarBlock list covering nodes 0..blocks[-1].i1
+        self._source = None       # set_blocks' arrays, not yet turned into FarBlocks
         # the moments of every leaf (FAR_BLOCK segments, leaf l from node l FAR_BLOCK) of the
         # blocks: leaves tile 0..blocks[-1].i1, since blocks start and end on leaf bounds
         self.leaf_nu = np.empty((capacity // FAR_BLOCK + 2, 4, FAR_POINTS))
         self._blocks_changed()
+
+    @property
+    def blocks(self):
+        """The far blocks (``FarBlock`` list); those of ``set_blocks`` built when first used."""
+        if self._source is not None:
+            low, high, last, _xq, nu = self._source
+            starts = [0] + [int(v) for v in last[:-1]]
+            self._blocks = [
+                FarBlock(i0, int(i1), float(lo), float(hi),
+                         np.ascontiguousarray(nu[:, b * FAR_POINTS:(b + 1) * FAR_POINTS]))
+                for b, (i0, i1, lo, hi) in enumerate(zip(starts, last, low, high))]
+            self._source = None
+        return self._blocks
+
+    @blocks.setter
+    def blocks(self, blocks):
+        self._blocks = blocks
+        self._source = None
+
+    def _last_blocked(self):
+        """Return the last node of the last block (0 without blocks)."""
+        if self._source is not None:
+            last = self._source[2]
+            return int(last[-1]) if last.size else 0
+        return self._blocks[-1].i1 if self._blocks else 0
 
     def _blocks_changed(self):
         """Drop what is derived from the blocks (after a new leaf, a merge, a truncation)."""
@@ -182,7 +208,7 @@ class Wake:
         if keep > 0 and x - self.x[keep - 1] <= 1e-14:
             self.count = keep - 1
         self.append(x, phi, big_a)
-        if self.blocks and self.blocks[-1].i1 > self.count - 2:
+        if self._last_blocked() > self.count - 2:
             self.blocks = [b for b in self.blocks if b.i1 <= self.count - 2]
             self._blocks_changed()
 
@@ -217,17 +243,15 @@ class Wake:
     def set_blocks(self, arrays):
         """Replace the blocks by those of ``kernel.kutta_run``'s compressions.
 
-        ``arrays`` as ``block_arrays()`` gives them; the blocks are rebuilt from their ends
-        and moments (``FarBlock`` recomputes the same points), and the arrays are kept as
-        ``block_arrays``'s cache (the concatenation it would build again).
+        ``arrays`` as ``block_arrays()`` gives them, kept as ``block_arrays``'s cache (the
+        concatenation it would build again); the ``FarBlock`` objects are rebuilt from their
+        ends and moments (the same points) only where the Python code uses them (``blocks``),
+        not after every run.
         """
-        low, high, last, _xq, nu = arrays[:5]
-        starts = [0] + [int(v) for v in last[:-1]]
-        self.blocks = [FarBlock(i0, int(i1), float(lo), float(hi),
-                                np.ascontiguousarray(nu[:, b * FAR_POINTS:(b + 1) * FAR_POINTS]))
-                       for b, (i0, i1, lo, hi) in enumerate(zip(starts, last, low, high))]
+        self.blocks = []
+        self._source = tuple(arrays[:5])
         self._blocks_changed()
-        self._arrays = tuple(arrays[:5])
+        self._arrays = self._source
 
     def far_field(self, d1):
         """Return the far wake usable at ``d1``, or None.
@@ -271,8 +295,7 @@ class Wake:
 
         The moments of the leaves that tile the blocks (their first ``leaf_count``).
         """
-        count = self.blocks[-1].i1 // FAR_BLOCK if self.blocks else 0
-        return self.leaf_nu, count, FAR_BLOCK
+        return self.leaf_nu, self._last_blocked() // FAR_BLOCK, FAR_BLOCK
 
     def block_arrays(self):
         """Return the far blocks as arrays for the compiled step (``kernel.kutta_step``).
