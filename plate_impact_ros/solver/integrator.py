@@ -268,8 +268,11 @@ class Stepper:
         return BRILLOUIN_VILLAT, best
 
     def _resolve_compiled(self, t, a, ad, d2, guess, low):
-        """``resolve_kutta`` (``low`` NaN) or ``brillouin_villat_root`` by
-        ``kernel.resolve_kutta``: the same evaluations, results and exceptions."""
+        """Solve a stage by ``kernel.resolve_kutta``.
+
+        ``resolve_kutta`` (``low`` NaN) or ``brillouin_villat_root``: the same evaluations,
+        results and exceptions.
+        """
         code, d1, out = self.call_compiled(
             kernel.resolve_kutta, KUTTA, t, a, ad, d2, math.nan if guess is None else guess,
             self.ventilation, low, STEP_TOLERANCES)

@@ -1111,8 +1111,10 @@ def _resolve_kutta(t, a, ad, d2, guess, ventilation, keep, wake, blocks, constan
 @compiled(nogil=True)
 def resolve_kutta(t, a, ad, d2, guess, ventilation, low, tol, wake, blocks, constants,
                   status):
-    """``Stepper.resolve_kutta`` (``low`` NaN) or ``Stepper.brillouin_villat_root`` from
-    ``low``, for the driver's single stages; returns ``(regime code, d1, out)``."""
+    """Return ``(regime code, d1, out)`` of a single stage of the driver.
+
+    ``Stepper.resolve_kutta`` (``low`` NaN) or ``Stepper.brillouin_villat_root`` from ``low``.
+    """
     if math.isnan(low):
         return _resolve_kutta(t, a, ad, d2, guess, ventilation, -1, wake, blocks, constants,
                               status, tol)

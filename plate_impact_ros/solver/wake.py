@@ -128,7 +128,7 @@ class Wake:
 
     @property
     def blocks(self):
-        """The far blocks (``FarBlock`` list); those of ``set_blocks`` built when first used."""
+        """Return the far blocks, a ``FarBlock`` list (``set_blocks``' built when first used)."""
         if self._source is not None:
             low, high, last, _xq, nu = self._source
             starts = [0] + [int(v) for v in last[:-1]]
