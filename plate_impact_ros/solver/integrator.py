@@ -57,24 +57,6 @@ SECANT_ITERATIONS = 8
 CORRECTOR_POINTS = 4      # accepted roots extrapolated for the corrector's first guess
 ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
 INTERPOLATE_TOL = 1e-8     # (u2 - u0)(u2 - u1) / u^2 below this: interpolate at the root u2
-BRACKET_OVERSHOOT = 1.5    # the bracket's next trial: 1.5 x the extrapolated root in d1 - low
-BRACKET_GROWTH = 64.0      # ... at most 64 times (and at least twice) the last trial's u
-
-
-def bracket_trial(prev_u, prev_e, lo_u, lo_e):
-    """Return the next trial ``u`` of the bracket search for ``E(d1) = 0`` (``E(lo_u) > 0``).
-
-    ``E`` is close to linear in ``d1 - low = u^2`` (eq. 21 near its root): the line through
-    the last two points with ``E > 0`` extrapolated to zero, overshot by
-    ``BRACKET_OVERSHOOT`` in ``u^2`` so that the trial brackets the root, bounded to
-    ``[2, BRACKET_GROWTH]`` times ``lo_u`` (doubling where ``E`` does not decrease).
-    """
-    doubled = 2.0 * lo_u
-    w_prev, w_lo = prev_u * prev_u, lo_u * lo_u
-    if prev_e > lo_e and w_lo > w_prev:
-        w_root = w_lo + lo_e * (w_lo - w_prev) / (prev_e - lo_e)
-        return min(max(math.sqrt(BRACKET_OVERSHOOT * w_root), doubled), BRACKET_GROWTH * lo_u)
-    return doubled
 
 
 def _interpolable(u0, u1, step, ev0, ev1):
@@ -229,13 +211,13 @@ class Stepper:
             lo_u, lo_e = u0, ev0.e
         else:
             hi_u, hi_e = u0, ev0.e
-        # bracket
-        prev_u, prev_e = u_small, ev_small.e
+        # bracket: doubling u (E may change sign more than once between low and d2; the
+        # separation point is the first root, found to within a factor 2 of u here)
+        trial = u0
         while hi_u is None:
-            trial = min(bracket_trial(prev_u, prev_e, lo_u, lo_e), u_max)
+            trial = min(2.0 * trial, u_max)
             ev_t = energy(trial)
             if ev_t.e > 0.0:
-                prev_u, prev_e = lo_u, lo_e
                 lo_u, lo_e = trial, ev_t.e
                 if trial >= u_max:
                     raise NumericalFailure.no_root(t, low, d2)
@@ -542,8 +524,7 @@ class Stepper:
         return ev_c
 
 
-STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS, INTERPOLATE_TOL, BRACKET_OVERSHOOT,
-                   BRACKET_GROWTH)
+STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS, INTERPOLATE_TOL)
 STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
                 kernel.BRILLOUIN_VILLAT_CODE: BRILLOUIN_VILLAT, kernel.MIXED_CODE: 'mixed'}
 STEP_CODES = {TRAILING_EDGE: kernel.TRAILING_EDGE_CODE,

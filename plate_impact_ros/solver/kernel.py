@@ -930,13 +930,12 @@ def _evaluate_on(t, a, ad, d1, d2, wx, wphi, wa, kind, usable, blocks, constants
 def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, status, tol):
     """``Stepper._secant``: ``E(u) = 0`` from ``u0``; returns ``(found, d1, out)``.
 
-    ``tol = (root_tol, accept_step, iterations, interpolate_tol, overshoot, growth)``
-    (``integrator.STEP_TOLERANCES``; the last two for ``_bracket_trial``); ``status[5]``
-    holds the slope ``dE/dd1`` at the last root (NaN: none yet) and is updated on success. A
-    root close enough to the last two iterates takes their linear interpolation
-    (``integrator._interpolable``).
+    ``tol = (root_tol, accept_step, iterations, interpolate_tol)``
+    (``integrator.STEP_TOLERANCES``); ``status[5]`` holds the slope ``dE/dd1`` at the last
+    root (NaN: none yet) and is updated on success. A root close enough to the last two
+    iterates takes their linear interpolation (``integrator._interpolable``).
     """
-    root_tol, accept_step, iterations, interpolate_tol = tol[0], tol[1], tol[2], tol[3]
+    root_tol, accept_step, iterations, interpolate_tol = tol
     u = u0
     out = _kutta_eval(t, a, ad, d2, low + u * u, wake, blocks, constants, status)
     if status[0] != OK:
@@ -983,17 +982,6 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
 
 
 @compiled()
-def _bracket_trial(prev_u, prev_e, lo_u, lo_e, overshoot, growth):
-    """``integrator.bracket_trial`` (the same operations)."""
-    doubled = 2.0 * lo_u
-    w_prev, w_lo = prev_u * prev_u, lo_u * lo_u
-    if prev_e > lo_e and w_lo > w_prev:
-        w_root = w_lo + lo_e * (w_lo - w_prev) / (prev_e - lo_e)
-        return min(max(math.sqrt(overshoot * w_root), doubled), growth * lo_u)
-    return doubled
-
-
-@compiled()
 def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status, tol):
     """``Stepper.brillouin_villat_root``: returns ``(regime code, d1, out)``.
 
@@ -1034,15 +1022,14 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
         lo_u, lo_e = u0, out0[6]
     else:
         hi_u, hi_e = u0, out0[6]
-    prev_u, prev_e = u_small, out_small[6]
-    while math.isnan(hi_u):                  # bracket (integrator.bracket_trial)
-        trial = min(_bracket_trial(prev_u, prev_e, lo_u, lo_e, tol[4], tol[5]), u_max)
+    trial = u0
+    while math.isnan(hi_u):                  # bracket: doubling u (the first root)
+        trial = min(2.0 * trial, u_max)
         out_t = _kutta_eval(t, a, ad, d2, low + trial * trial, wake, blocks, constants,
                             status)
         if status[0] != OK:
             return WAGNER_REAR_CODE, math.nan, out_t
         if out_t[6] > 0.0:
-            prev_u, prev_e = lo_u, lo_e
             lo_u, lo_e = trial, out_t[6]
             if trial >= u_max:
                 status[0], status[1], status[2], status[3] = NO_ROOT, t, low, d2
