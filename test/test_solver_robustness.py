@@ -153,3 +153,18 @@ def test_ventilated_high_chi_turning_point_is_not_a_missing_root():
     assert sol.stop_reason == 'free_surface_contact', sol.message
     assert 'diverges' in sol.message
     assert sol.stop_time == pytest.approx(0.08710, abs=1e-5) and sol.dd2[-1] > 100.0
+
+
+@pytest.mark.parametrize('angle, speed_u, speed_v, stop', [
+    (5.0, 30.0, 9.0, 'free_surface_contact'),
+    (8.0, 15.0, 3.0, 'alpha_negative'),
+    (8.0, 30.0, 3.0, 'alpha_negative')])
+def test_bracket_finds_the_first_root_of_e(angle, speed_u, speed_v, stop):
+    # E(d1) changes sign more than once between the last wake node and d2 in these impacts
+    # of the 12-impact grid (M = 10): a bracket search that jumped ahead (by an extrapolated
+    # root, up to 64x in u) passed over the first sign change, reached d2 with E > 0 and
+    # stopped with 'no Brillouin-Villat root'; doubling u finds the first root
+    sol = solve(ImpactProblem(angle_deg=angle, horizontal_speed=speed_u,
+                              vertical_speed=speed_v), SolverSettings(modes=10))
+    assert sol.stop_reason == stop, sol.message
+    assert 'brillouin_villat' in sol.regime and 'wagner_rear' in sol.regime
