@@ -2,15 +2,19 @@
 
 Three paths on the same compiled evaluation: the Python methods of ``Stepper`` and the loop
 of ``driver.integrate`` (the reference), the compiled single steps, and the compiled single
-steps with the plain steps of the Kutta phases taken by ``kernel.kutta_run``.
+steps with the plain steps taken by ``kernel.kutta_run`` and ``kernel.rear_run`` (with their
+halvings across a switch and their free-surface checks).
 """
+
+import math
 
 import numpy as np
 import pytest
 
-from plate_impact_ros.solver import checks, ImpactProblem, kernel, SolverSettings
+from plate_impact_ros.solver import checks, free_surface, ImpactProblem, kernel, SolverSettings
 from plate_impact_ros.solver.driver import integrate
-from plate_impact_ros.solver.integrator import Stepper
+from plate_impact_ros.solver.integrator import NODE_TOL, Stepper
+from plate_impact_ros.solver.wake import FAR_BLOCK
 
 pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason='numba not installed')
 
@@ -24,6 +28,10 @@ CASES = {
     # a Wagner turning point: stop free_surface_contact
     'turning point': (ImpactProblem(angle_deg=5.0, horizontal_speed=20.0, vertical_speed=9.0),
                       dict(modes=3)),
+    # the free-surface check finds the dry plate ahead touched: stop free_surface_contact
+    # interpolated from the previous check (the runs make the checks: kernel._run_check)
+    'contact ahead': (ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0),
+                      dict(modes=10)),
     # no Brillouin-Villat root: a diagnosed numerical failure with its message
     'no root': (ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=6.0),
                 dict(modes=3)),
@@ -98,8 +106,41 @@ def test_cases_cover_the_phases_and_stops():
     assert 'step limit 400 reached' in runs['step limit'].message
     assert runs['landings'].stop_reason == 't_end'
     assert len(runs['landings'].pressure_snapshots) == 3 and runs['landings'].free_surface
+    assert 'touches the dry plate ahead' in runs['contact ahead'].message
+    # violations of eq. (11) behind d1 found by the checks, reported and passed
+    assert any(item['where'] == 'behind' for item in runs['steel M=10 vent'].violations)
     # the pin rule held d1 at least once (recorded as 'rear_pinned')
     assert any(item['where'] == 'rear_pinned' for item in runs['pin rule 5.5 deg'].violations)
     # the ventilated runs retry the Kutta phase from the rear phase (d1' > 0)
     assert any(s['from'] == 'wagner_rear' and s['to'] == 'brillouin_villat'
                for s in runs['steel M=10 vent'].switches)
+
+
+@pytest.mark.parametrize('name', ['contact ahead', 'steel M=10 vent'])
+def test_run_check_is_the_drivers_check(name, monkeypatch):
+    # kernel._run_check (the runs' free-surface check) against free_surface.contact_check at
+    # every check of the Python path: the same verdict and the same smallest gap ahead (the
+    # driver interpolates a contact time from it), bit for bit
+    problem, overrides = CASES[name]
+    settings = SolverSettings(**overrides)
+    stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
+    stepper.plain_run = False
+    seen = []
+    drivers_check = free_surface.contact_check
+
+    def both(stepper, ev):
+        found, smallest = drivers_check(stepper, ev)
+        wake = stepper.wake
+        violation, gap = kernel._run_check(
+            ev.t, ev.a, ev.d1, ev.d2, wake.x, wake.phi, wake.big_a, wake.count,
+            wake.block_arrays(), stepper.model._constants + (NODE_TOL,), FAR_BLOCK,
+            stepper._check_args())
+        seen.append((bool(found), smallest.get('ahead', math.inf), violation, gap))
+        return found, smallest
+
+    monkeypatch.setattr(free_surface, 'contact_check', both)
+    integrate(stepper)
+    assert len(seen) > 10
+    assert all(found == violation for found, _, violation, _ in seen)
+    assert all(mine == theirs for _, theirs, _, mine in seen)
+    assert any(found for found, *_ in seen) and not all(found for found, *_ in seen)

@@ -20,7 +20,7 @@ from plate_impact_ros.solver.solution import Solution
 from plate_impact_ros.solver.wake import FAR_BLOCK
 
 SNAPSHOT_POINTS = 101
-CHECK_INTERVAL = 0.01     # nondimensional time between checks of eq. (11) and the dry plate
+CHECK_INTERVAL = free_surface.CHECK_INTERVAL   # time between checks of eq. (11), dry plate
 EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the plate exits
 D2_STEP_FRACTION = 0.1    # largest d2 advance per step, as a fraction of d2 - d1
 D2_RATE_LARGE = 20.0      # d2' above this and then non-finite/negative: Wagner turning point
@@ -215,6 +215,32 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
     previous_dd2, dt_previous = ev.dd2, settings.t_start
     bracket = None            # step bound while a located switch lies just ahead
     run = stepper.plain_run and stepper.compiled_step and stepper.model.compiled
+
+    def contact(ev, t):
+        """Check eq. (11) behind d1 and the dry plate ahead of d2 at ``t``.
+
+        Returns ``(stop_time, message)`` of a ``free_surface_contact`` stop, or None. The
+        kernel's runs make the same check (``kernel._run_check``) and hand a step whose check
+        finds a violation to this one.
+        """
+        nonlocal next_check, last_check
+        next_check = t + CHECK_INTERVAL
+        found, smallest = free_surface.contact_check(stepper, ev)
+        violations.extend(found)
+        ahead = [item for item in found if item['where'] == 'ahead']
+        if ahead:             # eq. (11) violations behind d1 are reported, not stopped on
+            first = ahead[0]
+            # contact time: the smallest gap ahead interpolated to zero since the previous
+            # check
+            stop_time = t
+            if last_check is not None and last_check[1] > 0.0:
+                stop_time = _interpolate(last_check[0], last_check[1], t, first['gap'])
+            return stop_time, (f'free surface touches the dry plate ahead of the wetted part '
+                               f'at t = {stop_time:.5f} (checked at t = {t:.5f}: x = '
+                               f'{first["x"]:.4f}, gap {first["gap"]:.2e})')
+        last_check = (t, smallest.get('ahead', math.inf))
+        return None
+
     try:
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
@@ -227,15 +253,25 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                                    targets[0] if targets[:-1] else math.nan,
                                    math.nan if bracket is None else bracket])
                 if regime == WAGNER_REAR:
-                    done, ev, rate, dd2_run, dt_run, bracket, first = stepper.rear_run(
+                    done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
                         t, ev, rate, limits, recorder, RUN_RULES)
                 else:
-                    done, ev, rate, dd2_run, dt_run, bracket, first = stepper.kutta_run(
+                    done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.kutta_run(
                         t, ev, regime, rate, limits, recorder, RUN_RULES)
                 if done:
                     steps += done
                     t = ev.t
                     previous_dd2, dt_previous = dd2_run, dt_run
+                    next_check = ran[0]           # the run's checks without a violation
+                    if not math.isnan(ran[1]):
+                        last_check = (ran[1], ran[2])
+                    if ran[3]:    # its last step's check found one: made again here
+                        stop = contact(ev, t)
+                        if stop is not None:
+                            stop_reason = 'free_surface_contact'
+                            stop_time, message = stop
+                            break
+                        continue
                     if first is None:
                         continue      # stopped before a step: run again or step below
             # the forward contact point moves at most D2_STEP_FRACTION of the wetted length
@@ -343,23 +379,11 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=()):
                     regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
                 violations[-1]['open'] = False
             if t >= next_check:
-                next_check = t + CHECK_INTERVAL
-                found, smallest = free_surface.contact_check(stepper, ev)
-                violations.extend(found)
-                ahead = [item for item in found if item['where'] == 'ahead']
-                if ahead:     # eq. (11) violations behind d1 are reported, not stopped on
-                    first = ahead[0]
+                stop = contact(ev, t)
+                if stop is not None:
                     stop_reason = 'free_surface_contact'
-                    # contact time: the smallest gap ahead interpolated to zero since the
-                    # previous check
-                    stop_time = t
-                    if last_check is not None and last_check[1] > 0.0:
-                        stop_time = _interpolate(last_check[0], last_check[1], t, first['gap'])
-                    message = (f'free surface touches the dry plate ahead of the wetted part '
-                               f'at t = {stop_time:.5f} (checked at t = {t:.5f}: x = '
-                               f'{first["x"]:.4f}, gap {first["gap"]:.2e})')
+                    stop_time, message = stop
                     break
-                last_check = (t, smallest.get('ahead', math.inf))
             if t >= settings.t_end - LANDING_TOL:
                 stop_reason, stop_time = 't_end', t
                 message = f'end time t_end = {settings.t_end} reached'

@@ -160,6 +160,7 @@ def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, se
 CHECK_POINTS = 24
 CHECK_MARGIN = 0.02
 CHECK_TOLERANCE = 1e-4
+CHECK_INTERVAL = 0.01     # nondimensional time between the checks (driver, kernel runs)
 BEHIND = np.linspace(0.0, 1.0 - CHECK_MARGIN, CHECK_POINTS)    # fractions of the spans
 AHEAD = np.linspace(CHECK_MARGIN, 1.0, CHECK_POINTS)
 

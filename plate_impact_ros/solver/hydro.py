@@ -160,6 +160,11 @@ class HydroModel:
         self.gravity = np.zeros(modes)
         self.gravity[0] = mu * kappa
         self.eye_mu = mu * np.eye(modes)
+        # the plate part of the free-surface checks: (pi/N)(1 - y^2) of each rule, padded
+        # (free_surface: rule.w_root * rule.root; kernel._run_check)
+        self.check_weights = np.zeros((len(self.rules), max(r.count for r in self.rules)))
+        for level, rule in enumerate(self.rules):
+            self.check_weights[level, :rule.count] = rule.w_root * rule.root
         self.evaluations = 0      # calls of ``evaluate`` (cost accounting for the benchmark)
         if compiled and not kernel.AVAILABLE:
             raise ImportError('the compiled kernel needs numba (pip install numba)')

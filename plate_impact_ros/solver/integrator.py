@@ -39,11 +39,11 @@ import math
 
 import numpy as np
 
-from plate_impact_ros.solver import kernel
+from plate_impact_ros.solver import free_surface, kernel
 from plate_impact_ros.solver.hydro import (HydroModel, KIND_CODES, KUTTA, PINNED, REAR,
                                            StateOutOfDomain)
 from plate_impact_ros.solver.selfsimilar import self_similar
-from plate_impact_ros.solver.wake import LEAF_RULE, Wake
+from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
 BRILLOUIN_VILLAT = 'brillouin_villat'
@@ -430,17 +430,19 @@ class Stepper:
         As ``kutta_run`` (the wake truncated at each new ``d1``); ``pending`` is ``(out, a,
         a', d1, d2, dt, dt attempted)``. Not in a pinned phase.
         """
+        self.wake.view(RUN_STEPS + 1)    # the buffers (and leaf_nu) grown before the call
         (done, _index, _count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         bracket, pending, *attempt), status = self._run(
+         bracket, next_check, check_t, check_gap, repeat, pending, *attempt), status = self._run(
             kernel.rear_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
                               math.nan if rate is None else rate, kernel.REAR_CODE, limits,
-                              rules), recorder)
+                              rules, self._check_args()), recorder)
         if done:
             self.history = []
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, REAR)
         _raise_failure(status, REAR)
         return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
-                bracket, tuple(attempt) if pending else None)
+                bracket, (next_check, check_t, check_gap, repeat),
+                tuple(attempt) if pending else None)
 
     def rear_result(self, t, dt, out, a, ad, d1, d2):
         """Return ``rear_step``'s evaluation of a compiled step's result."""
@@ -459,19 +461,22 @@ class Stepper:
 
         Returns
         -------
-        (done, ev, rate, previous_dd2, dt_previous, bracket, pending)
+        (done, ev, rate, previous_dd2, dt_previous, bracket, checks, pending)
             The number of steps taken, the last accepted evaluation and the driver's
-            variables after it, and the first step that was not plain (``None``: the run
-            stopped before a step), unapplied: ``(code, d1, out, a,
-            a', d2, dt, dt attempted)``.
+            variables after it; ``checks = (next_check, t, smallest gap ahead, repeat)`` of
+            the free-surface checks the run made (``t`` NaN: none; ``repeat``: the last
+            step's check found a violation, for the driver to make again and act on); and
+            the first step that was not plain (``None``: the run stopped before a step),
+            unapplied: ``(code, d1, out, a, a', d2, dt, dt attempted)``.
         """
         self.wake.view(RUN_STEPS + 1)    # the buffers (and leaf_nu) grown before the call
         (done, _index, _count, history, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-         compressed, blocks, bracket, pending, *attempt), status = self._run(
+         compressed, blocks, bracket, next_check, check_t, check_gap, repeat, pending,
+         *attempt), status = self._run(
             kernel.kutta_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, STEP_CODES[regime],
                                math.nan if rate is None else rate, self._history_array(),
                                limits, rules, self.ventilation, STEP_TOLERANCES,
-                               LEAF_RULE + (self.wake.leaf_nu,)), recorder)
+                               LEAF_RULE + (self.wake.leaf_nu,), self._check_args()), recorder)
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
@@ -479,7 +484,14 @@ class Stepper:
             self.wake.set_blocks(blocks)  # the run's compressions (commit_kutta's)
         _raise_failure(status, KUTTA)
         return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
-                bracket, tuple(attempt) if pending else None)
+                bracket, (next_check, check_t, check_gap, repeat),
+                tuple(attempt) if pending else None)
+
+    def _check_args(self):
+        """Return the free-surface check's constants for ``kernel._run_check``."""
+        return (self.model.check_weights, free_surface.BEHIND, free_surface.AHEAD,
+                free_surface.CHECK_TOLERANCE, free_surface.CHECK_INTERVAL, CHEB_Y,
+                self.wake.leaf_nu)
 
     def _rear_step_compiled(self, t, ev, dt):
         """``rear_step`` by ``kernel.rear_step``; same results, same exceptions."""

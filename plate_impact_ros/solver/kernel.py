@@ -1300,9 +1300,10 @@ def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
     """Return True if a result needs of the driver only its commit (see ``kutta_run``).
 
     ``check_evaluation``, and none of the stops (``alpha < 0``, the plate exit, the leading
-    edge, ``t_end``, the step limit), landings or checks of ``driver.integrate`` after it.
+    edge, ``t_end``, the step limit) or landings of ``driver.integrate`` after it (its
+    free-surface checks the runs make themselves, ``_run_check``).
     """
-    step, next_check, t_end = limits[0], limits[3], limits[4]
+    step, t_end = limits[0], limits[4]
     steps_left, first_target = int(limits[5]), limits[6]
     exit_length, refinement, landing = rules[1], rules[4], rules[5]
     dd2_n = out[1]
@@ -1312,7 +1313,88 @@ def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
     return not (not math.isfinite(total) or d2_n <= d1_n or dd2_n <= 0.0
                 or d2_n - d1_n < min(exit_length, shrink * step / refinement)
                 or d2_n - t_n >= 1.0 or abs(t_n - first_target) <= landing * 10
-                or t_n >= next_check or t_n >= t_end - landing or done + 1 >= steps_left)
+                or t_n >= t_end - landing or done + 1 >= steps_left)
+
+
+@compiled()
+def _first_min(values, start, stop):
+    """``values[start:stop].min()`` as numpy's ``argmin`` picks it (the first NaN wins)."""
+    best = values[start]
+    for i in range(start + 1, stop):
+        if best != best:
+            break
+        value = values[i]
+        if value < best or value != value:
+            best = value
+    return best
+
+
+@compiled()
+def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block, check):
+    """``free_surface.contact_check`` inside a run: ``(violation, smallest gap ahead)``.
+
+    The same points (``check = (weights, BEHIND, AHEAD, CHECK_TOLERANCE, CHECK_INTERVAL,
+    CHEB_Y, leaf_nu)``, ``weights[level]`` the ladder rule's ``w_root root``), the same
+    ``surface_elevation`` on the wake ending at ``d1`` as ``free_surface.wake_arrays`` gives
+    it (the committed buffers; a node at ``d1`` with the last node's values appended in the
+    spare slot when ``d1`` lies ahead of it, a rear phase that has not truncated; the last
+    node moved to ``d1`` for the call when it lies within the node tolerance) and the same
+    minima of ``omega - eta``. ``violation``: a side's smallest gap below
+    ``-CHECK_TOLERANCE`` (the driver then repeats the check with its bookkeeping); the gap
+    ahead is ``inf`` without that side.
+    """
+    lam, by_mode, table = constants[0], constants[1], constants[2]
+    counts, reach, lam_max = constants[4], constants[5], constants[6]
+    unit, weights2 = constants[7], constants[8]
+    weights, behind, ahead, tolerance = check[0], check[1], check[2], check[3]
+    cheb_y, leaf_nu = check[5], check[6]
+    points = np.empty(behind.size + ahead.size)
+    n_behind = 0
+    if d1 - t > 1e-6:
+        span = d1 - t
+        for fraction in behind:
+            xv = t + span * fraction
+            if xv > 0.0 and xv != d1:
+                points[n_behind] = xv
+                n_behind += 1
+    n = n_behind
+    span = t + 1.0 - d2
+    if span > 1e-6:
+        for fraction in ahead:
+            xv = d2 + span * fraction
+            if xv > 0.0 and xv != d1:
+                points[n] = xv
+                n += 1
+    if n == 0:
+        return False, math.inf
+    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
+    size = counts[level]
+    i1 = blocks[2]
+    leaf_count = (i1[i1.size - 1] if i1.size > 0 else 0) // far_block
+    end, nodes = x[count - 1], count
+    if end != d1:
+        if np.searchsorted(x[:count], d1 - constants[-1]) == count:
+            x[count], phi[count], big_a[count] = d1, phi[count - 1], big_a[count - 1]
+            nodes = count + 1
+        else:
+            x[count - 1] = d1
+    eta, omega = surface_elevation(points[:n], t, a, d1, d2, table[level, 0, :size],
+                                   weights[level, :size], lam, by_mode, x[:nodes],
+                                   phi[:nodes], big_a[:nodes], unit, weights2,
+                                   (blocks[0], blocks[1], i1, blocks[3], blocks[4], blocks[7]),
+                                   (leaf_nu, leaf_count, far_block), cheb_y)
+    x[count - 1] = end
+    gap = np.empty(n)
+    for i in range(n):
+        gap[i] = omega[i] - eta[i]
+    violation = False
+    if n_behind > 0:
+        violation = _first_min(gap, 0, n_behind) < -tolerance
+    gap_ahead = math.inf
+    if n > n_behind:
+        gap_ahead = _first_min(gap, n_behind, n)
+        violation = violation or gap_ahead < -tolerance
+    return violation, gap_ahead
 
 
 @compiled()
@@ -1333,7 +1415,7 @@ def _record_sample(record, index, t_n, d1_n, d2_n, dd1_n, out, a_n, ad_n, regime
 
 @compiled(nogil=True)
 def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, ventilation,
-              tol, leaf_rule, wake, blocks, constants, status, record):
+              tol, leaf_rule, check, wake, blocks, constants, status, record):
     """Consecutive plain steps of a Kutta phase: the loop of ``driver.integrate``, compiled.
 
     A plain step is one in which nothing but the step happens: its step size is the
@@ -1343,11 +1425,15 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     next step then bounded by the shorter one as by the driver's bracket) stays in
     ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
-    ``t_end``, the step limit) and is not followed by a free-surface check or a landing. For
+    ``t_end``, the step limit) and is not followed by a landing. For
     each plain step this does what the driver does (the wake node committed, ``rate``, the
     Brillouin-Villat history of ``Stepper.remember``, one output sample written to
     ``record``, ``Wake.compress`` by ``_compress``: the blocks come back with ``compressed``
-    True if they changed) and goes on. The first step
+    True if they changed; the free-surface check when ``next_check`` is reached, by
+    ``_run_check``: without a violation the run goes on with the next check time and the
+    check's time and gap ahead for the driver's interpolation of a later contact, with one
+    it returns after that step, ``checked`` True, and the driver makes the check again and
+    acts on it) and goes on. The first step
     that is not plain is returned unapplied as ``pending`` (its regime code, ``d1``, result
     array, ``a``, ``a'``, ``d2``, ``dt`` and the step size first attempted; a switch located
     to ``dt_nominal / EVENT_REFINEMENT`` comes back so): the driver carries it out with the
@@ -1359,8 +1445,10 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target,
     bracket]``,
     ``rules = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
-    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)``; ``record = (scalars, a, a', a'', regimes,
-    index)`` with the ``driver._Recorder`` columns.
+    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)``; ``check`` as ``_run_check`` takes it;
+    ``record = (scalars, a, a', a'', regimes, index)`` with the ``driver._Recorder``
+    columns. Returns the run's state, the blocks, the bracket, ``(next_check, t and gap
+    ahead of the last check, checked)`` and the pending step.
     """
     x, phi, big_a, count, compress = wake
     steps_left = int(limits[5])
@@ -1379,6 +1467,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     p_out, p_a, p_ad, p_d2 = last, a, ad, d2
     bracket = limits[7]                     # driver.integrate's bracket (NaN: None)
     dt_event = limits[0] / rules[4]
+    next_check, last_check_t, last_check_gap, checked = limits[3], math.nan, math.nan, False
     while done < steps_left and index < record[0].shape[0] and count + 2 < x.size:
         dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
         if math.isnan(dt):
@@ -1436,13 +1525,21 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
             # Stepper.commit_kutta's Wake.compress (tested first: fewer arrays passed)
             changed, blocks = _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule)
             compressed = compressed or changed
+        if t >= next_check:               # the driver's check of eq. (11) and the dry plate
+            violation, gap_ahead = _run_check(t, a, d1, d2, x, phi, big_a, count, blocks,
+                                              constants, far_block, check)
+            if violation:
+                checked = True            # the driver makes this check again and acts on it
+                break
+            next_check = t + check[4]
+            last_check_t, last_check_gap = t, gap_ahead
     return (done, index, count, hist[:k].copy(), last, t, a, ad, d1, d2, rate, previous_dd2,
-            dt_previous, compressed, blocks, bracket, pending, p_code, p_d1, p_out, p_a, p_ad,
-            p_d2, p_dt, p_attempted)
+            dt_previous, compressed, blocks, bracket, next_check, last_check_t, last_check_gap,
+            checked, pending, p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt, p_attempted)
 
 
 @compiled(nogil=True)
-def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, blocks,
+def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, wake, blocks,
              constants, status, record):
     """Consecutive plain steps of the rear Wagner phase (``kutta_run`` for ``rear_step``).
 
@@ -1452,10 +1549,12 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
     interpolated) leaves the far blocks whole. A step that reaches the trailing edge or turns
     ``d1'`` positive is halved as by ``driver._advance`` (not when ``d1' > 0`` already at its
     start: the creep of ``_try_kutta``), and the next steps are bounded by the driver's
-    bracket as in ``kutta_run``. ``kind`` is ``REAR_CODE`` (the driver does not call this in a
-    pinned phase); ``rate`` is the driver's (``d1'`` of the last step).
+    bracket as in ``kutta_run``, and makes the free-surface checks as ``kutta_run``. ``kind``
+    is ``REAR_CODE`` (the driver does not call this in a pinned phase); ``rate`` is the
+    driver's (``d1'`` of the last step).
     Returns ``(done, index, count, out, t, a, a', d1, d2, rate, previous d2', dt, bracket,
-    pending, out, a, a', d1, d2, dt, dt attempted)``.
+    next_check, t and gap ahead of the last check, checked, pending, out, a, a', d1, d2, dt,
+    dt attempted)``.
     """
     x, phi, big_a, count, compress = wake
     i1 = blocks[2]
@@ -1469,6 +1568,8 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
     p_out, p_a, p_ad, p_d1, p_d2 = last, a, ad, d1, d2
     bracket = limits[7]                     # driver.integrate's bracket (NaN: None)
     dt_event = limits[0] / rules[4]
+    far_block = rules[6]
+    next_check, last_check_t, last_check_gap, checked = limits[3], math.nan, math.nan, False
     while done < int(limits[5]) and index < record[0].shape[0] and count + 2 < x.size:
         dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
         if math.isnan(dt):
@@ -1521,8 +1622,17 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, wake, b
         rate = dd1                                  # the driver's rate = d1' in this phase
         last = out
         done += 1
+        if t >= next_check:               # the driver's check (kutta_run)
+            violation, gap_ahead = _run_check(t, a, d1, d2, x, phi, big_a, count, blocks,
+                                              constants, far_block, check)
+            if violation:
+                checked = True
+                break
+            next_check = t + check[4]
+            last_check_t, last_check_gap = t, gap_ahead
     return (done, index, count, last, t, a, ad, d1, d2, rate, previous_dd2, dt_previous,
-            bracket, pending, p_out, p_a, p_ad, p_d1, p_d2, p_dt, p_attempted)
+            bracket, next_check, last_check_t, last_check_gap, checked, pending, p_out, p_a,
+            p_ad, p_d1, p_d2, p_dt, p_attempted)
 
 
 @compiled()
