@@ -209,3 +209,25 @@ def test_stress_peaks_skip_only_intervals_that_cannot_hold_the_maximum():
     psi = modes.values(np.linspace(0.0, 1.0, 2001), derivatives=4)
     assert np.all(np.abs(psi[4]).max(axis=0)[2:] <= bounds[1, 2:])
     assert np.all(np.abs(psi[2]).max(axis=0)[2:] <= bounds[0, 2:])
+
+
+def test_mass_system_against_numpy_and_singular():
+    # kernel._mass_system (eq. 31 with the added mass -projector P): a'' against numpy's
+    # solve of the same system, the modal forces f0 - M_add a''; an exactly singular matrix
+    # (no plate mass, no wetted nodes) gives ok False
+    rng = np.random.default_rng(3)
+    pt, operator = rng.normal(size=(4, 6)), rng.normal(size=(6, 6))
+    singular, omega_tt0, a = rng.normal(size=6), rng.normal(size=6), rng.normal(size=4)
+    stiffness, gravity, rr, mu = rng.uniform(1.0, 2.0, 4), rng.normal(size=4), 0.3, 0.16
+    system, ok = kernel._mass_system(pt, operator, singular, omega_tt0, rr, mu, stiffness,
+                                     gravity, a)
+    projector = rr * pt @ operator
+    f0 = pt @ singular + projector @ omega_tt0
+    matrix = mu * np.eye(4) - projector @ pt.T
+    add = np.linalg.solve(matrix, f0 - stiffness * a - gravity)
+    assert ok
+    assert np.allclose(system[1], add, rtol=1e-12, atol=1e-12)
+    assert np.allclose(system[2], f0 + projector @ pt.T @ add, rtol=1e-12, atol=1e-12)
+    _system, ok = kernel._mass_system(np.zeros((4, 6)), operator, singular, omega_tt0, rr,
+                                      0.0, stiffness, gravity, a)
+    assert not ok

@@ -137,43 +137,44 @@ def _modes(lam, by_mode, y, c, r, values):
 
 
 @compiled()
-def _solve(matrix, rhs):
+def _solve(matrices, vectors):
     """Solve ``matrix x = rhs`` by Gaussian elimination with partial pivoting (eq. 31).
 
-    Returns ``(x, ok)``; ``ok`` is False for an exactly singular matrix. ``matrix`` and
-    ``rhs`` are overwritten.
+    ``matrix = matrices[0]``, ``rhs = vectors[1]`` (``_mass_system``'s arrays, indexed in
+    place: no views). Returns ``ok``, False for an exactly singular matrix; the matrix is
+    overwritten and ``vectors[1]`` holds ``x``.
     """
-    n = rhs.size
+    n = vectors.shape[1]
     for col in range(n):
         pivot = col
-        big = abs(matrix[col, col])
+        big = abs(matrices[0, col, col])
         for row in range(col + 1, n):
-            if abs(matrix[row, col]) > big:
-                big = abs(matrix[row, col])
+            if abs(matrices[0, row, col]) > big:
+                big = abs(matrices[0, row, col])
                 pivot = row
         if big == 0.0:
-            return rhs, False
+            return False
         if pivot != col:
             for j in range(n):
-                tmp = matrix[col, j]
-                matrix[col, j] = matrix[pivot, j]
-                matrix[pivot, j] = tmp
-            tmp = rhs[col]
-            rhs[col] = rhs[pivot]
-            rhs[pivot] = tmp
-        inv = 1.0 / matrix[col, col]
+                tmp = matrices[0, col, j]
+                matrices[0, col, j] = matrices[0, pivot, j]
+                matrices[0, pivot, j] = tmp
+            tmp = vectors[1, col]
+            vectors[1, col] = vectors[1, pivot]
+            vectors[1, pivot] = tmp
+        inv = 1.0 / matrices[0, col, col]
         for row in range(col + 1, n):
-            factor = matrix[row, col] * inv
+            factor = matrices[0, row, col] * inv
             if factor != 0.0:
                 for j in range(col + 1, n):
-                    matrix[row, j] -= factor * matrix[col, j]
-                rhs[row] -= factor * rhs[col]
+                    matrices[0, row, j] -= factor * matrices[0, col, j]
+                vectors[1, row] -= factor * vectors[1, col]
     for col in range(n - 1, -1, -1):
-        total = rhs[col]
+        total = vectors[1, col]
         for j in range(col + 1, n):
-            total -= matrix[col, j] * rhs[j]
-        rhs[col] = total / matrix[col, col]
-    return rhs, True
+            total -= matrices[0, col, j] * vectors[1, j]
+        vectors[1, col] = total / matrices[0, col, col]
+    return True
 
 
 @compiled(fastmath={'reassoc', 'contract'})
@@ -182,8 +183,9 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
 
     ``projector = r^2 P^T W`` (``W`` the weighted pressure operator of ``chebyshev.py``):
     ``f0 = P^T singular + projector omega_tt0`` and ``M_add = -projector P``. Returns
-    ``(a'', modal forces f0 - M_add a'', ok)``. Loops over contiguous rows (vectorised;
-    ``reassoc`` lets the compiler split the dot products).
+    ``(vectors, ok)``: ``vectors[1]`` is ``a''``, ``vectors[2]`` the modal forces ``f0 - M_add
+    a''``. Loops over contiguous rows (vectorised; ``reassoc`` lets the compiler split the dot
+    products); 2-d and 3-d indexing, no row views (each costs a reference count in and out).
     """
     n_modes, n = pt.shape
     projector = np.zeros((n_modes, n))
@@ -194,30 +196,28 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
                 projector[k, i] += pk * weighted_operator[j, i]
         for i in range(n):
             projector[k, i] *= rr
-    vectors = np.empty((3, n_modes))             # f0, the right-hand side, the modal forces
+    vectors = np.empty((3, n_modes))             # f0, the right-hand side (then a''), modal
     matrices = np.empty((2, n_modes, n_modes))   # mu I + M_add, -M_add (one allocation each)
-    f0, rhs, modal = vectors[0], vectors[1], vectors[2]
-    matrix, minus_m_add = matrices[0], matrices[1]
     for k in range(n_modes):
         total = 0.0
         for i in range(n):
             total += pt[k, i] * singular[i] + projector[k, i] * omega_tt0[i]
-        f0[k] = total
+        vectors[0, k] = total
         for ll in range(n_modes):
             acc = 0.0
             for i in range(n):
                 acc += projector[k, i] * pt[ll, i]
-            minus_m_add[k, ll] = acc
-            matrix[k, ll] = -acc
-        matrix[k, k] += mu
-        rhs[k] = f0[k] - (stiffness[k] * a[k] + gravity[k])
-    add, ok = _solve(matrix, rhs)
+            matrices[1, k, ll] = acc
+            matrices[0, k, ll] = -acc
+        matrices[0, k, k] += mu
+        vectors[1, k] = vectors[0, k] - (stiffness[k] * a[k] + gravity[k])
+    ok = _solve(matrices, vectors)
     for k in range(n_modes):
-        total = f0[k]
+        total = vectors[0, k]
         for ll in range(n_modes):
-            total += minus_m_add[k, ll] * add[ll]
-        modal[k] = total
-    return add, modal, ok
+            total += matrices[1, k, ll] * vectors[1, ll]
+        vectors[2, k] = total
+    return vectors, ok
 
 
 @compiled(inline='always')
@@ -470,14 +470,14 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     for k in range(n_modes):
         for i in range(n):
             pt[k, i] = values[0, i, k]
-    add, modal, ok = _mass_system(pt, weighted_operator, singular, omega_tt0, r * r, mu,
-                                  stiffness, gravity, a)
+    system, ok = _mass_system(pt, weighted_operator, singular, omega_tt0, r * r, mu,
+                              stiffness, gravity, a)
     omega_tt = plate[6]
     e_sum = 0.0
     for i in range(n):
         total = omega_tt0[i]
         for k in range(n_modes):
-            total += values[0, i, k] * add[k]
+            total += values[0, i, k] * system[1, k]
         omega_tt[i] = total
         e_sum += w_minus[i] * total
     if kutta:
@@ -486,13 +486,14 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         e = nan
     # one array (one object to return to Python): the scalars, then a'', f, omega_tt
     out = np.empty(SCALARS + 2 * n_modes + n)
-    scalars = (dd1, dd2, k1, k2, r2, s1, e, modal[0],          # F = f_0
-               0.5 * (modal[1] / SQRT3 + modal[0]),           # moment about the trailing edge
+    scalars = (dd1, dd2, k1, k2, r2, s1, e, system[2, 0],      # F = f_0
+               0.5 * (system[2, 1] / SQRT3 + system[2, 0]),   # moment about the trailing edge
                c1, c2, phi_new, a_new, residual17, residual18, rate_free, 1.0 if ok else 0.0)
     for i in range(SCALARS):
         out[i] = scalars[i]
-    out[SCALARS:SCALARS + n_modes] = add
-    out[SCALARS + n_modes:SCALARS + 2 * n_modes] = modal
+    for k in range(n_modes):                     # a'', then the modal forces
+        out[SCALARS + k] = system[1, k]
+        out[SCALARS + n_modes + k] = system[2, k]
     out[SCALARS + 2 * n_modes:] = omega_tt
     return out
 
@@ -988,11 +989,10 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
     ``guess`` NaN: none. ``WAGNER_REAR_CODE`` when ``E(low+) < 0``; failures in ``status``.
     """
     root_tol = tol[0]
-    empty = np.empty(0)
     delta = d2 - low
     if not delta > 0.0:
         status[0], status[1], status[2], status[3] = NO_INTERVAL, t, low, d2
-        return WAGNER_REAR_CODE, math.nan, empty
+        return WAGNER_REAR_CODE, math.nan, np.empty(0)
     u_max = math.sqrt(0.999 * delta)
     u_small = math.sqrt(1e-12 * max(delta, 1e-300)) + 1e-7
     if low + 4.0 * u_small ** 2 < guess < low + 0.9 * u_max ** 2:
@@ -1007,7 +1007,7 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
     if status[0] != OK:
         return WAGNER_REAR_CODE, math.nan, out_small
     if out_small[6] < 0.0:
-        return WAGNER_REAR_CODE, math.nan, empty
+        return WAGNER_REAR_CODE, math.nan, np.empty(0)
     u0 = math.nan
     if guess > low:
         u0 = math.sqrt(max(guess - low, 0.0))
@@ -1038,7 +1038,7 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
             hi_u, hi_e = trial, out_t[6]
     # regula falsi (Illinois) on the bracket, in d1 - low = u^2 where E is nearly linear
     side = 0
-    best = empty
+    best = np.empty(0)
     best_d1 = math.nan
     converged = False
     for _ in range(60):
@@ -1149,7 +1149,6 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
     attempts longer than the event resolution).
     """
     node_tol = constants[-1]
-    empty = np.empty(0)
     x, count = wake[0], wake[3]
     m = a.size
     t1 = t + dt
@@ -1170,10 +1169,10 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
         regime_p, d1_p, out_p = _resolve_kutta(t1, a_p, ad_p, d2_p, guess, ventilation, keep,
                                                wake, blocks, constants, status, tol)
         if status[0] != OK or regime_p == WAGNER_REAR_CODE:
-            return WAGNER_REAR_CODE, math.nan, empty, a_p, ad_p, d2_p
+            return WAGNER_REAR_CODE, math.nan, np.empty(0), a_p, ad_p, d2_p
         guess_c = d1_p
     if keep >= 0 and regime_p != keep:
-        return ABANDONED_CODE, math.nan, empty, a_p, ad_p, d2_p
+        return ABANDONED_CODE, math.nan, np.empty(0), a_p, ad_p, d2_p
     add_p = out_p[17:17 + m]
     a_c = a + 0.5 * dt * (ad + ad_p)
     ad_c = ad + 0.5 * dt * (add + add_p)
@@ -1181,9 +1180,9 @@ def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation,
     regime_c, d1_c, out_c = _resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, ventilation, keep,
                                            wake, blocks, constants, status, tol)
     if status[0] != OK or regime_c == WAGNER_REAR_CODE:
-        return WAGNER_REAR_CODE, math.nan, empty, a_c, ad_c, d2_c
+        return WAGNER_REAR_CODE, math.nan, np.empty(0), a_c, ad_c, d2_c
     if regime_c == ABANDONED_CODE:
-        return ABANDONED_CODE, math.nan, empty, a_c, ad_c, d2_c
+        return ABANDONED_CODE, math.nan, np.empty(0), a_c, ad_c, d2_c
     if regime_c != regime_p:
         regime_c = MIXED_CODE
     return regime_c, d1_c, out_c, a_c, ad_c, d2_c
