@@ -219,8 +219,9 @@ def test_mass_system_against_numpy_and_singular():
     pt, operator = rng.normal(size=(4, 6)), rng.normal(size=(6, 6))
     singular, omega_tt0, a = rng.normal(size=6), rng.normal(size=6), rng.normal(size=4)
     stiffness, gravity, rr, mu = rng.uniform(1.0, 2.0, 4), rng.normal(size=4), 0.3, 0.16
-    system, ok = kernel._mass_system(pt, operator, singular, omega_tt0, rr, mu, stiffness,
-                                     gravity, a)
+    plate = np.zeros((7, 6))                 # evaluate_compiled's rows: 4 omega_tt0, 5 singular
+    plate[4], plate[5] = omega_tt0, singular
+    system, ok = kernel._mass_system(pt, operator, plate, rr, mu, stiffness, gravity, a)
     projector = rr * pt @ operator
     f0 = pt @ singular + projector @ omega_tt0
     matrix = mu * np.eye(4) - projector @ pt.T
@@ -228,6 +229,6 @@ def test_mass_system_against_numpy_and_singular():
     assert ok
     assert np.allclose(system[1], add, rtol=1e-12, atol=1e-12)
     assert np.allclose(system[2], f0 + projector @ pt.T @ add, rtol=1e-12, atol=1e-12)
-    _system, ok = kernel._mass_system(np.zeros((4, 6)), operator, singular, omega_tt0, rr,
-                                      0.0, stiffness, gravity, a)
+    _system, ok = kernel._mass_system(np.zeros((4, 6)), operator, plate, rr, 0.0, stiffness,
+                                      gravity, a)
     assert not ok

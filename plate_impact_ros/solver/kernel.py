@@ -178,11 +178,12 @@ def _solve(matrices, vectors):
 
 
 @compiled(fastmath={'reassoc', 'contract'})
-def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, gravity, a):
+def _mass_system(pt, weighted_operator, plate, rr, mu, stiffness, gravity, a):
     """Solve eq. (31), ``(mu I + M_add) a'' = f0 - theta Lambda^4 a - mu kappa e_0``.
 
     ``projector = r^2 P^T W`` (``W`` the weighted pressure operator of ``chebyshev.py``):
-    ``f0 = P^T singular + projector omega_tt0`` and ``M_add = -projector P``. Returns
+    ``f0 = P^T singular + projector omega_tt0`` (rows 5 and 4 of ``evaluate_compiled``'s
+    ``plate``) and ``M_add = -projector P``. Returns
     ``(vectors, ok)``: ``vectors[1]`` is ``a''``, ``vectors[2]`` the modal forces ``f0 - M_add
     a''``. Loops over contiguous rows (vectorised; ``reassoc`` lets the compiler split the dot
     products); 2-d and 3-d indexing, no row views (each costs a reference count in and out).
@@ -201,7 +202,7 @@ def _mass_system(pt, weighted_operator, singular, omega_tt0, rr, mu, stiffness, 
     for k in range(n_modes):
         total = 0.0
         for i in range(n):
-            total += pt[k, i] * singular[i] + projector[k, i] * omega_tt0[i]
+            total += pt[k, i] * plate[5, i] + projector[k, i] * plate[4, i]
         vectors[0, k] = total
         for ll in range(n_modes):
             acc = 0.0
@@ -373,11 +374,11 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     values = np.empty((3, n, n_modes))
     _modes(lam, by_mode, y, m - t, r, values)
     # the plate's node functions in one allocation (each costs a malloc, a free and an
-    # atomic reference count): x, omega, omega_x, omega_t, omega_tt0, singular, omega_tt
+    # atomic reference count), indexed in place (a row view costs a count in and out): x,
+    # omega, omega_x, omega_t, omega_tt0, singular, omega_tt in rows 0-6
     plate = np.empty((7, n))
-    x, omega, omega_x, omega_t, omega_tt0 = plate[0], plate[1], plate[2], plate[3], plate[4]
     for i in range(n):
-        x[i] = m + r * y[i]
+        plate[0, i] = m + r * y[i]
         s0 = 0.0
         s1_ = 0.0
         s2 = 0.0
@@ -389,21 +390,21 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
             s2 += values[2, i, k] * a[k]
             q0 += values[0, i, k] * ad[k]
             q1 += values[1, i, k] * ad[k]
-        omega[i] = s0
-        omega_x[i] = s1_
-        omega_t[i] = q0 - s1_
-        omega_tt0[i] = s2 - 2.0 * q1
+        plate[1, i] = s0
+        plate[2, i] = s1_
+        plate[3, i] = q0 - s1_
+        plate[4, i] = s2 - 2.0 * q1
     # plate integrals of eqs. (14), (17)-(19): weights w_minus (m_) and w_plus (p_)
     m_omega = m_omega_t = m_omega_x = m_x_omega_x = 0.0
     p_omega = p_omega_t = p_x_omega_x = 0.0
     for i in range(n):
-        xo = (x[i] - d1) * omega_x[i]
-        m_omega += w_minus[i] * omega[i]
-        m_omega_t += w_minus[i] * omega_t[i]
-        m_omega_x += w_minus[i] * omega_x[i]
+        xo = (plate[0, i] - d1) * plate[2, i]
+        m_omega += w_minus[i] * plate[1, i]
+        m_omega_t += w_minus[i] * plate[3, i]
+        m_omega_x += w_minus[i] * plate[2, i]
         m_x_omega_x += w_minus[i] * xo
-        p_omega += w_plus[i] * omega[i]
-        p_omega_t += w_plus[i] * omega_t[i]
+        p_omega += w_plus[i] * plate[1, i]
+        p_omega_t += w_plus[i] * plate[3, i]
         p_x_omega_x += w_plus[i] * xo
     # --- near wake: product integration in v = sqrt(d1 - xi) (wake.py) -------------------
     kutta = kind == KUTTA_CODE
@@ -461,24 +462,21 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
         c1 = dd1 * k1 / (math.pi * delta)
     c2 = dd2 * k2 / (math.pi * delta)
     # --- modal forces and the mass system (30)-(31) -------------------------------------
-    singular = plate[5]
     for i in range(n):
-        singular[i] = (r * c2) * w_plus[i]
+        plate[5, i] = (r * c2) * w_plus[i]
         if c1 != 0.0:
-            singular[i] += (r * c1) * w_minus[i]
+            plate[5, i] += (r * c1) * w_minus[i]
     pt = np.empty((n_modes, n))                  # P^T: mode values at the nodes
     for k in range(n_modes):
         for i in range(n):
             pt[k, i] = values[0, i, k]
-    system, ok = _mass_system(pt, weighted_operator, singular, omega_tt0, r * r, mu,
-                              stiffness, gravity, a)
-    omega_tt = plate[6]
+    system, ok = _mass_system(pt, weighted_operator, plate, r * r, mu, stiffness, gravity, a)
     e_sum = 0.0
     for i in range(n):
-        total = omega_tt0[i]
+        total = plate[4, i]
         for k in range(n_modes):
             total += values[0, i, k] * system[1, k]
-        omega_tt[i] = total
+        plate[6, i] = total
         e_sum += w_minus[i] * total
     if kutta:
         e = (r * e_sum - dd2 * k2 / (2.0 * delta)) / (math.pi * math.sqrt(delta))  # (21)
@@ -494,7 +492,8 @@ def evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, has_far, xq, nu, phi
     for k in range(n_modes):                     # a'', then the modal forces
         out[SCALARS + k] = system[1, k]
         out[SCALARS + n_modes + k] = system[2, k]
-    out[SCALARS + 2 * n_modes:] = omega_tt
+    for i in range(n):
+        out[SCALARS + 2 * n_modes + i] = plate[6, i]
     return out
 
 
