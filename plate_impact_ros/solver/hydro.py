@@ -170,8 +170,8 @@ class HydroModel:
             raise ImportError('the compiled kernel needs numba (pip install numba)')
         self.compiled = compiled
         # constants of the compiled kernel, in its argument order; the rules packed into
-        # two arrays (``kernel._rule_arrays``): every array passed down the kernel's calls
-        # costs a reference count in and out
+        # two arrays (``kernel._evaluate_on`` slices them): every array passed down the
+        # kernel's calls costs a reference count in and out
         self._constants = (self.modes.lam, self.modes.by_mode) + _packed_rules(self.rules) + (
             self.reach, self.lam_max, self.quad.unit, self.quad.point_weights, float(mu),
             self.stiffness, self.gravity)

@@ -849,18 +849,6 @@ OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4
 
 
 @compiled()
-def _rule_arrays(table, operators, counts, reach, x):
-    """Return ``(y, w_minus, w_plus, weighted_operator)`` of the rule for ``x = lambda r``.
-
-    The rules packed by ``hydro._packed_rules`` (the level of ``_rule_level``).
-    """
-    level = _rule_level(reach, x)
-    n = counts[level]
-    return (table[level, 0, :n], table[level, 1, :n], table[level, 2, :n],
-            operators[level, :n * n].reshape((n, n)))
-
-
-@compiled()
 def _rule_level(reach, x):
     """``HydroModel.rule_for``: the index of the first rule whose reach covers ``x``."""
     for level in range(reach.size):
@@ -915,8 +903,12 @@ def _evaluate_on(t, a, ad, d1, d2, wx, wphi, wa, kind, usable, blocks, constants
     xq_all, nu_all, phi0, a0, points = blocks[3], blocks[4], blocks[5], blocks[6], blocks[8]
     (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
      gravity, _node_tol) = constants
-    y, w_minus, w_plus, weighted_operator = _rule_arrays(table, operators, counts, reach,
-                                                         lam_max * (0.5 * (d2 - d1)))
+    # the rule of the state from the rules packed by hydro._packed_rules (slices here, not
+    # in a helper: every array passed to one costs a reference count in and out)
+    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
+    n = counts[level]
+    y, w_minus, w_plus = table[level, 0, :n], table[level, 1, :n], table[level, 2, :n]
+    weighted_operator = operators[level, :n * n].reshape((n, n))
     out = evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, usable > 0,
                             xq_all[:usable * points], nu_all[:, :usable * points], phi0, a0,
                             lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
