@@ -235,9 +235,19 @@ def test_pin_rule_gives_the_same_run_at_5_5_degrees(elastic_5_5):
     assert abs(pinned.stop_time - elastic_5_5.stop_time) < 1e-3
     assert abs(pinned.sigma_max.max() / elastic_5_5.sigma_max.max() - 1.0) < 1e-3
     assert len(pinned.switches) == len(elastic_5_5.switches)
-    # holding d1 violates eq. (17) instead: residual stays below 1e-6 (measured 6.6e-7)
+    # holding d1 violates eq. (17) instead, by what the hold implies and no more: while d1
+    # is held, d/dt of the residual of (17) is -K(d1) ((17)' asks S1 d1' = K1), so each
+    # episode's worst residual is the integral of |K1| over it (measured ratio 0.99-1.25
+    # where it dominates; 1.5 allows the trapezoid on the samples and the first step), plus
+    # the residual of (17) that the steps leave anyway (~5e-8 in episodes where K1 ~ 0).
+    # The episodes last 0.001-0.01 and shift with the switch times: the longest, 0.0100 (it
+    # begins one event cell later than it did in round 4, 0.0073), reaches 2.1e-5
     held = [v for v in pinned.violations if v['where'] == 'rear_pinned']
-    assert held and max(v['value'] for v in held) < 1e-5
+    assert len(held) >= 5
+    for episode in held:
+        during = (pinned.t >= episode['t'] - 1e-12) & (pinned.t <= episode['t_end'] + 1e-12)
+        hold = np.trapezoid(np.abs(pinned.k1[during]), pinned.t[during])
+        assert episode['value'] <= 1.5 * hold + 1e-7, episode
 
 
 def test_conditions_hold_in_each_regime(elastic):
