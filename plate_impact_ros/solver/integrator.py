@@ -354,9 +354,9 @@ class Stepper:
         else:
             guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
             regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess, keep)
-            if regime_p == WAGNER_REAR:
-                return WAGNER_REAR, None
-            guess_c = ev_p.d1 if ev_p is not None else None
+            if ev_p is None:
+                return regime_p, None         # wagner_rear, or abandoned
+            guess_c = ev_p.d1
         if keep is not None and regime_p != keep:
             return ABANDONED, None
         a_c = a + 0.5 * dt * (ad + ev_p.ad)

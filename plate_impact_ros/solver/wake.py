@@ -119,8 +119,8 @@ class Wake:
         self.phi = np.empty(capacity)
         self.big_a = np.empty(capacity)
         self.count = 0
-        self._blocks = []         # FarBlock list covering nodes 0..blocks[-1].i1
-        self._source = None       # set_blocks' arrays, not yet turned into FarBlocks
+        self._blocks = []         # FarBlock list covering nodes 0..blocks[-1].i1 (None: not
+        # built yet from set_blocks' arrays, which block_arrays() then holds)
         # the moments of every leaf (FAR_BLOCK segments, leaf l from node l FAR_BLOCK) of the
         # blocks: leaves tile 0..blocks[-1].i1, since blocks start and end on leaf bounds
         self.leaf_nu = np.empty((capacity // FAR_BLOCK + 2, 4, FAR_POINTS))
@@ -129,25 +129,23 @@ class Wake:
     @property
     def blocks(self):
         """Return the far blocks, a ``FarBlock`` list (``set_blocks``' built when first used)."""
-        if self._source is not None:
-            low, high, last, _xq, nu = self._source
+        if self._blocks is None:
+            low, high, last, _xq, nu = self._arrays
             starts = [0] + [int(v) for v in last[:-1]]
             self._blocks = [
                 FarBlock(i0, int(i1), float(lo), float(hi),
                          np.ascontiguousarray(nu[:, b * FAR_POINTS:(b + 1) * FAR_POINTS]))
                 for b, (i0, i1, lo, hi) in enumerate(zip(starts, last, low, high))]
-            self._source = None
         return self._blocks
 
     @blocks.setter
     def blocks(self, blocks):
         self._blocks = blocks
-        self._source = None
 
     def _last_blocked(self):
         """Return the last node of the last block (0 without blocks)."""
-        if self._source is not None:
-            last = self._source[2]
+        if self._blocks is None:
+            last = self._arrays[2]
             return int(last[-1]) if last.size else 0
         return self._blocks[-1].i1 if self._blocks else 0
 
@@ -248,10 +246,9 @@ class Wake:
         ends and moments (the same points) only where the Python code uses them (``blocks``),
         not after every run.
         """
-        self.blocks = []
-        self._source = tuple(arrays[:5])
+        self._blocks = None
         self._blocks_changed()
-        self._arrays = self._source
+        self._arrays = tuple(arrays[:5])
 
     def far_field(self, d1):
         """Return the far wake usable at ``d1``, or None.
