@@ -35,7 +35,9 @@ Savings of arithmetic, by exact identities:
 
 ``wake_elevation`` and ``plate_elevation`` are the wake and plate sums of the free-surface
 elevation (``free_surface.py``) for the along-the-way checks of eq. (11): the wake node by
-node near ``d1`` and near the point, by the far blocks' moments elsewhere.
+node near ``d1`` and near the point, by the far blocks' moments elsewhere;
+``surface_elevation`` makes η of both in one call, ``_run_check`` the check itself inside the
+runs (``free_surface.contact_check``'s points and minima).
 
 All of it lives in this one file on purpose: numba's disk cache is invalidated by a change of
 the file that holds a function, not of the functions it calls, so a kernel split over two
