@@ -197,8 +197,7 @@ def test_stress_peaks_skip_only_intervals_that_cannot_hold_the_maximum():
     modes = solution._model.modes
     stations = np.linspace(0.0, 1.0, solution.settings.stress_stations)
     table = np.ascontiguousarray(modes.values(stations)[2].T)
-    bounds = np.zeros((2, modes.count))
-    bounds[:, 2:] = np.abs(modes.by_mode[:, :, [2, 4]]).sum(axis=1).T
+    bounds = modes.derivative_bounds((2, 4))
     scale = float(solution.groups['stress_scale'])
     a = np.ascontiguousarray(solution.a)
     full = kernel.stress_peaks(a, table, scale, np.full((2, modes.count), np.inf), 0.0025)

@@ -107,6 +107,17 @@ class ModeSet:
             out[1, :, 1] = 2.0 * SQRT3
         return out
 
+    def derivative_bounds(self, orders):
+        """Return bounds of ``max |psi_k^(o)|`` on [0, 1], an array (len(orders), M).
+
+        The sums of the absolute coefficients of the basis ``e^{l(s-1)}``, ``e^{-ls}``, ``cos
+        ls``, ``sin ls`` (each at most 1 in magnitude on [0, 1]) for the elastic modes; 0 for
+        the rigid ones (``orders`` >= 2).
+        """
+        bounds = np.zeros((len(orders), self.count))
+        bounds[:, 2:] = np.abs(self.by_mode[:, :, list(orders)]).sum(axis=1).T
+        return bounds
+
     def natural_periods(self, mu, theta):
         """Return the dry periods ``T_k = 2 pi lambda_k^-2 (mu/theta)^(1/2)``, k >= 2."""
         return 2.0 * math.pi / self.lam ** 2 * math.sqrt(mu / theta)

@@ -115,11 +115,9 @@ class Solution:
         """
         table = np.ascontiguousarray(self._model.modes.values(stations)[2].T)
         if self._model.compiled if compiled is None else compiled:
-            modes = self._model.modes
-            bounds = np.zeros((2, modes.count))    # rigid modes: psi'' = psi^(4) = 0
-            bounds[:, 2:] = np.abs(modes.by_mode[:, :, [2, 4]]).sum(axis=1).T
             return kernel.stress_peaks(np.ascontiguousarray(self.a), table,
-                                       float(self.groups['stress_scale']), bounds,
+                                       float(self.groups['stress_scale']),
+                                       self._model.modes.derivative_bounds((2, 4)),
                                        float(stations[1] - stations[0]))
         count = len(self.a)
         peak = np.zeros(count)
