@@ -26,8 +26,14 @@ Savings of arithmetic, by exact identities:
 * the elastic modes need ``e^{l(s-1)}``, ``e^{-l s}``, ``cos l s``, ``sin l s`` at ``s_i =
   c + r y_i`` (``c = m - t``). With the Chebyshev nodes symmetric, ``y_{N-1-i} = -y_i``, the
   angle-addition and exponent-addition formulas give them from ``e^{l r y_i}`` (``e^{-l r
-  y_i}`` as its inverse), ``cos l r y_i``, ``sin l r y_i`` (one ``sincos``) on half the nodes
-  and four values at ``c``: 2 library calls per node pair and mode instead of 8;
+  y_i}`` as its inverse), ``cos l r y_i``, ``sin l r y_i`` on half the nodes and four values
+  at ``c``. Over the modes the free-free eigenvalues are ``pi`` apart up to ``delta_j = l_j -
+  l_{j-1} - pi`` (``|delta_j| <= 0.0185``, falling like ``e^{-l}``: eq. 27 gives ``cos l =
+  1/cosh l``): the values of mode ``j`` are those of mode ``j - 1`` times the ones of ``(pi +
+  delta_j) u``, the ``pi`` part from library calls once per node and the ``delta_j`` part from
+  its Taylor series (``_small_exp_cis``). Library calls: 4 per node pair and 7 at ``c``
+  instead of 2 per node pair and mode and 4 at ``c`` per mode; the values agree with the
+  direct formulas to ~1e-14 of the largest (``test_kernel.py``);
 * in the far wake ``(d1-xi)^{-1/2} (d2-xi)^{-1/2}`` is computed first (one square root, one
   division) and the other kernels from it;
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
@@ -88,12 +94,31 @@ SCALARS = 17              # leading scalars of the result of ``evaluate_compiled
 SQRT3 = math.sqrt(3.0)
 
 
+@compiled(inline='always')
+def _small_exp_cis(x):
+    """Return ``(e^x, e^-x, cos x, sin x)`` for ``|x| <= 0.02`` by their Taylor series.
+
+    Terms to ``x^8``: the first one left out, ``x^9/9!``, is below 1.5e-21 there (the
+    corrections ``delta_j u`` of ``_modes``: ``|delta_j| <= 0.0185``, ``|u| <= 1``).
+    """
+    x2 = x * x
+    even_a = x2 * (0.5 + x2 * x2 * (1.0 / 720.0))               # x^2/2 + x^6/6!
+    even_b = x2 * x2 * (1.0 / 24.0 + x2 * x2 * (1.0 / 40320.0))  # x^4/4! + x^8/8!
+    odd_a = x * (1.0 + x2 * x2 * (1.0 / 120.0))                  # x + x^5/5!
+    odd_b = x * x2 * (1.0 / 6.0 + x2 * x2 * (1.0 / 5040.0))      # x^3/3! + x^7/7!
+    cosh_x = 1.0 + even_a + even_b
+    sinh_x = odd_a + odd_b
+    return cosh_x + sinh_x, cosh_x - sinh_x, 1.0 - even_a + even_b, odd_a - odd_b
+
+
 @compiled()
 def _modes(lam, by_mode, y, c, r, values):
     """Fill ``values[o, i, k] = psi_k^(o)(c + r y_i)``, o = 0, 1, 2 (eqs. 25-26).
 
     ``by_mode[j, b, o]`` are the coefficients of the basis ``e^{l(s-1)}``, ``e^{-ls}``,
-    ``cos ls``, ``sin ls`` of elastic mode ``k = j + 2`` (``ModeSet``).
+    ``cos ls``, ``sin ls`` of elastic mode ``k = j + 2`` (``ModeSet``). The basis at ``c``
+    and at ``u = r y_i`` by the recurrence over the modes of the module docstring:
+    ``l_j = l_{j-1} + pi + delta_j``.
     """
     n = y.size
     half = n // 2
@@ -105,19 +130,51 @@ def _modes(lam, by_mode, y, c, r, values):
         values[0, i, 1] = SQRT3 * (2.0 * s - 1.0)
         values[1, i, 1] = 2.0 * SQRT3
         values[2, i, 1] = 0.0
-    for j in range(lam.size):
-        lj = lam[j]
-        k = j + 2
-        grow_c = math.exp(lj * (c - 1.0))          # e^{l(c-1)}
-        decay_c = math.exp(-lj * c)                 # e^{-lc}
-        cos_c = math.cos(lj * c)
-        sin_c = math.sin(lj * c)
-        for i in range(half, n):                    # y_i > 0; partner n-1-i has -y_i
-            u = lj * r * y[i]
-            eu = math.exp(u)
-            emu = 1.0 / eu                          # e^{-u}: a division, not a call
-            cu = math.cos(u)
-            su = math.sin(u)
+    elastic = lam.size
+    if elastic == 0:
+        return
+    # at c: e^{l(c-1)}, e^{-lc}, cos lc, sin lc of every mode (rows 0-3)
+    at_c = np.empty((4, elastic))
+    first = lam[0]
+    at_c[0, 0] = math.exp(first * (c - 1.0))
+    at_c[1, 0] = math.exp(-first * c)
+    at_c[2, 0] = math.cos(first * c)
+    at_c[3, 0] = math.sin(first * c)
+    grow_pi = math.exp(math.pi * (c - 1.0))
+    decay_pi = math.exp(-math.pi * c)
+    cos_pi = math.cos(math.pi * c)
+    sin_pi = math.sin(math.pi * c)
+    for j in range(1, elastic):
+        delta = lam[j] - lam[j - 1] - math.pi
+        grow_d = _small_exp_cis(delta * (c - 1.0))[0]
+        _e, decay_d, cos_d, sin_d = _small_exp_cis(delta * c)
+        at_c[0, j] = at_c[0, j - 1] * (grow_pi * grow_d)
+        at_c[1, j] = at_c[1, j - 1] * (decay_pi * decay_d)
+        turn_c = cos_pi * cos_d - sin_pi * sin_d           # cos (pi + delta) c
+        turn_s = sin_pi * cos_d + cos_pi * sin_d           # sin (pi + delta) c
+        at_c[2, j] = at_c[2, j - 1] * turn_c - at_c[3, j - 1] * turn_s
+        at_c[3, j] = at_c[3, j - 1] * turn_c + at_c[2, j - 1] * turn_s
+    for i in range(half, n):                    # y_i > 0; partner n-1-i has -y_i
+        u = r * y[i]
+        eu = math.exp(first * u)                # e^{l u}, e^{-l u}, cos l u, sin l u
+        emu = 1.0 / eu                          # (a division, not a call)
+        cu = math.cos(first * u)
+        su = math.sin(first * u)
+        step_e = math.exp(math.pi * u)
+        step_em = 1.0 / step_e
+        step_c = math.cos(math.pi * u)
+        step_s = math.sin(math.pi * u)
+        for j in range(elastic):
+            if j > 0:
+                delta = lam[j] - lam[j - 1] - math.pi
+                grow_d, decay_d, cos_d, sin_d = _small_exp_cis(delta * u)
+                eu *= step_e * grow_d
+                emu *= step_em * decay_d
+                turn_c = step_c * cos_d - step_s * sin_d
+                turn_s = step_s * cos_d + step_c * sin_d
+                cu, su = cu * turn_c - su * turn_s, su * turn_c + cu * turn_s
+            k = j + 2
+            grow_c, decay_c, cos_c, sin_c = at_c[0, j], at_c[1, j], at_c[2, j], at_c[3, j]
             for side in range(2):
                 if side == 0:
                     idx, ep, em, sn = i, eu, emu, su
@@ -130,12 +187,13 @@ def _modes(lam, by_mode, y, c, r, values):
                 for o in range(3):
                     values[o, idx, k] = (by_mode[j, 0, o] * b0 + by_mode[j, 1, o] * b1
                                          + by_mode[j, 2, o] * b2 + by_mode[j, 3, o] * b3)
-        if n % 2 == 1:                              # the middle node y = 0 (odd N)
-            b0 = grow_c
-            b1 = decay_c
+    if n % 2 == 1:                              # the middle node y = 0 (odd N)
+        for j in range(elastic):
             for o in range(3):
-                values[o, half, k] = (by_mode[j, 0, o] * b0 + by_mode[j, 1, o] * b1
-                                      + by_mode[j, 2, o] * cos_c + by_mode[j, 3, o] * sin_c)
+                values[o, half, j + 2] = (by_mode[j, 0, o] * at_c[0, j]
+                                          + by_mode[j, 1, o] * at_c[1, j]
+                                          + by_mode[j, 2, o] * at_c[2, j]
+                                          + by_mode[j, 3, o] * at_c[3, j])
 
 
 @compiled()
