@@ -65,9 +65,33 @@ def test_merged_block_equals_a_leaf_over_the_union():
     assert np.max(np.abs(merged.nu - direct.nu)) < 1e-15
 
 
+def _leaf_extended(x, phi, big_a, i0, i1):
+    # FarBlock.leaf's sums in extended precision (x86's 80-bit long double): the reference
+    # against which the float64 moments' round-off is measured
+    ld = np.longdouble
+    xs = x[i0:i1 + 1].astype(ld)
+    nodes, weights = (np.asarray(v, dtype=ld) for v in np.polynomial.legendre.leggauss(13))
+    angles = (2 * np.arange(24, dtype=ld) + 1) * ld(np.pi) / 48
+    left, length = xs[:-1], np.diff(xs)
+    xg = left + ld(0.5) * length * (nodes[:, None] + 1)
+    wg, tau = ld(0.5) * length * weights[:, None], (xg - left) / length
+    y = ((xg - (xs[0] + xs[-1]) / 2) / ((xs[-1] - xs[0]) / 2)).ravel()
+    terms = ((-1.0) ** np.arange(24) * np.sin(angles))[:, None] / (y[None, :]
+                                                                   - np.cos(angles)[:, None])
+    basis = terms / terms.sum(axis=0)
+    values = [v[i0:i1 + 1].astype(ld) for v in (phi, big_a)]
+    rows = [(wg * (v[:-1] + tau * np.diff(v))).ravel() for v in values]
+    rows += [(wg * (np.diff(v) / length)).ravel() for v in values]
+    return np.array(rows) @ basis.T
+
+
 def test_compiled_block_moments_equal_numpy():
-    # kernel.block_leaf and kernel.block_merge: the sums of FarBlock.leaf and FarBlock.merge
-    # in another order (moments O(1e-2)): round-off only
+    # kernel.block_leaf (the Gauss sums for the moments of T_m, then the Lagrange basis) and
+    # kernel.block_merge against FarBlock.leaf and FarBlock.merge (barycentric basis at each
+    # Gauss point): the same moments in other operations, so round-off only. Each leaf sums
+    # 32 x 13 Gauss points; the bound is 64 eps of the largest moment (O(1e-2)), and the
+    # extended-precision sums show that both are that close to the exact moments (measured:
+    # 18-25 eps for both, the merged block included)
     wake = _wake()
     args = (wake.x, wake.phi, wake.big_a)
     for compiled in (False, True):
@@ -75,9 +99,19 @@ def test_compiled_block_moments_equal_numpy():
                          FarBlock.leaf(*args, 32, 64, compiled))
         if not compiled:
             leaves, merged = (first, second), FarBlock.merge(first, second)
-    assert np.max(np.abs(first.nu - leaves[0].nu)) < 1e-16
-    assert np.max(np.abs(second.nu - leaves[1].nu)) < 1e-16
-    assert np.max(np.abs(FarBlock.merge(first, second, True).nu - merged.nu)) < 1e-16
+    union = FarBlock.merge(first, second, True)
+    bound = 64 * np.finfo(float).eps * np.max(np.abs(merged.nu))
+    assert np.max(np.abs(first.nu - leaves[0].nu)) < bound
+    assert np.max(np.abs(second.nu - leaves[1].nu)) < bound
+    assert np.max(np.abs(union.nu - merged.nu)) < bound
+    if np.finfo(np.longdouble).eps > 1e-18:
+        pytest.skip('no extended precision here for the reference moments')
+    for moments, (i0, i1) in ((first.nu, (0, 32)), (second.nu, (32, 64)),
+                              (union.nu, (0, 64)), (merged.nu, (0, 64))):
+        exact = _leaf_extended(*args, i0, i1)
+        assert np.max(np.abs(moments - exact)) < bound
+    # not vacuous: a moment of the next leaf is far outside it
+    assert np.max(np.abs(FarBlock.leaf(*args, 64, 96).nu - leaves[1].nu)) > 1e3 * bound
 
 
 def test_truncation_drops_blocks_reaching_the_cut():

@@ -770,36 +770,48 @@ def _lagrange_basis(y, cheb_y, bary):
 
 
 @compiled()
-def block_leaf(x, phi, big_a, i0, i1, cheb_y, bary, gauss_nodes, gauss_weights):
+def block_leaf(x, phi, big_a, i0, i1, to_values, gauss_nodes, gauss_weights):
     """``FarBlock.leaf``: the four moment rows of segments ``i0..i1`` (Gauss-Legendre, exact).
 
     ``nu[r, q] = int_block l_q f_r dxi`` for ``f = phibar_x, A`` (linear splines) and their
-    piecewise constant slopes (``wake.py``).
+    piecewise constant slopes (``wake.py``). The Lagrange basis of the block's Chebyshev
+    points (first kind) is ``l_q = sum_m to_values[m, q] T_m`` (discrete orthogonality,
+    ``wake.CHEB_TO_VALUES``): the Gauss sums are made for the moments of ``T_m``, by the
+    three-term recurrence at each Gauss point (no division), and turned into those of
+    ``l_q`` once per block.
     """
     low, high = x[i0], x[i1]
     centre, half = 0.5 * (low + high), 0.5 * (high - low)
-    points, count = cheb_y.size, gauss_nodes.size
-    nu = np.zeros((4, points))
-    y = np.empty(count)
+    points, count = to_values.shape[0], gauss_nodes.size
+    moments = np.zeros((4, points))            # int_block T_m f_r dxi
+    cheb = np.empty(points)
     for j in range(i0, i1):
         left, length = x[j], x[j + 1] - x[j]
-        for g in range(count):
-            y[g] = (left + 0.5 * length * (gauss_nodes[g] + 1.0) - centre) / half
-        basis = _lagrange_basis(y, cheb_y, bary)
         dphi, da = phi[j + 1] - phi[j], big_a[j + 1] - big_a[j]
         for g in range(count):
             xg = left + 0.5 * length * (gauss_nodes[g] + 1.0)
+            y = (xg - centre) / half
             wg = 0.5 * length * gauss_weights[g]
             tau = (xg - left) / length
             f0 = wg * (phi[j] + tau * dphi)
             f1 = wg * (big_a[j] + tau * da)
             f2 = wg * (dphi / length)
             f3 = wg * (da / length)
+            cheb[0] = 1.0
+            cheb[1] = y
+            for m in range(2, points):
+                cheb[m] = 2.0 * y * cheb[m - 1] - cheb[m - 2]
+            for m in range(points):
+                moments[0, m] += f0 * cheb[m]
+                moments[1, m] += f1 * cheb[m]
+                moments[2, m] += f2 * cheb[m]
+                moments[3, m] += f3 * cheb[m]
+    nu = np.zeros((4, points))
+    for r in range(4):
+        for m in range(points):
+            moment = moments[r, m]
             for q in range(points):
-                nu[0, q] += f0 * basis[q, g]
-                nu[1, q] += f1 * basis[q, g]
-                nu[2, q] += f2 * basis[q, g]
-                nu[3, q] += f3 * basis[q, g]
+                nu[r, q] += moment * to_values[m, q]
     return nu
 
 
@@ -1265,12 +1277,12 @@ def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
     from ``d1`` (never the last node), then equal neighbours merged from the newest pair
     backwards (``block_leaf``, ``block_merge``, the
     points ``xq`` as ``FarBlock`` computes them), so the moments are the same numbers.
-    ``blocks`` as ``Wake.block_arrays()`` gives them; ``leaf_rule = (cheb_y, bary, gauss
-    nodes, gauss weights)`` of ``wake.py`` and the wake's ``leaf_nu``, into which the new
-    leaves' moments go.
+    ``blocks`` as ``Wake.block_arrays()`` gives them; ``leaf_rule = (cheb_y, bary,
+    to_values, gauss nodes, gauss weights)`` of ``wake.py`` and the wake's ``leaf_nu``, into
+    which the new leaves' moments go.
     """
     low, high, i1, xq, nu, phi0, a0, separation, points = blocks
-    cheb_y, bary, gauss_nodes, gauss_weights, leaf_store = leaf_rule
+    cheb_y, bary, to_values, gauss_nodes, gauss_weights, leaf_store = leaf_rule
     nb = low.size
     start = i1[nb - 1] if nb > 0 else 0
     room = nb + max(count - 2 - start, 0) // far_block + 1
@@ -1286,7 +1298,7 @@ def _compress(x, phi, big_a, count, d1, blocks, far_block, leaf_rule):
         end = start + far_block
         if d1 - x[end] < separation * (x[end] - x[start]):
             break
-        b_nu[nb] = block_leaf(x, phi, big_a, start, end, cheb_y, bary, gauss_nodes,
+        b_nu[nb] = block_leaf(x, phi, big_a, start, end, to_values, gauss_nodes,
                               gauss_weights)
         if start // far_block < leaf_store.shape[0]:
             leaf_store[start // far_block] = b_nu[nb]   # Wake.leaf_nu

@@ -36,7 +36,12 @@ _ANGLES = (2.0 * np.arange(FAR_POINTS) + 1.0) * np.pi / (2.0 * FAR_POINTS)
 _CHEB_Y = np.cos(_ANGLES)
 _CHEB_BARY = (-1.0) ** np.arange(FAR_POINTS) * np.sin(_ANGLES)     # barycentric weights
 _LEAF_GAUSS = np.polynomial.legendre.leggauss(FAR_POINTS // 2 + 1)  # exact: degree 24
-LEAF_RULE = (_CHEB_Y, _CHEB_BARY) + _LEAF_GAUSS       # the compiled compression's constants
+# l_q = sum_m CHEB_TO_VALUES[m, q] T_m: the Lagrange basis of the points in Chebyshev
+# polynomials, (2/P) T_m(y_q) with the m = 0 row halved (discrete orthogonality of T_m on the
+# points of the first kind); kernel.block_leaf sums the moments of T_m and converts them
+CHEB_TO_VALUES = np.cos(np.outer(np.arange(FAR_POINTS), _ANGLES)) * (2.0 / FAR_POINTS)
+CHEB_TO_VALUES[0] *= 0.5
+LEAF_RULE = (_CHEB_Y, _CHEB_BARY, CHEB_TO_VALUES) + _LEAF_GAUSS  # the compiled compression
 CHEB_Y = _CHEB_Y            # the blocks' Chebyshev points on [-1, 1] (free_surface.py)
 
 
@@ -70,7 +75,7 @@ class FarBlock:
         ``compiled``: the same sums by ``kernel.block_leaf``.
         """
         if compiled:
-            nu = kernel.block_leaf(x, phi, big_a, i0, i1, _CHEB_Y, _CHEB_BARY, *_LEAF_GAUSS)
+            nu = kernel.block_leaf(x, phi, big_a, i0, i1, CHEB_TO_VALUES, *_LEAF_GAUSS)
             return cls(i0, i1, float(x[i0]), float(x[i1]), nu)
         xs = x[i0:i1 + 1]
         low, high = float(xs[0]), float(xs[-1])
