@@ -231,3 +231,24 @@ def test_mass_system_against_numpy_and_singular():
     _system, ok = kernel._mass_system(np.zeros((4, 6)), operator, plate, rr, 0.0, stiffness,
                                       gravity, a)
     assert not ok
+
+
+def test_packed_constants_unpack_to_the_models_arrays():
+    # hydro.packed_constants puts the kernel's constants in one array (one reference count
+    # per call instead of ten); kernel._unpack's views are the model's arrays and rule_for's
+    # rule at every rung of the ladder
+    model = HydroModel(0.16, 0.24, 0.28, 7, nodes=0, compiled=True)   # the adaptive ladder
+    packed, layout, lam_max, mu = model._constants
+    assert len(layout) == len(kernel.LAYOUT_FIELDS) and packed.ndim == 1
+    for r in (1e-4, 0.05, 0.2, 0.5):
+        (lam, by_mode, y, w_minus, w_plus, operator, unit, weights2, stiffness, gravity,
+         level) = kernel._unpack(packed, layout, lam_max, r)
+        rule = model.rule_for(r)
+        assert model.rules[level] is rule
+        for view, array in ((lam, model.modes.lam), (by_mode, model.modes.by_mode),
+                            (y, rule.y), (w_minus, rule.w_minus), (w_plus, rule.w_plus),
+                            (operator, rule.weighted_operator), (unit, model.quad.unit),
+                            (weights2, model.quad.point_weights),
+                            (stiffness, model.stiffness), (gravity, model.gravity)):
+            assert np.array_equal(view, array)
+    assert len({model.rule_for(r).count for r in (1e-4, 0.05, 0.2, 0.5)}) > 1

@@ -126,6 +126,25 @@ def _packed_rules(rules):
     return table, operators, np.array([rule.count for rule in rules], dtype=np.int64)
 
 
+def packed_constants(modes, rules, reach, quad, stiffness, gravity):
+    """Return the compiled kernel's constants as ``(packed, layout)``: one array and offsets.
+
+    ``packed`` holds, one after the other, ``lam``, ``by_mode``, the rules' table and
+    operators (``_packed_rules``), ``reach``, the wake quadrature's unit points and weights,
+    the stiffness ``theta lambda^4``, the gravity term and the rules' node counts (exact in
+    float64); ``layout`` (a tuple of ints: ``kernel.LAYOUT_FIELDS``) says where each starts
+    and how large it is. One array instead of ten: numba counts the references of every array
+    passed down the kernel's calls, in and out, atomically (``docs/performance.md``).
+    """
+    table, operators, counts = _packed_rules(rules)
+    parts = (modes.lam, modes.by_mode, table, operators, reach, quad.unit,
+             quad.point_weights, stiffness, gravity, counts.astype(float))
+    starts = np.cumsum([0] + [part.size for part in parts])
+    layout = (modes.lam.size, modes.by_mode.shape[2], table.shape[2], len(rules),
+              quad.unit.size, stiffness.size) + tuple(int(start) for start in starts[1:-1])
+    return np.concatenate([np.ravel(part) for part in parts]), layout
+
+
 class HydroModel:
     """Coupled plate-fluid right-hand side for one problem and mode count.
 
@@ -169,12 +188,11 @@ class HydroModel:
         if compiled and not kernel.AVAILABLE:
             raise ImportError('the compiled kernel needs numba (pip install numba)')
         self.compiled = compiled
-        # constants of the compiled kernel, in its argument order; the rules packed into
-        # two arrays (``kernel._evaluate_on`` slices them): every array passed down the
-        # kernel's calls costs a reference count in and out
-        self._constants = (self.modes.lam, self.modes.by_mode) + _packed_rules(self.rules) + (
-            self.reach, self.lam_max, self.quad.unit, self.quad.point_weights, float(mu),
-            self.stiffness, self.gravity)
+        # constants of the compiled kernel: one array and its layout (``kernel._evaluate_on``
+        # slices it), lambda_max and mu
+        self._constants = packed_constants(self.modes, self.rules, self.reach, self.quad,
+                                           self.stiffness, self.gravity) + (
+            self.lam_max, float(mu))
 
     def rule_for(self, r):
         """Return the Chebyshev rule for the wetted half-length ``r``.
@@ -366,12 +384,11 @@ class HydroModel:
             wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
         code = KIND_CODES[kind]
         rule = self.rule_for(0.5 * (d2 - d1))
-        lam, by_mode, _table, _operators, _counts, _reach, _lam_max, unit, weights, mu, \
-            stiffness, gravity = self._constants
         out = kernel.evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, code, has_far, xq, nu,
-                                       phi0, a0, lam, by_mode, rule.y, rule.w_minus,
-                                       rule.w_plus, rule.weighted_operator, unit, weights, mu,
-                                       stiffness, gravity)
+                                       phi0, a0, self.modes.lam, self.modes.by_mode, rule.y,
+                                       rule.w_minus, rule.w_plus, rule.weighted_operator,
+                                       self.quad.unit, self.quad.point_weights, float(self.mu),
+                                       self.stiffness, self.gravity)
         return self.evaluation_from(out, t, a, ad, d1, d2, kind)
 
     def evaluation_from(self, out, t, a, ad, d1, d2, kind):

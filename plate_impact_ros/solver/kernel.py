@@ -920,13 +920,35 @@ ABANDONED_CODE = 4
 OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4, 5
 
 
-@compiled()
-def _rule_level(reach, x):
-    """``HydroModel.rule_for``: the index of the first rule whose reach covers ``x``."""
-    for level in range(reach.size):
-        if x <= reach[level]:
-            return level
-    return reach.size - 1
+# ``hydro.packed_constants``' layout: sizes, then where each part of ``packed`` starts
+LAYOUT_FIELDS = ('elastic', 'orders', 'size', 'levels', 'gauss', 'modes', 'by_mode',
+                 'table', 'operators', 'reach', 'unit', 'weights2', 'stiffness', 'gravity',
+                 'counts')
+
+
+@compiled(inline='always')
+def _unpack(packed, layout, lam_max, r):
+    """Return the views of ``packed`` an evaluation at half-length ``r`` uses.
+
+    Returns ``(lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2,
+    stiffness, gravity, level)`` with the rule of ``HydroModel.rule_for(r)``.
+    """
+    (elastic, orders, size, levels, gauss, modes, at_by_mode, at_table, at_operators,
+     at_reach, at_unit, at_weights2, at_stiffness, at_gravity, at_counts) = layout
+    level = levels - 1           # HydroModel.rule_for: the first rule whose reach covers r
+    for candidate in range(levels):
+        if lam_max * r <= packed[at_reach + candidate]:
+            level = candidate
+            break
+    n = int(packed[at_counts + level])
+    row = at_table + 3 * size * level
+    start = at_operators + size * size * level
+    return (packed[:elastic], packed[at_by_mode:at_table].reshape((elastic, 4, orders)),
+            packed[row:row + n], packed[row + size:row + size + n],
+            packed[row + 2 * size:row + 2 * size + n],
+            packed[start:start + n * n].reshape((n, n)), packed[at_unit:at_unit + gauss],
+            packed[at_weights2:at_weights2 + gauss], packed[at_stiffness:at_stiffness + modes],
+            packed[at_gravity:at_gravity + modes], level)
 
 
 @compiled()
@@ -973,14 +995,10 @@ def _evaluate_on(t, a, ad, d1, d2, wx, wphi, wa, kind, usable, blocks, constants
     no call that would count the references of its arrays).
     """
     xq_all, nu_all, phi0, a0, points = blocks[3], blocks[4], blocks[5], blocks[6], blocks[8]
-    (lam, by_mode, table, operators, counts, reach, lam_max, unit, weights2, mu, stiffness,
-     gravity, _node_tol) = constants
-    # the rule of the state from the rules packed by hydro._packed_rules (slices here, not
-    # in a helper: every array passed to one costs a reference count in and out)
-    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
-    n = counts[level]
-    y, w_minus, w_plus = table[level, 0, :n], table[level, 1, :n], table[level, 2, :n]
-    weighted_operator = operators[level, :n * n].reshape((n, n))
+    packed, layout, lam_max, mu = constants[0], constants[1], constants[2], constants[3]
+    # the rule of the state and the constants as views of the one packed array
+    (lam, by_mode, y, w_minus, w_plus, weighted_operator, unit, weights2, stiffness, gravity,
+     _level) = _unpack(packed, layout, lam_max, 0.5 * (d2 - d1))
     out = evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, usable > 0,
                             xq_all[:usable * points], nu_all[:, :usable * points], phi0, a0,
                             lam, by_mode, y, w_minus, w_plus, weighted_operator, unit,
@@ -1405,9 +1423,6 @@ def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block,
     ``-CHECK_TOLERANCE`` (the driver then repeats the check with its bookkeeping); the gap
     ahead is ``inf`` without that side.
     """
-    lam, by_mode, table = constants[0], constants[1], constants[2]
-    counts, reach, lam_max = constants[4], constants[5], constants[6]
-    unit, weights2 = constants[7], constants[8]
     weights, behind, ahead, tolerance = check[0], check[1], check[2], check[3]
     cheb_y, leaf_nu = check[5], check[6]
     points = np.empty(behind.size + ahead.size)
@@ -1429,8 +1444,8 @@ def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block,
                 n += 1
     if n == 0:
         return False, math.inf
-    level = _rule_level(reach, lam_max * (0.5 * (d2 - d1)))
-    size = counts[level]
+    (lam, by_mode, y, _w_minus, _w_plus, _operator, unit, weights2, _stiffness, _gravity,
+     level) = _unpack(constants[0], constants[1], constants[2], 0.5 * (d2 - d1))
     i1 = blocks[2]
     leaf_count = (i1[i1.size - 1] if i1.size > 0 else 0) // far_block
     end, nodes = x[count - 1], count
@@ -1440,8 +1455,8 @@ def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block,
             nodes = count + 1
         else:
             x[count - 1] = d1
-    eta, omega = surface_elevation(points[:n], t, a, d1, d2, table[level, 0, :size],
-                                   weights[level, :size], lam, by_mode, x[:nodes],
+    eta, omega = surface_elevation(points[:n], t, a, d1, d2, y, weights[level, :y.size],
+                                   lam, by_mode, x[:nodes],
                                    phi[:nodes], big_a[:nodes], unit, weights2,
                                    (blocks[0], blocks[1], i1, blocks[3], blocks[4], blocks[7]),
                                    (leaf_nu, leaf_count, far_block), cheb_y)
