@@ -211,11 +211,12 @@ def test_stress_peaks_skip_only_intervals_that_cannot_hold_the_maximum():
 
 
 def test_mass_system_against_numpy_and_singular():
-    # kernel._mass_system (eq. 31 with the added mass -projector P): a'' against numpy's
-    # solve of the same system, the modal forces f0 - M_add a''; an exactly singular matrix
-    # (no plate mass, no wetted nodes) gives ok False
+    # kernel._mass_system (eq. 31 with the added mass -projector P, Cholesky's factorisation):
+    # a'' against numpy's solve of the same system, the modal forces f0 - M_add a''; an
+    # exactly singular matrix (no plate mass, no wetted nodes) gives ok False
     rng = np.random.default_rng(3)
-    pt, operator = rng.normal(size=(4, 6)), rng.normal(size=(6, 6))
+    half = rng.normal(size=(6, 6))           # W as the rules' are: symmetric, -W definite
+    pt, operator = rng.normal(size=(4, 6)), -(half @ half.T) - 0.1 * np.eye(6)
     singular, omega_tt0, a = rng.normal(size=6), rng.normal(size=6), rng.normal(size=4)
     stiffness, gravity, rr, mu = rng.uniform(1.0, 2.0, 4), rng.normal(size=4), 0.3, 0.16
     plate = np.zeros((7, 6))                 # evaluate_compiled's rows: 4 omega_tt0, 5 singular
@@ -252,3 +253,14 @@ def test_packed_constants_unpack_to_the_models_arrays():
                             (stiffness, model.stiffness), (gravity, model.gravity)):
             assert np.array_equal(view, array)
     assert len({model.rule_for(r).count for r in (1e-4, 0.05, 0.2, 0.5)}) > 1
+
+
+def test_weighted_operators_are_symmetric_and_negative_definite():
+    # kernel._mass_system forms M_add = -r^2 P^T W P on and above its diagonal and solves
+    # mu I + M_add by Cholesky: W of every rule of the ladder must be symmetric to round-off
+    # (its entries are sums over the N nodes: N eps of the largest; measured 1.5-5.9 eps)
+    # and -W positive definite
+    for rule in HydroModel(0.16, 0.24, 0.28, 10, nodes=0).rules:
+        w = rule.weighted_operator
+        assert np.max(np.abs(w - w.T)) <= rule.count * np.finfo(float).eps * np.max(np.abs(w))
+        assert np.linalg.eigvalsh(-0.5 * (w + w.T)).min() > 0.0

@@ -37,7 +37,10 @@ Savings of arithmetic, by exact identities:
 * in the far wake ``(d1-xi)^{-1/2} (d2-xi)^{-1/2}`` is computed first (one square root, one
   division) and the other kernels from it;
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
-  P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path.
+  P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path; ``W`` is
+  symmetric and ``-W`` positive definite, so ``M_add`` is formed on and above its diagonal
+  only and ``mu I + M_add`` is solved by Cholesky's factorisation (half the work of LU with
+  pivoting).
 
 ``wake_elevation`` and ``plate_elevation`` are the wake and plate sums of the free-surface
 elevation (``free_surface.py``) for the along-the-way checks of eq. (11): the wake node by
@@ -197,43 +200,41 @@ def _modes(lam, by_mode, y, c, r, values):
 
 
 @compiled()
-def _solve(matrices, vectors):
-    """Solve ``matrix x = rhs`` by Gaussian elimination with partial pivoting (eq. 31).
+def _solve(matrices, vectors, mu):
+    """Solve ``(mu I + M_add) x = rhs`` by Cholesky's factorisation (eq. 31).
 
-    ``matrix = matrices[0]``, ``rhs = vectors[1]`` (``_mass_system``'s arrays, indexed in
-    place: no views). Returns ``ok``, False for an exactly singular matrix; the matrix is
-    overwritten and ``vectors[1]`` holds ``x``.
+    ``matrices[1] = -M_add`` (``_mass_system``'s arrays, indexed in place: no views), ``rhs
+    = vectors[1]``. ``mu I + M_add`` is symmetric
+    positive definite: ``M_add = -r^2 P^T W P`` with ``-W`` symmetric positive definite
+    (``test_kernel.py``) and ``mu > 0``. The lower factor goes into ``matrices[0]``. Returns
+    ``ok``, False when a pivot is not positive (an exactly singular matrix: no plate mass and
+    no wetted nodes); ``vectors[1]`` then holds ``x``.
     """
     n = vectors.shape[1]
-    for col in range(n):
-        pivot = col
-        big = abs(matrices[0, col, col])
-        for row in range(col + 1, n):
-            if abs(matrices[0, row, col]) > big:
-                big = abs(matrices[0, row, col])
-                pivot = row
-        if big == 0.0:
+    for j in range(n):
+        pivot = mu - matrices[1, j, j]
+        for p in range(j):
+            pivot -= matrices[0, j, p] * matrices[0, j, p]
+        if not pivot > 0.0:
             return False
-        if pivot != col:
-            for j in range(n):
-                tmp = matrices[0, col, j]
-                matrices[0, col, j] = matrices[0, pivot, j]
-                matrices[0, pivot, j] = tmp
-            tmp = vectors[1, col]
-            vectors[1, col] = vectors[1, pivot]
-            vectors[1, pivot] = tmp
-        inv = 1.0 / matrices[0, col, col]
-        for row in range(col + 1, n):
-            factor = matrices[0, row, col] * inv
-            if factor != 0.0:
-                for j in range(col + 1, n):
-                    matrices[0, row, j] -= factor * matrices[0, col, j]
-                vectors[1, row] -= factor * vectors[1, col]
-    for col in range(n - 1, -1, -1):
-        total = vectors[1, col]
-        for j in range(col + 1, n):
-            total -= matrices[0, col, j] * vectors[1, j]
-        vectors[1, col] = total / matrices[0, col, col]
+        pivot = math.sqrt(pivot)
+        matrices[0, j, j] = pivot
+        inv = 1.0 / pivot
+        for i in range(j + 1, n):
+            total = -matrices[1, i, j]
+            for p in range(j):
+                total -= matrices[0, i, p] * matrices[0, j, p]
+            matrices[0, i, j] = total * inv
+    for i in range(n):                           # L y = rhs
+        total = vectors[1, i]
+        for p in range(i):
+            total -= matrices[0, i, p] * vectors[1, p]
+        vectors[1, i] = total / matrices[0, i, i]
+    for i in range(n - 1, -1, -1):               # L^T x = y
+        total = vectors[1, i]
+        for p in range(i + 1, n):
+            total -= matrices[0, p, i] * vectors[1, p]
+        vectors[1, i] = total / matrices[0, i, i]
     return True
 
 
@@ -243,9 +244,10 @@ def _mass_system(pt, weighted_operator, plate, rr, mu, stiffness, gravity, a):
 
     ``projector = r^2 P^T W`` (``W`` the weighted pressure operator of ``chebyshev.py``):
     ``f0 = P^T singular + projector omega_tt0`` (rows 5 and 4 of ``evaluate_compiled``'s
-    ``plate``) and ``M_add = -projector P``. Returns
-    ``(vectors, ok)``: ``vectors[1]`` is ``a''``, ``vectors[2]`` the modal forces ``f0 - M_add
-    a''``. Loops over contiguous rows (vectorised; ``reassoc`` lets the compiler split the dot
+    ``plate``) and ``M_add = -projector P``, symmetric (``W`` is): its upper triangle is
+    computed and mirrored, and ``_solve`` factorises by Cholesky. Returns ``(vectors, ok)``:
+    ``vectors[1]`` is ``a''``, ``vectors[2]`` the modal forces ``f0 - M_add a''``. Loops over
+    contiguous rows (vectorised; ``reassoc`` lets the compiler split the dot
     products); 2-d and 3-d indexing, no row views (each costs a reference count in and out).
     """
     n_modes, n = pt.shape
@@ -258,21 +260,20 @@ def _mass_system(pt, weighted_operator, plate, rr, mu, stiffness, gravity, a):
         for i in range(n):
             projector[k, i] *= rr
     vectors = np.empty((3, n_modes))             # f0, the right-hand side (then a''), modal
-    matrices = np.empty((2, n_modes, n_modes))   # mu I + M_add, -M_add (one allocation each)
+    matrices = np.empty((2, n_modes, n_modes))   # Cholesky factor, -M_add (one allocation)
     for k in range(n_modes):
         total = 0.0
         for i in range(n):
             total += pt[k, i] * plate[5, i] + projector[k, i] * plate[4, i]
         vectors[0, k] = total
-        for ll in range(n_modes):
+        for ll in range(k, n_modes):             # the upper triangle, mirrored
             acc = 0.0
             for i in range(n):
                 acc += projector[k, i] * pt[ll, i]
             matrices[1, k, ll] = acc
-            matrices[0, k, ll] = -acc
-        matrices[0, k, k] += mu
+            matrices[1, ll, k] = acc
         vectors[1, k] = vectors[0, k] - (stiffness[k] * a[k] + gravity[k])
-    ok = _solve(matrices, vectors)
+    ok = _solve(matrices, vectors, mu)
     for k in range(n_modes):
         total = vectors[0, k]
         for ll in range(n_modes):
