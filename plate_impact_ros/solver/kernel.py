@@ -298,7 +298,9 @@ def _gauss_point(work, j, unit_g, weight_g, delta):
     root_gap = math.sqrt(gap)
     inv_root_gap = 1.0 / root_gap
     f_pm = base_minus * v2 * inv_root_gap
-    return tau, base_minus * root_gap, f_pm, f_pm / gap, base_minus * inv_root_gap
+    # (d2-xi)^{-3/2} as the square of (d2-xi)^{-1/2} times it: one division, not two
+    return (tau, base_minus * root_gap, f_pm, f_pm * (inv_root_gap * inv_root_gap),
+            base_minus * inv_root_gap)
 
 
 @compiled()
@@ -393,7 +395,7 @@ def _far_wake(xq, nu, d1, d2, t, kutta):
     mp_phi = mp_a = pm_phi = pm_a = r2_phi = r2_a = s1 = 0.0
     for q in range(points):
         k_mp, k_pm = kernels[points + q], kernels[2 * points + q]
-        k_r2 = k_pm / (d2 - xq[q])
+        k_r2 = k_pm * ((d1 - xq[q]) * (kernels[q] * kernels[q]))   # k_pm / (d2 - xi)
         mp_phi += k_mp * nu[0, q]
         mp_a += k_mp * nu[1, q]
         pm_phi += k_pm * nu[0, q]
