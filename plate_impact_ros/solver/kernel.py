@@ -114,14 +114,16 @@ def _small_exp_cis(x):
     return cosh_x + sinh_x, cosh_x - sinh_x, 1.0 - even_a + even_b, odd_a - odd_b
 
 
-@compiled()
+@compiled(fastmath={'contract'})
 def _modes(lam, by_mode, y, c, r, values):
     """Fill ``values[o, i, k] = psi_k^(o)(c + r y_i)``, o = 0, 1, 2 (eqs. 25-26).
 
     ``by_mode[j, b, o]`` are the coefficients of the basis ``e^{l(s-1)}``, ``e^{-ls}``,
     ``cos ls``, ``sin ls`` of elastic mode ``k = j + 2`` (``ModeSet``). The basis at ``c``
     and at ``u = r y_i`` by the recurrence over the modes of the module docstring:
-    ``l_j = l_{j-1} + pi + delta_j``.
+    ``l_j = l_{j-1} + pi + delta_j``. Compiled with fused multiply-adds (``contract``: one
+    rounding instead of two in the sums of products; the function is called, not inlined,
+    so every path gets the same values).
     """
     n = y.size
     half = n // 2
