@@ -305,7 +305,7 @@ def _gauss_point(work, j, unit_g, weight_g, delta):
             base_minus * inv_root_gap)
 
 
-@compiled()
+@compiled(fastmath={'contract'})
 def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
     """Return the near wake's sums of ``evaluate_compiled``: product integration in ``v``.
 
@@ -320,7 +320,9 @@ def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
     Gauss point by Gauss point, every segment's terms go into its own partial sum (loops
     over the segments without branches or reductions, which the compiler vectorises with
     IEEE arithmetic: the same results in every calling context); the partial sums are then
-    added in segment order. ``work`` holds the per-segment columns side by side.
+    added in segment order. ``work`` holds the per-segment columns side by side. Fused
+    multiply-adds (``contract``) round once where a product and a sum rounded twice; the
+    order of the sums stays (no ``reassoc``).
     """
     nodes = wx.size
     n = nodes - 1                                # segments
@@ -376,7 +378,7 @@ def _near_wake(wx, wphi, wa, d1, delta, t, unit, weights2, kutta):
             w_last1, w_last2)
 
 
-@compiled()
+@compiled(fastmath={'contract'})
 def _far_wake(xq, nu, d1, d2, t, kutta):
     """Return the far blocks' sums of ``evaluate_compiled``: kernels at points times moments.
 
