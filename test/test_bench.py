@@ -66,7 +66,10 @@ def test_bench_quick_prints_every_case_with_finite_numbers():
         assert header in done.stdout
     for m in ('2', '10', '20'):
         assert all(math.isfinite(float(v)) for v in rows[m][0][1:])
-    assert re.search(r'wall time ~ steps\^\d\.\d\d', done.stdout)
+    # the fitted exponent is printed; its value is a timing (in --quick, single runs of
+    # 3-7 ms at two lengths 1.4x apart, so a busy moment can even make it negative: CI saw
+    # -0.43), not something this test may assert
+    assert re.search(r'wall time ~ steps\^-?\d+\.\d\d over these runs', done.stdout)
 
 
 def test_reference_settings_refine_step():
