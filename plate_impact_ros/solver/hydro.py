@@ -188,8 +188,8 @@ class HydroModel:
         if compiled and not kernel.AVAILABLE:
             raise ImportError('the compiled kernel needs numba (pip install numba)')
         self.compiled = compiled
-        # constants of the compiled kernel: one array and its layout (``kernel._evaluate_on``
-        # slices it), lambda_max and mu
+        # constants of the compiled kernel: one array and its layout (``kernel._unpack``
+        # makes the views), lambda_max and mu
         self._constants = packed_constants(self.modes, self.rules, self.reach, self.quad,
                                            self.stiffness, self.gravity) + (
             self.lam_max, float(mu))

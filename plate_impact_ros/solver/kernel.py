@@ -138,8 +138,8 @@ def _modes(lam, by_mode, y, c, r, values):
     elastic = lam.size
     if elastic == 0:
         return
-    # at c: e^{l(c-1)}, e^{-lc}, cos lc, sin lc of every mode (rows 0-3)
-    at_c = np.empty((4, elastic))
+    # at c: e^{l(c-1)}, e^{-lc}, cos lc, sin lc of every mode (rows 0-3); delta_j (row 4)
+    at_c = np.empty((5, elastic))
     first = lam[0]
     at_c[0, 0] = math.exp(first * (c - 1.0))
     at_c[1, 0] = math.exp(-first * c)
@@ -149,8 +149,10 @@ def _modes(lam, by_mode, y, c, r, values):
     decay_pi = math.exp(-math.pi * c)
     cos_pi = math.cos(math.pi * c)
     sin_pi = math.sin(math.pi * c)
+    at_c[4, 0] = 0.0
     for j in range(1, elastic):
         delta = lam[j] - lam[j - 1] - math.pi
+        at_c[4, j] = delta
         grow_d = _small_exp_cis(delta * (c - 1.0))[0]
         _e, decay_d, cos_d, sin_d = _small_exp_cis(delta * c)
         at_c[0, j] = at_c[0, j - 1] * (grow_pi * grow_d)
@@ -171,8 +173,7 @@ def _modes(lam, by_mode, y, c, r, values):
         step_s = math.sin(math.pi * u)
         for j in range(elastic):
             if j > 0:
-                delta = lam[j] - lam[j - 1] - math.pi
-                grow_d, decay_d, cos_d, sin_d = _small_exp_cis(delta * u)
+                grow_d, decay_d, cos_d, sin_d = _small_exp_cis(at_c[4, j] * u)
                 eu *= step_e * grow_d
                 emu *= step_em * decay_d
                 turn_c = step_c * cos_d - step_s * sin_d
@@ -205,12 +206,12 @@ def _modes(lam, by_mode, y, c, r, values):
 def _solve(matrices, vectors, mu):
     """Solve ``(mu I + M_add) x = rhs`` by Cholesky's factorisation (eq. 31).
 
-    ``matrices[1] = -M_add`` (``_mass_system``'s arrays, indexed in place: no views), ``rhs
-    = vectors[1]``. ``mu I + M_add`` is symmetric
-    positive definite: ``M_add = -r^2 P^T W P`` with ``-W`` symmetric positive definite
-    (``test_kernel.py``) and ``mu > 0``. The lower factor goes into ``matrices[0]``. Returns
-    ``ok``, False when a pivot is not positive (an exactly singular matrix: no plate mass and
-    no wetted nodes); ``vectors[1]`` then holds ``x``.
+    ``matrices[1] = -M_add`` and ``rhs = vectors[1]`` (``_mass_system``'s arrays, indexed in
+    place: no views). ``mu I + M_add`` is symmetric positive definite: ``M_add = -r^2 P^T W
+    P`` with ``-W`` symmetric positive definite (``test_kernel.py``) and ``mu > 0``. The lower
+    factor goes into ``matrices[0]``. Returns ``ok``, False when a pivot is not positive (an
+    exactly singular matrix: no plate mass and no wetted nodes); ``vectors[1]`` then holds
+    ``x``.
     """
     n = vectors.shape[1]
     for j in range(n):
@@ -249,8 +250,8 @@ def _mass_system(pt, weighted_operator, plate, rr, mu, stiffness, gravity, a):
     ``plate``) and ``M_add = -projector P``, symmetric (``W`` is): its upper triangle is
     computed and mirrored, and ``_solve`` factorises by Cholesky. Returns ``(vectors, ok)``:
     ``vectors[1]`` is ``a''``, ``vectors[2]`` the modal forces ``f0 - M_add a''``. Loops over
-    contiguous rows (vectorised; ``reassoc`` lets the compiler split the dot
-    products); 2-d and 3-d indexing, no row views (each costs a reference count in and out).
+    contiguous rows (vectorised; ``reassoc`` lets the compiler split the dot products); 2-d
+    and 3-d indexing, no row views (each costs a reference count in and out).
     """
     n_modes, n = pt.shape
     projector = np.zeros((n_modes, n))
