@@ -31,9 +31,10 @@ Savings of arithmetic, by exact identities:
   l_{j-1} - pi`` (``|delta_j| <= 0.0185``, falling like ``e^{-l}``: eq. 27 gives ``cos l =
   1/cosh l``): the values of mode ``j`` are those of mode ``j - 1`` times the ones of ``(pi +
   delta_j) u``, the ``pi`` part from library calls once per node and the ``delta_j`` part from
-  its Taylor series (``_small_exp_cis``). Library calls: 4 per node pair and 7 at ``c``
-  instead of 2 per node pair and mode and 4 at ``c`` per mode; the values agree with the
-  direct formulas to ~1e-14 of the largest (``test_kernel.py``);
+  its Taylor series (``_small_exp_cis``). Library calls (a ``cos`` and a ``sin`` of the same
+  argument are one ``sincos``): 4 per node pair and 6 at ``c`` instead of 2 per node pair
+  and mode and 3 at ``c`` per mode; the values agree with the direct formulas to ~1e-14 of
+  the largest (``test_kernel.py``);
 * in the far wake ``(d1-xi)^{-1/2} (d2-xi)^{-1/2}`` is computed first (one square root, one
   division) and the other kernels from it;
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
