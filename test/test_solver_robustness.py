@@ -70,17 +70,19 @@ def test_step_across_the_pole_is_still_a_turning_point(monkeypatch):
 def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch):
     # both turning-point detections off: the step across the pole fails, either in a stage
     # outside 0 < d1 < d2 or, when a stage lands just before the pole with d2' ~ 200, in the
-    # E = 0 solve of the rear phase's Kutta retry (which one depends on where the step
-    # sequence lands); the message names the failure and the last accepted state
+    # E = 0 solve of the rear phase's Kutta retry: no root, or a root past the pole where
+    # d2' < 0 (which one depends on where the step sequence lands); the message names the
+    # failure and the last accepted state
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
     monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
     sol = solve(_turning_point_case(), SolverSettings(modes=3))
     assert sol.stop_reason == 'numerical_failure'
     assert 'math domain' not in sol.message
     diagnoses = ('wetted interval outside 0 < d1 < d2',
-                 'no Brillouin-Villat root E(d1) = 0 in')
+                 'no Brillouin-Villat root E(d1) = 0 in', 'Wagner condition fails')
     assert any(text in sol.message for text in diagnoses), sol.message
-    for part in ('regime wagner_rear', 'd1 = ', 'd2 = ', "d2' = ", f't = {sol.t[-1]:.6g}'):
+    for part in (f'regime {sol.regime[-1]}', 'd1 = ', 'd2 = ', "d2' = ",
+                 f't = {sol.t[-1]:.6g}'):
         assert part in sol.message, sol.message
 
 
@@ -168,3 +170,37 @@ def test_bracket_finds_the_first_root_of_e(angle, speed_u, speed_v, stop):
                               vertical_speed=speed_v), SolverSettings(modes=10))
     assert sol.stop_reason == stop, sol.message
     assert 'brillouin_villat' in sol.regime and 'wagner_rear' in sol.regime
+
+
+def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
+    # eps = 8 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): at t = 0.2082 the rear
+    # phase's d1' turns positive and Kutta + E = 0 is tried ahead of d1. E > 0 up to ~0.6 of
+    # the wetted interval, < 0 to ~0.95 and > 0 again next to d2 (where d2' < 0): doubling u
+    # = sqrt(d1 - low) stepped from ~0.24 to ~0.96 of it and found no sign change, and the
+    # solve ended in 'no Brillouin-Villat root'. The scan of BRACKET_SCAN points finds it.
+    tried = []
+    original = driver._try_kutta
+
+    def record(stepper, t1, ev_rear, dt):
+        result = original(stepper, t1, ev_rear, dt)
+        if result[1] == 'brillouin_villat':
+            # the state, the wake the root solve saw (truncated at d1) and the root
+            tried.append((stepper, stepper.wake.copy(), t1, ev_rear, result[0].d1))
+        return result
+
+    monkeypatch.setattr(driver, '_try_kutta', record)
+    problem = ImpactProblem(angle_deg=8.0, horizontal_speed=15.0, vertical_speed=9.0)
+    sol = solve(problem, SolverSettings(modes=10))
+    assert sol.stop_reason == 'free_surface_contact', sol.message
+    stepper, wake, t1, ev, d1 = next(item for item in tried if 0.207 < item[2] < 0.21)
+    # the root is the first sign change of E sampled independently on 400 points of the
+    # interval (finer than the scan's 64), far ahead of d1: the jump the scan found
+    stepper.wake = wake
+    fractions = np.linspace(1e-6, 0.999, 400)
+    energies = [stepper.kutta_eval(t1, ev.a, ev.ad, ev.d2, ev.d1 + f * (ev.d2 - ev.d1)).e
+                for f in fractions]
+    first = next(i for i, e in enumerate(energies) if e <= 0.0)
+    root_fraction = (d1 - ev.d1) / (ev.d2 - ev.d1)
+    assert fractions[first - 1] < root_fraction <= fractions[first]
+    assert root_fraction > 0.3 and any(e > 0.0 for e in energies[first:])
+    assert stepper.kutta_eval(t1, ev.a, ev.ad, ev.d2, d1).dd2 > 0.0     # a physical root

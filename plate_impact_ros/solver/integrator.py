@@ -227,9 +227,21 @@ class Stepper:
             if ev_t.e > 0.0:
                 lo_u, lo_e = trial, ev_t.e
                 if trial >= u_max:
-                    raise NumericalFailure.no_root(t, low, d2)
+                    break
             else:
                 hi_u, hi_e = trial, ev_t.e
+        if hi_u is None:
+            # E > 0 at every doubling: its first root may lie between two of them
+            lo_u, lo_e = u_small, ev_small.e
+            for i in range(1, kernel.BRACKET_SCAN + 1):
+                trial = u_small + (u_max - u_small) * i / kernel.BRACKET_SCAN
+                ev_t = energy(trial)
+                if ev_t.e <= 0.0:
+                    hi_u, hi_e = trial, ev_t.e
+                    break
+                lo_u, lo_e = trial, ev_t.e
+            if hi_u is None:
+                raise NumericalFailure.no_root(t, low, d2)
         # regula falsi (Illinois) on the bracket, in d1 - low = u^2 where E is nearly linear
         side = 0
         best = None

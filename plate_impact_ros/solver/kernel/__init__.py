@@ -98,7 +98,8 @@ from plate_impact_ros.solver.kernel.blocks import (block_leaf, block_merge, _blo
                                                    _compress, _compress_due, _lagrange_basis,
                                                    _usable_blocks)
 from plate_impact_ros.solver.kernel.stress import stress_peaks, STRESS_STRIDE
-from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRILLOUIN_VILLAT_CODE,
+from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
+                                                  BRILLOUIN_VILLAT_CODE,
                                                   _brillouin_villat_root, _evaluate_on,
                                                   _extrapolate, _kutta_eval, kutta_step,
                                                   LAYOUT_FIELDS, MIXED_CODE, NO_INTERVAL, NO_ROOT,
@@ -116,7 +117,8 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            'SCALARS', '_small_exp_cis', '_solve', 'SQRT3', '_omega_at', 'plate_elevation',
            '_segment_sum', 'surface_elevation', 'wake_elevation', 'block_leaf', 'block_merge',
            '_block_points', '_compress', '_compress_due', '_lagrange_basis', '_usable_blocks',
-           'stress_peaks', 'STRESS_STRIDE', 'ABANDONED_CODE', 'BRILLOUIN_VILLAT_CODE',
+           'stress_peaks', 'STRESS_STRIDE', 'ABANDONED_CODE', 'BRACKET_SCAN',
+           'BRILLOUIN_VILLAT_CODE',
            '_brillouin_villat_root', '_evaluate_on', '_extrapolate', '_kutta_eval', 'kutta_step',
            'LAYOUT_FIELDS', 'MIXED_CODE', 'NO_INTERVAL', 'NO_ROOT', 'NOT_CONVERGED', 'OK',
            'OUT_OF_DOMAIN', '_rear_eval', 'rear_step', 'resolve_kutta', '_resolve_kutta',

@@ -28,6 +28,12 @@ ABANDONED_CODE = 4
 OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4, 5
 
 
+# E > 0 at every doubling of u = sqrt(d1 - low) up to u_max: E is sampled at this many
+# points evenly in u and the first sign change bracketed (E can dip below zero and rise
+# again between two doublings: a root the doubling steps over, docs/validation.md)
+BRACKET_SCAN = 64
+
+
 # ``hydro.packed_constants``' layout: sizes, then where each part of ``packed`` starts
 LAYOUT_FIELDS = ('elastic', 'orders', 'size', 'levels', 'gauss', 'modes', 'by_mode',
                  'table', 'operators', 'reach', 'unit', 'weights2', 'stiffness', 'gravity',
@@ -210,10 +216,25 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
         if out_t[6] > 0.0:
             lo_u, lo_e = trial, out_t[6]
             if trial >= u_max:
-                status[0], status[1], status[2], status[3] = NO_ROOT, t, low, d2
-                return WAGNER_REAR_CODE, math.nan, out_t
+                break
         else:
             hi_u, hi_e = trial, out_t[6]
+    if math.isnan(hi_u):
+        # E > 0 at every doubling: its first root may lie between two of them
+        lo_u, lo_e = u_small, out_small[6]
+        for i in range(1, BRACKET_SCAN + 1):
+            trial = u_small + (u_max - u_small) * i / BRACKET_SCAN
+            out_t = _kutta_eval(t, a, ad, d2, low + trial * trial, wake, blocks, constants,
+                                status)
+            if status[0] != OK:
+                return WAGNER_REAR_CODE, math.nan, out_t
+            if out_t[6] <= 0.0:
+                hi_u, hi_e = trial, out_t[6]
+                break
+            lo_u, lo_e = trial, out_t[6]
+        if math.isnan(hi_u):
+            status[0], status[1], status[2], status[3] = NO_ROOT, t, low, d2
+            return WAGNER_REAR_CODE, math.nan, out_t
     # regula falsi (Illinois) on the bracket, in d1 - low = u^2 where E is nearly linear
     side = 0
     best = np.empty(0)
