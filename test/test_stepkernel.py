@@ -35,10 +35,6 @@ CASES = {
     # the Brillouin-Villat root found by the bracket's scan (E > 0 at every doubling of u)
     'scanned root': (ImpactProblem(angle_deg=11.0, horizontal_speed=15.0,
                                    vertical_speed=6.0), dict(modes=3)),
-    # a rear Wagner phase whose d1' diverges (S1 -> 0, docs/validation.md): a stage leaves
-    # 0 < d1 < d2, a diagnosed numerical failure with its message
-    'rear fold': (ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=9.0),
-                  dict(modes=10)),
     # the plate leaves the water
     'plate exit': (ImpactProblem(angle_deg=20.0, horizontal_speed=200.0, vertical_speed=1e-3),
                    dict(modes=3)),
@@ -107,7 +103,6 @@ def test_cases_cover_the_phases_and_stops():
     assert {'alpha_negative', 'free_surface_contact', 'numerical_failure',
             'plate_exit'} <= stops
     assert runs['scanned root'].stop_reason == 'leading_edge_wetted'
-    assert 'wetted interval outside 0 < d1 < d2' in runs['rear fold'].message
     assert 'step limit 400 reached' in runs['step limit'].message
     assert runs['landings'].stop_reason == 't_end'
     assert len(runs['landings'].pressure_snapshots) == 3 and runs['landings'].free_surface

@@ -210,7 +210,8 @@ class Stepper:
             return WAGNER_REAR, None
         u0 = math.sqrt(max(guess - low, 0.0)) if guess is not None and guess > low else None
         if u0 is None or u0 <= u_small or u0 >= u_max:
-            u0 = min(10.0 * u_small, 0.5 * u_max)
+            u0 = kernel._first_trial(ev_small.e, math.nan if self._slope is None else self._slope,
+                                     u_small, u_max)
         lo_u, lo_e = u_small, ev_small.e
         hi_u = hi_e = None
         ev0 = energy(u0)

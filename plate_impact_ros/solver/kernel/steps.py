@@ -167,6 +167,22 @@ def _secant(t, a, ad, d2, low, u0, u_low, u_high, wake, blocks, constants, statu
 
 
 @compiled()
+def _first_trial(e_low, slope, u_small, u_max):
+    """Return the first trial ``u`` of the bracket search when the guess is of no use.
+
+    One Newton step from ``low`` with the last root's ``dE/dd1`` (``slope``, NaN: none):
+    ``d1 - low = E(low+) / (-slope)``, kept within ``[2 u_small, u_max / 2]``; without a
+    slope ``10 u_small``. The search doubles ``u`` from there. (Measured, the paper's case with
+    etd4: the roots at a departure from the trailing edge or behind a guess that fell behind
+    ``low`` lie 6e-5 to 4e-3 ahead of it, 12 doublings from ``10 u_small``.)
+    """
+    u0 = 10.0 * u_small
+    if slope < 0.0 and e_low > 0.0:
+        u0 = max(math.sqrt(e_low / -slope), 2.0 * u_small)
+    return min(u0, 0.5 * u_max)
+
+
+@compiled()
 def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status, tol):
     """``Stepper.brillouin_villat_root``: returns ``(regime code, d1, out)``.
 
@@ -196,7 +212,7 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
     if guess > low:
         u0 = math.sqrt(max(guess - low, 0.0))
     if math.isnan(u0) or u0 <= u_small or u0 >= u_max:
-        u0 = min(10.0 * u_small, 0.5 * u_max)
+        u0 = _first_trial(out_small[6], status[5], u_small, u_max)
     lo_u, lo_e = u_small, out_small[6]
     hi_u = hi_e = math.nan
     out0 = _kutta_eval(t, a, ad, d2, low + u0 * u0, wake, blocks, constants, status)
