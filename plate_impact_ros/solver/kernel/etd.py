@@ -28,7 +28,7 @@ SERIES_TERMS = 12         # terms of the series: (0.5^2)^12 / 24! < 1e-30
 PHI_COUNT = 5             # g_0 .. g_4: phi_1 .. phi_3 of the oscillator blocks
 GUESS_POINTS = 4          # Brillouin-Villat roots through which a stage's guess is extrapolated
 STAGE_A, STAGE_B, STAGE_C, STAGE_END = 0, 1, 2, 3
-STAGE_LOOSER = 100.0      # the inner stages' root tolerances, times the end's (the end commits)
+STAGE_LOOSER = 1e4        # the inner stages' root tolerances, times the end's (the end commits)
 
 
 @compiled()
