@@ -188,3 +188,44 @@ def test_etd4_compiled_runs_take_the_same_steps(fields, ventilation):
         assert np.array_equal(np.isnan(ours), np.isnan(theirs)), name
         scale = np.nanmax(np.abs(theirs)) if np.isfinite(theirs).any() else 0.0
         assert np.nanmax(np.abs(ours - theirs), initial=0.0) <= 1e-12 * scale, name
+
+
+def test_a_rear_step_leaving_the_wetted_interval_is_halved():
+    # eps = 5 deg, U = 30, V = 9 m/s of the 12-impact grid: the rear phase entered at t =
+    # 0.13998 creeps (d1' = 3e-6, 0.04, 0.8 a step) towards a fold of eq. (17) where d1'
+    # diverges (docs/rear_fold.md), and a stage of the next etd4 step lands at d1 = -1.2.
+    # That step is halved (to the events' resolution at most) instead of ending the solve
+    # in 'numerical_failure' at 0.1418: the compiled run (kernel.rear_run) and the driver's
+    # Python loop halve alike and reach the contact ahead of d2 that Heun's method finds
+    # (0.2142 at its default step). That contact is found by the free-surface checks every
+    # 0.01 in t and its time interpolated between two of them (docs/validation.md): the
+    # solves agree within a tenth of that interval
+    problem = ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0)
+    settings = SolverSettings(integrator='etd4')
+    step = check_inputs(problem, settings)
+    rejected = []
+    original = ExponentialStepper.rear_step
+
+    def rear_step(self, t, ev, dt):
+        try:
+            return original(self, t, ev, dt)
+        except Exception as error:
+            rejected.append((t, dt, str(error)))
+            raise
+
+    solutions = []
+    for plain_run in (True, False):
+        stepper = ExponentialStepper(problem, settings, step)
+        stepper.plain_run = plain_run
+        if not plain_run:
+            stepper.rear_step = rear_step.__get__(stepper)
+        solutions.append(integrate(stepper))
+    runs, python = solutions
+    assert rejected and all('outside 0 < d1 < d2' in message for _t, _dt, message in rejected)
+    assert rejected[0][0] == pytest.approx(0.14176, abs=1e-5)
+    heun = solve(problem, SolverSettings())
+    for sol in (runs, python):
+        assert sol.stop_reason == heun.stop_reason == 'free_surface_contact', sol.message
+        assert sol.stop_time == pytest.approx(heun.stop_time, abs=1e-3)
+    assert len(runs.switches) == len(python.switches)
+    assert runs.stop_time == pytest.approx(python.stop_time, rel=1e-12)

@@ -17,8 +17,7 @@ from plate_impact_ros.solver import checks, free_surface
 from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.integrator import (
     BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, NumericalFailure,
-    Stepper,
-    TRAILING_EDGE, WAGNER_REAR, check_evaluation)
+    StateOutOfDomain, Stepper, TRAILING_EDGE, WAGNER_REAR, check_evaluation)
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
                                              StreamError)
@@ -428,8 +427,18 @@ def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
     dt_event = step / EVENT_REFINEMENT
     while True:
         if regime == WAGNER_REAR:
-            ev_new = (stepper.rear_step(t, ev, dt) if first is None
-                      else stepper.rear_result(t, dt, *first[:-2]))
+            if first is None:
+                try:
+                    ev_new = stepper.rear_step(t, ev, dt)
+                except StateOutOfDomain:
+                    if not dt > dt_event:
+                        raise
+                    # a stage left 0 < d1 < d2: d1' grows to a fold of eq. (17) within the
+                    # step (docs/rear_fold.md); a shorter one, to the event resolution
+                    dt *= 0.5
+                    continue
+            else:
+                ev_new = stepper.rear_result(t, dt, *first[:-2])
             first = None
             regime_new = WAGNER_REAR
             t1 = t + dt

@@ -14,7 +14,7 @@ from plate_impact_ros.solver.kernel.cache import compiled
 from plate_impact_ros.solver.kernel.elevation import surface_elevation
 from plate_impact_ros.solver.kernel.etd import etd_kutta_step, etd_rear_step
 from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE, kutta_step, OK,
-                                                  rear_step, WAGNER_REAR_CODE)
+                                                  OUT_OF_DOMAIN, rear_step, WAGNER_REAR_CODE)
 
 
 @compiled()
@@ -296,7 +296,8 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
     and the truncation of the wake at the new ``d1`` (``Wake.truncate``: the end node
     interpolated) leaves the far blocks whole. A step that reaches the trailing edge or turns
     ``d1'`` positive is halved as by ``driver._advance`` (not when ``d1' > 0`` already at its
-    start: the creep of ``_try_kutta``), and the next steps are bounded by the driver's
+    start: the creep of ``_try_kutta``) or has a stage outside ``0 < d1 < d2`` (a fold of eq.
+    17 within the step, ``docs/rear_fold.md``), and the next steps are bounded by the driver's
     bracket as in ``kutta_run``, and makes the free-surface checks as ``kutta_run``. ``kind``
     is ``REAR_CODE`` (the driver does not call this in a pinned phase); ``rate`` is the
     driver's (``d1'`` of the last step).
@@ -334,6 +335,10 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
                 out, a_n, ad_n, d1_n, d2_n = rear_step(
                     t, a, ad, add, d1, d2, dd1, dd2, dt, kind,
                     (x, phi, big_a, count, compress), blocks, constants, status)
+            if status[0] == OUT_OF_DOMAIN and dt > dt_event:
+                status[0] = OK              # driver._advance: a stage left 0 < d1 < d2
+                dt *= 0.5
+                continue
             if status[0] != OK:
                 break
             # the regime of the step's end ('to_edge', 'try_kutta'; 'creep' is not halved)
