@@ -5,9 +5,11 @@ For each case, Heun's method at its default step and the exponential integrator
 ``dt_max = T_2 / 80`` are timed in this process (the median of ``repeat`` runs) and measured
 against the converged solution: Heun's method at 160 and 320 steps per period extrapolated
 to zero step (order 2, ``perf/convergence.py``: its uncertainty there is below 1e-6 of every
-quantity used). Measured: the force at t = 0.3 (a landed sample), the peak bending stress
-between the samples (``Solution.peak_stress``), t0 and the stop time, and whether the regime
-sequence is the reference's (the finer Heun run's).
+quantity used in the M = 10 cases). Measured: the force at t = 0.3 (a landed sample), the
+peak bending stress between the samples (``Solution.peak_stress``), t0 and the stop time, and
+whether the regime sequence is the reference's (the finer Heun run's). Where the two
+reference runs differ in their regime sequence (the paper's case with M = 20) there is no
+reference: the rows give the cost only.
 """
 
 import math
@@ -21,12 +23,14 @@ from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
 T_FORCE = 0.3
 QUANTITIES = ('force_03', 'peak_stress_dense', 't0', 'stop_time')
 REFERENCE_STEPS = (160.0, 320.0)
+REFERENCE_MAX_STEPS = 10 ** 6    # M = 20 at 320 steps per T_19: 89 000 steps to its stop
 
 
 def cases(quick=False):
     """Return ``[(name, problem fields, settings overrides)]`` (quick: short runs)."""
     short = {'t_end': 0.05} if quick else {}
     return [('integrators: paper M=10 vent', {}, dict(short)),
+            ('integrators: paper M=20 vent', {}, dict(short, modes=20)),
             ('integrators: paper M=10 non-vent', {}, dict(short, ventilation=False)),
             ('integrators: clamped M=10 prescribed',
              {'supports': 'clamped', 'motion': 'prescribed'}, dict(short)),
@@ -44,13 +48,23 @@ def methods(problem, overrides):
 
 
 def reference(problem, overrides):
-    """Return the converged values of ``QUANTITIES`` and the regime sequence (Heun, order 2)."""
-    runs = [solve(problem, SolverSettings(steps_per_period=steps, dt_max=0.01, **overrides),
+    """Return the converged values of ``QUANTITIES`` and the regime sequence (Heun, order 2).
+
+    Both are None unless the two reference runs have the same regime sequence: else the
+    reference is not converged at these steps and its extrapolation across different
+    sequences means nothing (the paper's case with M = 20 needs 640 steps per period and a
+    reference from 2560, ``docs/validation.md``; its errors are in ``docs/integrator2.md``).
+    """
+    runs = [solve(problem, SolverSettings(steps_per_period=steps, dt_max=0.01,
+                                          max_steps=REFERENCE_MAX_STEPS, **overrides),
                   pressure_times=(T_FORCE,) if overrides.get('t_end', 1.0) >= T_FORCE else ())
             for steps in REFERENCE_STEPS]
     coarse, fine = (measure(run, T_FORCE) for run in runs)
     values = {name: fine[name] + (fine[name] - coarse[name]) / 3.0 for name in QUANTITIES}
-    return values, _sequence(runs[1])
+    sequence = _sequence(runs[1])
+    if sequence != _sequence(runs[0]):
+        return None, None
+    return values, sequence
 
 
 def _sequence(solution):
@@ -71,12 +85,15 @@ def run(quick=False, repeat=None):
                                  pressure_times=(T_FORCE,) if settings.t_end >= T_FORCE else ())
                 walls.append(solution.wall_time)
             measured = measure(solution, T_FORCE)
-            errors = {q: relative_error(measured[q], values[q]) for q in QUANTITIES}
+            errors = {q: None if values is None else relative_error(measured[q], values[q])
+                      for q in QUANTITIES}
             wall = statistics.median(walls)
             rows.append({'case': name, 'method': label, 'step': solution.step_nominal,
                          'steps': solution.steps, 'evaluations': solution.evaluations,
                          'wall': wall, 'physical': solution.stop_time * solution.time_scale,
-                         'errors': errors, 'same_sequence': _sequence(solution) == sequence,
+                         'errors': errors,
+                         'same_sequence': None if sequence is None else
+                         _sequence(solution) == sequence,
                          'switches': len(solution.switches)})
     return rows
 
@@ -94,5 +111,10 @@ def table(rows):
                       f"{row['physical'] / row['wall']:.2f}", fmt(e['force_03'], '+.1e'),
                       fmt(e['peak_stress_dense'], '+.1e'), fmt(e['t0'], '+.1e'),
                       fmt(e['stop_time'], '+.1e'),
-                      f"{row['switches']} ({'yes' if row['same_sequence'] else 'no'})"])
+                      f"{row['switches']} ({_yes_no(row['same_sequence'])})"])
     return markdown_table(header, cells)
+
+
+def _yes_no(flag):
+    """'yes', 'no', or '-' without a converged reference (None)."""
+    return '-' if flag is None else ('yes' if flag else 'no')
