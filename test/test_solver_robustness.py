@@ -204,3 +204,26 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
     assert fractions[first - 1] < root_fraction <= fractions[first]
     assert root_fraction > 0.3 and any(e > 0.0 for e in energies[first:])
     assert stepper.kutta_eval(t1, ev.a, ev.ad, ev.d2, d1).dd2 > 0.0     # a physical root
+
+
+def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
+    # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (Heun, M = 10): in its rear
+    # phases d1' = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and the force
+    # sampled next to such a fold is as large as the sample lies close (7.4 MN/m against
+    # about 0.2 MN/m either side; 19 MN/m with 64 nodes): the warning says so and gives the
+    # peak of the samples away from the folds, computed here independently
+    sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=9.0),
+                SolverSettings(modes=10))
+    force = np.abs(sol.force_per_span)
+    i = int(np.argmax(force))
+    assert sol.regime[i] == 'wagner_rear' and abs(sol.dd1[i]) > 1000.0
+    away = [f for f, r, rate in zip(force, sol.regime, sol.dd1)
+            if not (r == 'wagner_rear' and abs(rate) > 20.0)]
+    notes = [w for w in sol.warnings if 'fold of eq. (17)' in w]
+    assert len(notes) == 1
+    assert f'{force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
+    assert f'the peak force of the others is {max(away) / 1e3:.4g} kN/m' in notes[0]
+    assert max(away) < 0.1 * force[i]
+    # the paper's case has no such sample: no warning
+    paper = solve(ImpactProblem(), SolverSettings(modes=10, t_end=0.3))
+    assert not [w for w in paper.warnings if 'fold' in w]

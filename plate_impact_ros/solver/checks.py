@@ -19,6 +19,7 @@ from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, Solver
 # oscillation by |1 + i z - z^2/2| = (1 + z^4/4)^(1/2) per step (z = 2 pi / steps): with 10
 # steps per period the amplitude grows 2.9 % per period and the phase lags 6.6 %; fewer
 # steps do not resolve the mode at all.
+REAR_RATE_FOLD = 20.0     # |d1'| of a rear sample beyond which it lies at a fold (as d2' 20)
 MIN_STEPS_PER_PERIOD = 10.0
 
 # Warning thresholds (heuristic limits of the linearised theory of the paper).
@@ -150,12 +151,13 @@ def check_inputs(problem, settings):
 
 
 def result_warnings(solution):
-    """Return warnings where a solution leaves the linear elastic theory it was solved in.
+    """Return warnings where a solution leaves the theory it was solved in, or its resolution.
 
     The peak bending stress beyond the yield stress (the plate would yield: the elastic
-    stresses beyond it are not the plate's), and the largest elastic deflection (modes 2..,
+    stresses beyond it are not the plate's), the largest elastic deflection (modes 2..,
     on 21 stations) beyond the plate's thickness (small deflections: beyond it the membrane
-    stresses of a large deflection matter, which Euler's beam leaves out).
+    stresses of a large deflection matter, which Euler's beam leaves out), and a peak force
+    at a fold of eq. (17) (``rear_fold_note``).
     """
     import numpy as np
     notes = []
@@ -174,7 +176,37 @@ def result_warnings(solution):
         notes.append(f'the largest elastic deflection {elastic * 1e3:.4g} mm exceeds the plate '
                      f'thickness {problem.plate_thickness * 1e3:.4g} mm: Euler\'s (small-'
                      'deflection) beam is doubtful, membrane stresses would matter')
+    fold = rear_fold_note(solution)
+    if fold:
+        notes.append(fold)
     return notes
+
+
+def rear_fold_note(solution):
+    """Return a warning if the peak force is a sample at a fold of eq. (17), else ''.
+
+    ``docs/rear_fold.md``: where ``S1 -> 0`` in the rear phase ``d1' = K/S1`` diverges, and
+    with it the rear singular pressure (``c1 = d1' K / (pi (d2 - d1))``); the steps pass such
+    a fold, and a force sampled next to it is as large as the sample happens to lie close.
+    Samples of the rear phase with ``|d1'| > REAR_RATE_FOLD`` are such; if the peak force is
+    one of them, the note gives the peak of the others.
+    """
+    import numpy as np
+    force = np.abs(np.asarray(solution.force_per_span))
+    if force.size == 0:
+        return ''
+    rate = np.abs(np.nan_to_num(np.asarray(solution.dd1, dtype=float)))
+    fold = np.array([r == 'wagner_rear' for r in solution.regime]) & (rate > REAR_RATE_FOLD)
+    i = int(np.argmax(force))
+    if not fold[i]:
+        return ''
+    others = force[~fold].max() if (~fold).any() else float('nan')
+    return (f"the peak force {force[i] / 1e3:.4g} kN/m is a sample at t = "
+            f"{solution.physical_time[i] * 1e3:.4g} ms where the rear contact point moves at "
+            f"d1' = {solution.dd1[i]:.3g} (in units of U): a fold of eq. (17) that the steps "
+            f"passed (docs/rear_fold.md), where the rear pressure grows without bound; "
+            f"{int(fold.sum())} samples have |d1'| > {REAR_RATE_FOLD:g}, the peak force of "
+            f"the others is {others / 1e3:.4g} kN/m")
 
 
 def check_combination(problem, settings):
