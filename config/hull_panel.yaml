@@ -39,5 +39,8 @@
     solver:
       modes: 10                  # the support moment within 1 % (docs/validation.md)
       ventilation: true
-      # integrator: etd4         # 5.3x faster on this panel, closer to the converged
-                                 # loads (docs/integrator2.md); Heun's method stays the default
+      integrator: etd4           # the exponential integrator (docs/integrator2.md): on this
+                                 # panel 4x faster than Heun's method and 250x closer to the
+                                 # converged force; over 48 slams (3-14 deg, 8-22 m/s, 0.5-7 m/s)
+                                 # the same stops, the peaks within Heun's own error (3.5e-4);
+                                 # 'heun' stays selectable and the package's default

@@ -22,6 +22,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from plate_impact_ros import parameters
+from plate_impact_ros.share import package_file
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import check_inputs
 from plate_impact_ros.solver.driver import integrate
@@ -113,6 +115,24 @@ def test_etd4_clamped_plate_in_prescribed_motion():
     problem = ImpactProblem(supports='clamped', motion='prescribed')
     force, stop = _richardson(problem, {})
     solution = solve(problem, SolverSettings(integrator='etd4'), pressure_times=(0.3,))
+    assert abs(_at(solution, 0.3) / force - 1.0) < 5e-5
+    assert abs(solution.stop_time / stop - 1.0) < 1e-4
+
+
+def test_the_users_panel_is_solved_by_etd4_to_the_converged_loads():
+    # config/hull_panel.yaml, the demo's and the users' case, sets solver.integrator = etd4:
+    # its slam (10 deg, 15, 2 m/s, clamped, prescribed motion) against Heun's method
+    # extrapolated from 80 and 160 steps per period. Measured 5.4e-8 (F) and 7.6e-8 (stop);
+    # Heun's method at its default step: 1.3e-5 and 4e-10 (docs/integrator2.md). The bound:
+    # a tenth of the 0.05 % goal, as for the paper's held plate above
+    values = parameters.resolve(parameters.read_parameters_file(
+        package_file('config/hull_panel.yaml')))
+    settings = SolverSettings.from_parameters(values)
+    assert settings.integrator == 'etd4'
+    problem = ImpactProblem.from_parameters(values)
+    force, stop = _richardson(problem, {})
+    solution = solve(problem, settings, pressure_times=(0.3,))
+    assert solution.stop_reason == 'leading_edge_wetted', solution.message
     assert abs(_at(solution, 0.3) / force - 1.0) < 5e-5
     assert abs(solution.stop_time / stop - 1.0) < 1e-4
 
