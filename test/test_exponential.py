@@ -28,6 +28,7 @@ from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import check_inputs
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.exponential import ExponentialStepper
+from plate_impact_ros.solver.integrator import EVENT_REFINEMENT
 from plate_impact_ros.solver.kernel import phi_table
 from plate_impact_ros.solver.nondim import SolverInputError
 
@@ -249,3 +250,24 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
         assert sol.stop_time == pytest.approx(heun.stop_time, abs=1e-3)
     assert len(runs.switches) == len(python.switches)
     assert runs.stop_time == pytest.approx(python.stop_time, rel=1e-12)
+
+
+def test_the_last_sample_before_alpha_turns_negative_is_within_the_events_resolution():
+    # the paper's ventilated case: the force rises steeply as alpha falls to zero, and the
+    # peak force is the last sample before the alpha_negative stop. etd4's steps approach
+    # that stop (Stepper.step_bound, alpha_fraction) down to the events' resolution h/64,
+    # so the last sample lies at most h/64 before the stop and the peak force is short of
+    # the force at the stop by at most F' h/64 (F' from a run at a 16 times shorter step).
+    # Without the bound the last sample lay 6e-4 before the stop and the peak was 10 % low
+    problem = ImpactProblem()
+    default = solve(problem, SolverSettings(integrator='etd4'))
+    fine = solve(problem, SolverSettings(integrator='etd4', dt_max=5.5e-5))
+    for sol in (default, fine):
+        assert sol.stop_reason == 'alpha_negative', sol.message
+    resolution = default.step_nominal / EVENT_REFINEMENT
+    assert 0.0 < default.stop_time - default.t[-1] <= resolution * (1.0 + 1e-9)
+    slope = (fine.force[-1] - fine.force[-2]) / (fine.t[-1] - fine.t[-2])
+    assert slope > 0.0
+    shortfall = fine.force[-1] + slope * (fine.stop_time - fine.t[-1]) - default.force[-1]
+    assert np.max(np.abs(default.force)) == pytest.approx(default.force[-1], rel=1e-12)
+    assert 0.0 < shortfall <= 1.5 * slope * resolution

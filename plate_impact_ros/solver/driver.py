@@ -35,7 +35,7 @@ D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is th
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
-# (the first, the d2 fraction, is the stepper's; the stepper's leading-edge fraction follows)
+# (the first, the d2 fraction, is the stepper's; its leading-edge and alpha fractions follow)
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
 
@@ -213,7 +213,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                                    targets[0] if targets[:-1] else math.nan,
                                    math.nan if bracket is None else bracket])
                 rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:]
-                         + (stepper.leading_edge_fraction,))
+                         + (stepper.leading_edge_fraction, stepper.alpha_fraction))
                 if regime == WAGNER_REAR:
                     done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
                         t, ev, rate, limits, recorder, rules)

@@ -36,6 +36,7 @@ from plate_impact_ros.solver.integrator import STEP_CODES, STEP_TOLERANCES, Step
 START_GROWTH = 0.3
 D2_STEP_FRACTION = 0.4
 LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (step_bound)
+ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (step_bound)
 
 
 class ExponentialStepper(Stepper):
@@ -54,6 +55,7 @@ class ExponentialStepper(Stepper):
         # (psi_k(1) = +-2): the last steps before that stop carry the peak stress of a
         # non-ventilated impact (Stepper.step_bound, docs/integrator2.md)
         self.leading_edge_fraction = LEADING_EDGE_FRACTION
+        self.alpha_fraction = ALPHA_FRACTION
         self.exponential = True           # the compiled runs take these steps too
 
     def kutta_step(self, t, ev, dt, guess_rate, keep=None):

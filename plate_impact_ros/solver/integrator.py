@@ -116,6 +116,7 @@ class Stepper:
         self.start_growth = settings.start_growth
         self.d2_step_fraction = D2_STEP_FRACTION
         self.leading_edge_fraction = 0.0     # step_bound: none
+        self.alpha_fraction = 0.0            # step_bound: none
         self.exponential = False             # the compiled runs take Heun's steps
         compiled = settings.kernel == 'numba' or (settings.kernel == 'auto'
                                                   and kernel.AVAILABLE)
@@ -536,17 +537,25 @@ class Stepper:
                 + dc * (t1 - ta) * (t1 - tb) / ((tc - ta) * (tc - tb)))
 
     def step_bound(self, t, ev):
-        """Return the bound of the approach to the leading edge (``leading_edge_fraction``).
+        """Return the bound of a step approaching the end at the leading edge or alpha = 0.
 
-        A fraction of the time left until the wetted region reaches the leading edge, ``(t +
-        1 - d2) / (d2' - 1)``, not below the events' resolution (the step that crosses it ends
-        the impact); inf with the fraction 0 (Heun's method) or while ``d2' <= 1``.
+        ``leading_edge_fraction`` of the time left until the wetted region reaches the leading
+        edge, ``(t + 1 - d2) / (d2' - 1)`` (while ``d2' > 1``), and ``alpha_fraction`` of the
+        time left until the mean angle's coordinate ``a_1`` reaches zero at its present rate
+        (while it falls), neither below the events' resolution (the step that crosses ends the
+        impact, its last sample before); inf with the fractions 0 (Heun's method). The loads
+        are largest at either end: the pressure at the leading edge drives the modes where
+        they are largest, and the force of a ventilated impact rises steeply as alpha falls to
+        zero (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
         """
+        bound = math.inf
+        floor = self.step_nominal / EVENT_REFINEMENT
         closing = ev.dd2 - 1.0
-        if not (self.leading_edge_fraction > 0.0 and closing > 0.0):
-            return math.inf
-        return max(self.leading_edge_fraction * (t + 1.0 - ev.d2) / closing,
-                   self.step_nominal / EVENT_REFINEMENT)
+        if self.leading_edge_fraction > 0.0 and closing > 0.0:
+            bound = max(self.leading_edge_fraction * (t + 1.0 - ev.d2) / closing, floor)
+        if self.alpha_fraction > 0.0 and ev.ad[1] < 0.0 < ev.a[1]:
+            bound = min(bound, max(self.alpha_fraction * ev.a[1] / -ev.ad[1], floor))
+        return bound
 
     def remember(self, regime, ev, continued):
         """Keep the accepted Brillouin-Villat samples of the current phase."""

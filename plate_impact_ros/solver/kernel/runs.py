@@ -18,13 +18,18 @@ from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE
 
 
 @compiled()
-def _plain_step_size(t, d1, d2, dd2, rate, limits, rules):
-    """Return the step size of ``driver.integrate`` if it is plain, else NaN (``kutta_run``)."""
+def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
+    """Return the step size of ``driver.integrate`` if it is plain, else NaN (``kutta_run``).
+
+    ``a1``, ``ad1``: the mean angle's coordinate and its rate (``Stepper.step_bound``).
+    """
     step, growth, target = limits[0], limits[1], limits[2]
     fraction, exit_length, rate_large, min_step = rules[0], rules[1], rules[2], rules[3]
     dt = min(step, growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
     if rules[8] > 0.0 and dd2 > 1.0:        # Stepper.step_bound: the approach to the edge
         dt = min(dt, max(rules[8] * (t + 1.0 - d2) / (dd2 - 1.0), step / rules[4]))
+    if rules[9] > 0.0 and ad1 < 0.0 < a1:   # Stepper.step_bound: the approach to alpha = 0
+        dt = min(dt, max(rules[9] * a1 / -ad1, step / rules[4]))
     closing = (1.0 if math.isnan(rate) else rate) - dd2
     if d2 - d1 < exit_length and closing > 0.0:
         return math.nan                     # a small wetted region that closes
@@ -183,9 +188,10 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target,
     bracket]``,
     ``rules = (d2 fraction, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
-    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction)`` (the stepper's
-    fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as ``_run_check`` takes
-    it; ``exponential``: the steps are ETDRK4's (``etd.etd_kutta_step``, from the wet mass
+    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
+    stepper's fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as
+    ``_run_check`` takes it; ``exponential``: the steps are ETDRK4's (``etd.etd_kutta_step``,
+    from the wet mass
     ``wet`` of the state's evaluation) instead of Heun's;
     ``record = (scalars, a, a', a'', regimes, index)`` with the ``samples.SampleRecorder``
     columns. Returns the run's state, the blocks, the bracket, ``(next_check, t and gap
@@ -210,7 +216,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     dt_event = limits[0] / rules[4]
     next_check, last_check_t, last_check_gap, checked = limits[3], math.nan, math.nan, False
     while done < steps_left and index < record[0].shape[0] and count + 2 < x.size:
-        dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
+        dt = _plain_step_size(t, d1, d2, dd2, rate, a[1], ad[1], limits, rules)
         if math.isnan(dt):
             break
         if not math.isnan(bracket):
@@ -320,7 +326,7 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
     far_block = rules[6]
     next_check, last_check_t, last_check_gap, checked = limits[3], math.nan, math.nan, False
     while done < int(limits[5]) and index < record[0].shape[0] and count + 2 < x.size:
-        dt = _plain_step_size(t, d1, d2, dd2, rate, limits, rules)
+        dt = _plain_step_size(t, d1, d2, dd2, rate, a[1], ad[1], limits, rules)
         if math.isnan(dt):
             break
         if not math.isnan(bracket):
