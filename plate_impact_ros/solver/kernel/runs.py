@@ -191,8 +191,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
     stepper's fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as
     ``_run_check`` takes it; ``exponential``: the steps are ETDRK4's (``etd.etd_kutta_step``,
-    from the wet mass
-    ``wet`` of the state's evaluation) instead of Heun's;
+    from the wet mass ``wet`` of the state's evaluation) instead of Heun's;
     ``record = (scalars, a, a', a'', regimes, index)`` with the ``samples.SampleRecorder``
     columns. Returns the run's state, the blocks, the bracket, ``(next_check, t and gap
     ahead of the last check, checked)`` and the pending step.
