@@ -15,9 +15,11 @@ import numpy as np
 
 from plate_impact_ros.solver import checks, free_surface
 from plate_impact_ros.solver.exponential import ExponentialStepper
+from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
+from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
-    BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, NumericalFailure,
-    StateOutOfDomain, Stepper, TRAILING_EDGE, WAGNER_REAR, check_evaluation)
+    BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper,
+    TRAILING_EDGE, WAGNER_REAR)
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
                                              StreamError)

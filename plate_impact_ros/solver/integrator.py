@@ -40,8 +40,8 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import free_surface, kernel
-from plate_impact_ros.solver.hydro import (HydroModel, KIND_CODES, KUTTA, PINNED, REAR,
-                                           StateOutOfDomain)
+from plate_impact_ros.solver.failures import NumericalFailure, raise_failure
+from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
@@ -81,27 +81,6 @@ def _lagrange_extrapolate(points, t1):
                 weight *= (t1 - tj) / (ti - tj)
         total += weight * di
     return total
-
-
-class NumericalFailure(RuntimeError):
-    """A diagnosed failure of the numerical method (reported as a stop reason)."""
-
-    @classmethod
-    def no_interval(cls, t, low, d2):
-        """Return the failure when no interval is left for the root (``low >= d2``)."""
-        return cls(f'no interval for the Brillouin-Villat root at t = {t:.6g}: its lower end '
-                   f'{low:.6g} (last wake node or trailing edge) is not below d2 = {d2:.6g}')
-
-    @classmethod
-    def no_root(cls, t, low, d2):
-        """Return the failure when ``E > 0`` up to ``d2`` (no Brillouin-Villat root)."""
-        return cls(f'no Brillouin-Villat root E(d1) = 0 in ({low:.6g}, {d2:.6g}) at '
-                   f't = {t:.6g}: E > 0 on the whole wetted interval')
-
-    @classmethod
-    def not_converged(cls, t):
-        """Return the failure when the bracketing solve of ``E = 0`` did not converge."""
-        return cls(f'Brillouin-Villat root did not converge at t = {t:.6g}')
 
 
 class Stepper:
@@ -396,7 +375,7 @@ class Stepper:
         ``_call``, then the Python methods' exception for a failed step.
         """
         result, status = self._call(step, args)
-        _raise_failure(status, kind)
+        raise_failure(status, kind)
         return result
 
     def _call(self, step, args, room=1, recorder=None):
@@ -461,7 +440,7 @@ class Stepper:
         if done:
             self.history = []
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, REAR)
-        _raise_failure(status, REAR)
+        raise_failure(status, REAR)
         return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
                 bracket, (next_check, check_t, check_gap, repeat),
                 tuple(attempt) if pending else None)
@@ -505,7 +484,7 @@ class Stepper:
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
         if compressed:
             self.wake.set_blocks(blocks)  # the run's compressions (commit_kutta's)
-        _raise_failure(status, KUTTA)
+        raise_failure(status, KUTTA)
         return (done, ev, rate, previous_dd2, dt_previous, None if math.isnan(bracket) else
                 bracket, (next_check, check_t, check_gap, repeat),
                 tuple(attempt) if pending else None)
@@ -586,34 +565,3 @@ STEP_REGIMES = {kernel.TRAILING_EDGE_CODE: TRAILING_EDGE,
 STEP_CODES = {TRAILING_EDGE: kernel.TRAILING_EDGE_CODE,
               BRILLOUIN_VILLAT: kernel.BRILLOUIN_VILLAT_CODE}
 RUN_STEPS = 512           # most steps of one kernel.kutta_run or rear_run call (buffer room)
-
-
-def _raise_failure(status, kind):
-    """Raise the exception of the Python methods if a compiled step's ``status`` says so."""
-    failure = int(status[0])
-    if failure == kernel.OK:
-        return
-    t, x1, x2 = (float(v) for v in status[1:4])
-    if failure == kernel.OUT_OF_DOMAIN:
-        raise StateOutOfDomain.at(kind, t, x1, x2)
-    if failure == kernel.SINGULAR:
-        raise np.linalg.LinAlgError('eq. (31): singular mass matrix')
-    if failure == kernel.NO_INTERVAL:
-        raise NumericalFailure.no_interval(t, x1, x2)
-    if failure == kernel.NO_ROOT:
-        raise NumericalFailure.no_root(t, x1, x2)
-    raise NumericalFailure.not_converged(t)
-
-
-def check_evaluation(ev):
-    """Raise ``NumericalFailure`` if an evaluation is not finite or not physical."""
-    # a sum is finite only if every term is (NaN and inf propagate)
-    total = float(ev.add.sum()) + ev.dd2 + ev.force + ev.k2 + ev.r2
-    if not math.isfinite(total):
-        raise NumericalFailure(f'non-finite state at t = {ev.t:.6g}')
-    if ev.d2 <= ev.d1:
-        raise NumericalFailure(f'wetted interval closed (d2 <= d1) at t = {ev.t:.6g}')
-    if ev.dd2 <= 0.0:
-        raise NumericalFailure(
-            f'forward contact point stops (d2\' = {ev.dd2:.3g} <= 0, Wagner condition fails) '
-            f'at t = {ev.t:.6g}')
