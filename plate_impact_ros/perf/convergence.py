@@ -53,7 +53,7 @@ import time
 
 import numpy as np
 
-from plate_impact_ros.perf.markdown import fmt as _fmt, table as _table
+from plate_impact_ros.perf.markdown import fmt as _fmt, table as _table, yes_no
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import nominal_step
 from plate_impact_ros.solver.nondim import SETTINGS_NAMES
@@ -396,7 +396,7 @@ def runs_table(result, quantities=QUANTITIES):
         for name in quantities:
             row += [_fmt(run.values[name], _value_spec(name)),
                     _fmt(result.errors[name][k], '+.2e')]
-        row += [len(run.sequence), 'yes' if result.same_sequence[k] else 'no',
+        row += [len(run.sequence), yes_no(result.same_sequence[k]),
                 _fmt(result.switch_deviation[k], '.1e'), run.stop_reason]
         rows.append(row)
     return _table(header, rows)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import itertools
 
 from plate_impact_ros.perf.convergence import normalise_overrides, relative_error
-from plate_impact_ros.perf.markdown import fmt as _fmt, table
+from plate_impact_ros.perf.markdown import fmt as _fmt, table, yes_no
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import nominal_step
 
@@ -154,9 +154,10 @@ def grid_table(cases):
                      f'{c.switches[0]} / {c.switches[1]}',
                      _fmt(c.peak_force[0] / 1e3, '.1f'), _fmt(c.force_deviation, '.1e'),
                      _fmt(c.peak_stress[0] / 1e6, '.2f'), _fmt(c.stress_deviation, '.1e'),
-                     _yes(c.agree), _yes(c.physical), _yes(c.loads_agree), _yes(c.resolved),
+                     yes_no(c.agree), yes_no(c.physical), yes_no(c.loads_agree),
+                     yes_no(c.resolved),
                      '-' if c.half_step is None else
-                     f'{_yes(c.step_agree)} ({c.half_step[0]}, {c.half_step[1]})'])
+                     f'{yes_no(c.step_agree)} ({c.half_step[0]}, {c.half_step[1]})'])
     lines = [table(header, rows)]
     count = len(cases)
     lines.append('')
@@ -167,7 +168,3 @@ def grid_table(cases):
         lines.append(f'resolved and the same stop and switch count at half the step: '
                      f'{sum(c.resolved and c.step_agree for c in cases)} of {count}')
     return '\n'.join(lines)
-
-
-def _yes(flag):
-    return 'yes' if flag else 'no'

@@ -17,7 +17,7 @@ import statistics
 
 from plate_impact_ros.perf.bench import hull_panel
 from plate_impact_ros.perf.convergence import measure, relative_error
-from plate_impact_ros.perf.markdown import fmt, table as markdown_table
+from plate_impact_ros.perf.markdown import fmt, table as markdown_table, yes_no
 from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
 
 T_FORCE = 0.3
@@ -111,10 +111,5 @@ def table(rows):
                       f"{row['physical'] / row['wall']:.2f}", fmt(e['force_03'], '+.1e'),
                       fmt(e['peak_stress_dense'], '+.1e'), fmt(e['t0'], '+.1e'),
                       fmt(e['stop_time'], '+.1e'),
-                      f"{row['switches']} ({_yes_no(row['same_sequence'])})"])
+                      f"{row['switches']} ({yes_no(row['same_sequence'])})"])
     return markdown_table(header, cells)
-
-
-def _yes_no(flag):
-    """'yes', 'no', or '-' without a converged reference (None)."""
-    return '-' if flag is None else ('yes' if flag else 'no')

@@ -10,6 +10,11 @@ def fmt(value, spec):
     return format(value, spec)
 
 
+def yes_no(flag):
+    """Return 'yes' or 'no' for a flag, '-' for None (nothing to compare with)."""
+    return '-' if flag is None else ('yes' if flag else 'no')
+
+
 def table(header, rows):
     """Return the Markdown table of ``header`` and ``rows`` (cells as ``str``)."""
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '|'.join('---' for _ in header) + '|']
