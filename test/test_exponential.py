@@ -28,6 +28,7 @@ from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import check_inputs
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.exponential import ExponentialStepper
+from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import EVENT_REFINEMENT
 from plate_impact_ros.solver.kernel import phi_table
 from plate_impact_ros.solver.nondim import SolverInputError
@@ -230,7 +231,7 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
     def rear_step(self, t, ev, dt):
         try:
             return original(self, t, ev, dt)
-        except Exception as error:
+        except StateOutOfDomain as error:
             rejected.append((t, dt, str(error)))
             raise
 

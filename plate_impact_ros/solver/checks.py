@@ -19,7 +19,6 @@ from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, Solver
 # oscillation by |1 + i z - z^2/2| = (1 + z^4/4)^(1/2) per step (z = 2 pi / steps): with 10
 # steps per period the amplitude grows 2.9 % per period and the phase lags 6.6 %; fewer
 # steps do not resolve the mode at all.
-REAR_RATE_FOLD = 20.0     # |d1'| of a rear sample beyond which it lies at a fold (as d2' 20)
 MIN_STEPS_PER_PERIOD = 10.0
 
 # Warning thresholds (heuristic limits of the linearised theory of the paper).
@@ -31,6 +30,7 @@ MAX_CHI = 1000.0              # the self-similar start is solved for 0 <= chi <=
 SUPPORT_MODES = 8             # modes a support moment needs (docs/validation.md)
 MAX_TURN = 0.5                # pitch: the angle may change by this fraction of eps ...
 IMPACT_LENGTH = 0.5           # ... over this many L/U (the paper's impacts: 0.4-0.5 L/U)
+REAR_RATE_FOLD = 20.0         # |d1'| of a rear sample at a fold of eq. 17 (as d2' 20 at the front)
 
 
 def _check_spec(name, value):
@@ -192,11 +192,12 @@ def rear_fold_note(solution):
     one of them, the note gives the peak of the others.
     """
     import numpy as np
+    from plate_impact_ros.solver.integrator import WAGNER_REAR
     force = np.abs(np.asarray(solution.force_per_span))
     if force.size == 0:
         return ''
     rate = np.abs(np.nan_to_num(np.asarray(solution.dd1, dtype=float)))
-    fold = np.array([r == 'wagner_rear' for r in solution.regime]) & (rate > REAR_RATE_FOLD)
+    fold = np.array([r == WAGNER_REAR for r in solution.regime]) & (rate > REAR_RATE_FOLD)
     i = int(np.argmax(force))
     if not fold[i]:
         return ''
