@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from plate_impact_ros.solver import driver, ImpactProblem, SolverSettings, solve
+from plate_impact_ros.solver import checks, driver, ImpactProblem, SolverSettings, solve
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
 from plate_impact_ros.solver.integrator import EVENT_REFINEMENT
 
@@ -154,7 +154,11 @@ def test_ventilated_high_chi_turning_point_is_not_a_missing_root():
     sol = solve(ImpactProblem(angle_deg=3.0, vertical_speed=12.0), SolverSettings(modes=6))
     assert sol.stop_reason == 'free_surface_contact', sol.message
     assert 'diverges' in sol.message
-    assert sol.stop_time == pytest.approx(0.08710, abs=1e-5) and sol.dd2[-1] > 100.0
+    # the turning point's time as both integrators give it at 1 to 1/8 (Heun) and 1/16
+    # (etd4) of their default steps: 0.087089-0.087097 and 0.087103-0.087105 (the rear
+    # phases before it differ between the methods at every step: suction episodes entered
+    # at a critical point of eq. 17, docs/rear_fold.md); the step over it is ~1e-4
+    assert sol.stop_time == pytest.approx(0.08710, abs=2e-5) and sol.dd2[-1] > 100.0
 
 
 @pytest.mark.parametrize('angle, speed_u, speed_v, stop', [
@@ -209,8 +213,8 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
 def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
     # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (Heun, M = 10): in its rear
     # phases d1' = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and the force
-    # sampled next to such a fold is as large as the sample lies close (7.4 MN/m against
-    # about 0.2 MN/m either side; 19 MN/m with 64 nodes): the warning says so and gives the
+    # sampled next to such a fold is as large as the sample lies close (9.5 MN/m against
+    # 0.36 MN/m for the others): the warning says so and gives the
     # peak of the samples away from the folds, computed here independently
     sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=9.0),
                 SolverSettings(modes=10))
@@ -227,3 +231,31 @@ def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
     # the paper's case has no such sample: no warning
     paper = solve(ImpactProblem(), SolverSettings(modes=10, t_end=0.3))
     assert not [w for w in paper.warnings if 'fold' in w]
+
+
+def test_a_rear_point_with_suction_returns_to_the_kutta_phase_as_finer_steps_do():
+    # eps = 11 deg, U = 30, V = 9 m/s of the 12-impact grid with etd4 (docs/rear_fold.md 3):
+    # near t = 0.2142 K and S1 of the rear phase pass through zero together; at a quarter of
+    # the default step K turns positive first (d1' > 0) and the run returns to a
+    # Brillouin-Villat phase there. At the default step S1 turned negative first in one
+    # step with K > 0 (d1' < 0, c1 < 0: suction), the run receded with suction to t = 0.2328
+    # and its peak stress came out 4.1e-3 high. S1 < 0 is now an event and the Kutta retry.
+    problem = ImpactProblem(angle_deg=11.0, horizontal_speed=30.0, vertical_speed=9.0)
+    default = SolverSettings(modes=10, integrator='etd4')
+    sol = solve(problem, default)
+    finer = solve(problem, SolverSettings(modes=10, integrator='etd4',
+                                          dt=checks.nominal_step(problem, default) / 4.0))
+    assert sol.stop_reason == finer.stop_reason == 'alpha_negative'
+
+    def back_to_kutta(s):
+        return [w['t'] for w in s.switches
+                if w['from'] == 'wagner_rear' and 0.21 < w['t'] < 0.24]
+    # the return within a tenth of the default step (8.8e-4) of the finer run's (measured
+    # 2.6e-5 apart, the events' resolutions being 1.4e-5 and 3.4e-6); before, 0.0186 apart
+    assert len(back_to_kutta(sol)) == len(back_to_kutta(finer)) == 1
+    assert back_to_kutta(sol)[0] == pytest.approx(back_to_kutta(finer)[0], abs=8.8e-5)
+    suction = [v for v in sol.violations
+               if v['where'] == 'separation_pressure' and 0.2144 < v['t'] < 0.24]
+    assert not suction
+    # the issue's 0.05 % (measured 3.6e-6; 4.1e-3 before)
+    assert sol.peak('sigma_max')[0] == pytest.approx(finer.peak('sigma_max')[0], rel=5e-4)
