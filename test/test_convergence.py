@@ -147,6 +147,9 @@ def test_cli_convergence_table_and_bad_setting():
     refused = subprocess.run(base + ['--set', 'solver.integrator=rk3'], capture_output=True,
                              text=True, timeout=60)
     assert refused.returncode == 2 and 'valid values are heun, etd4' in refused.stderr
+    grid = [sys.executable, '-m', 'plate_impact_ros', 'bench', '--grid', '--ladder', '7']
+    refused = subprocess.run(grid, capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and '--ladder must be in [0, 6]' in refused.stderr
 
 
 # Today's method at the default step of the paper's case (M = 10 ventilated), against the
@@ -205,9 +208,36 @@ def test_grid_verdicts():
     assert not _case(('alpha_negative',) * 2, (4, 4), half=('alpha_negative', 6)).step_agree
 
 
+def test_grid_ladder_verdicts():
+    def laddered(rungs):
+        return impact_grid.GridCase(8.0, 15.0, 3.0, stop=('alpha_negative',) * 2,
+                                    stop_time=(0.4, 0.4), switches=(4, 4),
+                                    peak_force=(100.0, 100.0), peak_stress=(1e8, 1e8),
+                                    steps=(1, 1), half_step=rungs[0][:2], ladder=rungs)
+    a = ('alpha_negative', 4, 1.0003e8)
+    b = ('alpha_negative', 6, 1.0006e8)
+    settled = laddered((b, a, a))
+    assert settled.settled and settled.matches_finest
+    assert settled.stress_vs_finest == pytest.approx(1.0 / 1.0003 - 1.0, rel=1e-9)
+    moving = laddered((a, a, b))
+    assert moving.settled is False and moving.matches_finest is False
+    assert _case(('alpha_negative',) * 2, (4, 4)).settled is None
+    assert laddered((a,)).settled is None and laddered((a,)).matches_finest
+    text = impact_grid.ladder_table([settled, moving])
+    assert '| 8 | 15 | 3 | alpha_negative, 4 | 6 | 4 | 4 | yes | yes | -3.0e-04 |' in text
+    assert 'settled (the two finest rungs alike) in 1 of 2' in text
+    assert 'nominal run ends as the finest in 1 of 2 (1 of the settled)' in text
+    # 0.05 %: the settled case's 3.0e-4 is within, the moving one's 6.0e-4 is not
+    assert "within 0.0005 of the finest rung's in 1 of 2" in text
+
+
 def test_grid_case_runs_three_solves():
     # 11 deg, 30, 3 m/s: plate_exit, the same with both quadratures and at half the step at
     # the default step and at 160 and 320 steps per period (docs/validation.md)
     case = impact_grid.run_case(11.0, 30.0, 3.0, half_step=True)
     assert case.stop == ('plate_exit', 'plate_exit') and case.resolved and case.step_agree
     assert 'resolved 1 of 1' in impact_grid.grid_table([case])
+    # the ladder's first rung is the half step
+    laddered = impact_grid.run_case(11.0, 30.0, 3.0, ladder=2)
+    assert laddered.half_step == case.half_step == laddered.ladder[0][:2]
+    assert len(laddered.ladder) == 2 and laddered.settled and laddered.matches_finest

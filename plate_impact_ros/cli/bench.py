@@ -16,7 +16,9 @@ the default, each quantity's relative error against the Richardson reference, th
 orders and the reference with its uncertainty; the case by ``--modes`` and
 ``--no-ventilation``, the method by ``--set solver.NAME=VALUE`` (repeatable), its formal order
 by ``--order``. ``--grid`` prints the 12-impact grid of ``docs/validation.md`` with the same
-``--set`` overrides (``plate_impact_ros.perf.impact_grid``): which cases are resolved.
+``--set`` overrides (``plate_impact_ros.perf.impact_grid``): which cases are resolved; with
+``--ladder n`` also each case at 1/2 ... 1/2^n of its step: whether its regime sequence has
+settled and whether the nominal run ends as the finest.
 """
 
 import sys
@@ -56,6 +58,10 @@ def register(subparsers):
     bench.add_argument('--grid', action='store_true',
                        help='instead: the 12-impact grid of docs/validation.md with --set '
                             'overrides, each case resolved or not')
+    bench.add_argument('--ladder', type=int, default=0,
+                       help='--grid: also each case at 1/2 ... 1/2^LADDER of its step, '
+                            'whether its regime sequence settled (default 0: the half step '
+                            'only; at most 6)')
     bench.add_argument('--levels', type=int, default=6,
                        help='--convergence: runs, the step halved each time from the default '
                             '(default 6, at least 3)')
@@ -135,7 +141,10 @@ def run_grid(args):
     except ValueError as error:
         print(f'plate-impact: error: {error}', file=sys.stderr)
         return 2
-    cases = impact_grid.run_grid(overrides, progress=lambda c: print(
+    if not 0 <= args.ladder <= 6:
+        print('plate-impact: error: --ladder must be in [0, 6]', file=sys.stderr)
+        return 2
+    cases = impact_grid.run_grid(overrides, ladder=args.ladder, progress=lambda c: print(
         f'{c.angle_deg:g} deg, {c.horizontal_speed:g}, {c.vertical_speed:g} m/s: '
         f'{"resolved" if c.resolved else "not resolved"}', file=sys.stderr, flush=True))
     print('## The 12-impact grid (M = 10 ventilated' + ''.join(

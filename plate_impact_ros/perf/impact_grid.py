@@ -20,6 +20,16 @@ are compared too (the doc discusses the cases whose loads differ). Here, per cas
   with the same stop reason and switch count: the doc's criterion applied to the step
   instead of the quadrature (issue 21 asks for the converged run's regime sequence).
 
+``ladder = n`` (``bench --grid --ladder n``) runs the adaptive case at 1/2, 1/4 ... 1/2^n of
+its step instead (the first is the half step), to ask what the converged run is:
+
+* ``settled``: the two finest rungs end with the same stop reason and switch count (the
+  regime sequence has stopped moving with the step, as far as the ladder shows);
+* ``matches_finest``: the nominal run ends as the finest rung does (stop and switches);
+* ``stress_vs_finest``: the nominal run's peak stress against the finest rung's (the peak
+  force diverges at a ``free_surface_contact`` stop and is a fold spike in some rear phases,
+  ``docs/rear_fold.md``, so the stress is the load compared).
+
 ``run_grid(overrides)`` runs the grid with settings overrides (the method under test, e.g. a
 future ``solver.integrator``; field names or ``solver.NAME``), the adaptive run as given, its
 companion with ``chebyshev_nodes = 64`` and (``half_step``) the adaptive run at half the
@@ -61,6 +71,7 @@ class GridCase:
     peak_stress: tuple     # Pa
     steps: tuple
     half_step: tuple = None   # (stop reason, switch count) of the adaptive run at h/2
+    ladder: tuple = None      # ((stop reason, switch count, peak stress Pa), ...) at h/2^k
 
     @property
     def agree(self):
@@ -93,6 +104,27 @@ class GridCase:
         return self.half_step == (self.stop[0], self.switches[0])
 
     @property
+    def settled(self):
+        """The two finest rungs end alike (``None``: fewer than two rungs)."""
+        if not self.ladder or len(self.ladder) < 2:
+            return None
+        return self.ladder[-1][:2] == self.ladder[-2][:2]
+
+    @property
+    def matches_finest(self):
+        """The nominal adaptive run ends as the finest rung does (``None``: no ladder)."""
+        if not self.ladder:
+            return None
+        return (self.stop[0], self.switches[0]) == self.ladder[-1][:2]
+
+    @property
+    def stress_vs_finest(self):
+        """Relative deviation of the nominal run's peak stress from the finest rung's."""
+        if not self.ladder:
+            return None
+        return relative_error(self.peak_stress[0], self.ladder[-1][2])
+
+    @property
     def force_deviation(self):
         """Relative deviation of the peak force, 64 nodes against adaptive."""
         return relative_error(self.peak_force[1], self.peak_force[0])
@@ -103,10 +135,12 @@ class GridCase:
         return relative_error(self.peak_stress[1], self.peak_stress[0])
 
 
-def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_step=False):
+def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_step=False,
+             ladder=0):
     """Run one impact of the grid with both quadratures; return its ``GridCase``.
 
-    ``half_step``: also the adaptive run at half the nominal step (a fixed ``dt``).
+    ``half_step``: also the adaptive run at half the nominal step (a fixed ``dt``);
+    ``ladder = n``: the adaptive run at 1/2 ... 1/2^n of it (the first is the half step).
     """
     problem = ImpactProblem(angle_deg=angle_deg, horizontal_speed=horizontal_speed,
                             vertical_speed=vertical_speed)
@@ -114,11 +148,18 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
     settings = SolverSettings(**base)
     solutions = [solve(problem, settings),
                  solve(problem, SolverSettings(**dict(base, chebyshev_nodes=FIXED_NODES)))]
-    half = None
-    if half_step:
-        finer = solve(problem, SolverSettings(**dict(
-            base, dt=nominal_step(problem, settings) / 2.0, max_steps=2 * settings.max_steps)))
-        half = (finer.stop_reason, len(finer.switches))
+    half = rungs = None
+    count = max(ladder, 1 if half_step else 0)
+    if count:
+        step = nominal_step(problem, settings)
+        rungs = []
+        for k in range(1, count + 1):
+            finer = solve(problem, SolverSettings(**dict(
+                base, dt=step / 2 ** k, max_steps=2 ** k * settings.max_steps)))
+            rungs.append((finer.stop_reason, len(finer.switches),
+                          finer.peak('sigma_max')[0]))
+        half = rungs[0][:2]
+        rungs = tuple(rungs) if ladder else None
 
     def pair(get):
         return tuple(get(s) for s in solutions)
@@ -127,14 +168,14 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
                     switches=pair(lambda s: len(s.switches)),
                     peak_force=pair(lambda s: s.peak('force_per_span')[0]),
                     peak_stress=pair(lambda s: s.peak('sigma_max')[0]),
-                    steps=pair(lambda s: s.steps), half_step=half)
+                    steps=pair(lambda s: s.steps), half_step=half, ladder=rungs)
 
 
-def run_grid(overrides=None, progress=None, half_step=True):
+def run_grid(overrides=None, progress=None, half_step=True, ladder=0):
     """Run the 12 impacts; return the list of ``GridCase`` (``progress`` gets each)."""
     out = []
     for case in grid_cases():
-        item = run_case(*case, overrides=overrides, half_step=half_step)
+        item = run_case(*case, overrides=overrides, half_step=half_step, ladder=ladder)
         out.append(item)
         if progress is not None:
             progress(item)
@@ -167,4 +208,30 @@ def grid_table(cases):
     if all(c.half_step is not None for c in cases):
         lines.append(f'resolved and the same stop and switch count at half the step: '
                      f'{sum(c.resolved and c.step_agree for c in cases)} of {count}')
+    if all(c.ladder for c in cases):
+        lines += ['', ladder_table(cases)]
     return '\n'.join(lines)
+
+
+def ladder_table(cases):
+    """Markdown table of the step ladder: each rung's stop and switches, the verdicts."""
+    rungs = len(cases[0].ladder)
+    header = (['eps deg', 'U m/s', 'V m/s', 'nominal (stop, switches)']
+              + [f'h/{2 ** k}' for k in range(1, rungs + 1)]
+              + ['settled', 'nominal = finest', 'peak stress vs finest'])
+    rows = []
+    for c in cases:
+        rows.append([f'{c.angle_deg:g}', f'{c.horizontal_speed:g}', f'{c.vertical_speed:g}',
+                     f'{c.stop[0]}, {c.switches[0]}']
+                    + [r[1] if r[0] == c.stop[0] else f'{r[0]}, {r[1]}' for r in c.ladder]
+                    + [yes_no(c.settled), yes_no(c.matches_finest),
+                       _fmt(c.stress_vs_finest, '.1e')])
+    count = len(cases)
+    settled = [c for c in cases if c.settled]
+    close = sum(abs(c.stress_vs_finest) <= LOAD_TOLERANCE for c in cases)
+    return '\n'.join([
+        table(header, rows), '',
+        f'regime sequence settled (the two finest rungs alike) in {len(settled)} of {count}; '
+        f'the nominal run ends as the finest in {sum(c.matches_finest for c in cases)} of '
+        f'{count} ({sum(c.matches_finest for c in settled)} of the settled); nominal peak '
+        f'stress within {LOAD_TOLERANCE:g} of the finest rung\'s in {close} of {count}'])
