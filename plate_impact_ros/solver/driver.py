@@ -450,11 +450,11 @@ def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
                 # d1' turns positive: an event; already creeping or pinned (d1' > 0 with no
                 # root ahead, model.md open question): retry the Kutta phase at every step
                 regime_new = 'try_kutta' if ev.rate_free <= 0.0 else 'creep'
-            elif ev_new.s1 < 0.0 and not ev.s1 < 0.0:
+            elif ev_new.s1 < 0.0:
                 # S1 turns negative with K > 0 (d1' stays negative): suction at the rear point
                 # (c1 = K^2 / (pi delta S1) < 0, eq. 12); K and S1 pass through zero together
                 # at a switch back to the Kutta phase (docs/rear_fold.md): an event, the retry
-                regime_new = 'try_kutta'
+                regime_new = 'try_kutta' if not ev.s1 < 0.0 else 'creep'
         elif first is not None:
             regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-2])
             first = None
