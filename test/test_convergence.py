@@ -206,6 +206,14 @@ def test_grid_verdicts():
     assert _case(('free_surface_contact',) * 2, (4, 4), force=(100.0, 150.0)).resolved
     assert not _case(('free_surface_contact',) * 2, (4, 4), stress=(1e8, 1.0006e8)).resolved
     assert not _case(('alpha_negative',) * 2, (4, 4), half=('alpha_negative', 6)).step_agree
+    # a spike at a rear fold (the force diverges there, docs/rear_fold.md) does not count:
+    # the peaks away from the folds are compared
+    spiked = _case(('alpha_negative',) * 2, (4, 4), force=(100.0, 320.0))
+    assert not spiked.loads_agree
+    spiked.peak_force_away = (100.0, 100.04)
+    assert spiked.loads_agree and spiked.force_deviation == pytest.approx(4e-4)
+    spiked.peak_force_away = (100.0, 100.06)
+    assert not spiked.loads_agree
 
 
 def test_grid_ladder_verdicts():
@@ -239,5 +247,7 @@ def test_grid_case_runs_three_solves():
     assert 'resolved 1 of 1' in impact_grid.grid_table([case])
     # the ladder's first rung is the half step
     laddered = impact_grid.run_case(11.0, 30.0, 3.0, ladder=2)
+    # no rear-fold sample there: the peak away from the folds is the peak
+    assert case.fold_count == (0, 0) and case.peak_force_away == case.peak_force
     assert laddered.half_step == case.half_step == laddered.ladder[0][:2]
     assert len(laddered.ladder) == 2 and laddered.settled and laddered.matches_finest

@@ -14,7 +14,10 @@ are compared too (the doc discusses the cases whose loads differ). Here, per cas
   within ``LOAD_TOLERANCE`` = 5e-4 (the 0.05 % accuracy goal of issue 21: if the quadrature
   alone moves a peak by more, that peak is not known to the goal). At a
   ``free_surface_contact`` stop the force diverges (a Wagner turning point) and its peak is
-  the value extrapolated to the stop, not a converged load;
+  the value extrapolated to the stop, not a converged load. The peak force compared is the
+  peak of the samples away from rear folds (``checks.fold_samples``: the rear analogue of
+  that turning point, where the force diverges too, ``docs/rear_fold.md``; the value the
+  solution's warning gives); ``peak_force`` keeps the peak of all samples;
 * ``resolved``: all three;
 * ``step_agree`` (only with ``half_step``): the adaptive run at half the nominal step ends
   with the same stop reason and switch count: the doc's criterion applied to the step
@@ -38,11 +41,14 @@ step. Nothing here prints.
 
 from dataclasses import dataclass
 import itertools
+import math
+
+import numpy as np
 
 from plate_impact_ros.perf.convergence import normalise_overrides, relative_error
 from plate_impact_ros.perf.markdown import fmt as _fmt, table, yes_no
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-from plate_impact_ros.solver.checks import nominal_step
+from plate_impact_ros.solver.checks import fold_samples, nominal_step
 
 ANGLES_DEG = (5.0, 8.0, 11.0)
 HORIZONTAL_SPEEDS = (15.0, 30.0)
@@ -70,6 +76,8 @@ class GridCase:
     peak_force: tuple      # N/m
     peak_stress: tuple     # Pa
     steps: tuple
+    peak_force_away: tuple = None   # N/m, the samples away from rear folds
+    fold_count: tuple = (0, 0)      # samples at rear folds (checks.fold_samples)
     half_step: tuple = None   # (stop reason, switch count) of the adaptive run at h/2
     ladder: tuple = None      # ((stop reason, switch count, peak stress Pa), ...) at h/2^k
 
@@ -126,8 +134,9 @@ class GridCase:
 
     @property
     def force_deviation(self):
-        """Relative deviation of the peak force, 64 nodes against adaptive."""
-        return relative_error(self.peak_force[1], self.peak_force[0])
+        """Relative deviation of the peak force away from rear folds, 64 nodes to adaptive."""
+        force = self.peak_force if self.peak_force_away is None else self.peak_force_away
+        return relative_error(force[1], force[0])
 
     @property
     def stress_deviation(self):
@@ -167,8 +176,17 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
                     stop=pair(lambda s: s.stop_reason), stop_time=pair(lambda s: s.stop_time),
                     switches=pair(lambda s: len(s.switches)),
                     peak_force=pair(lambda s: s.peak('force_per_span')[0]),
+                    peak_force_away=pair(_force_away),
+                    fold_count=pair(lambda s: int(fold_samples(s).sum())),
                     peak_stress=pair(lambda s: s.peak('sigma_max')[0]),
                     steps=pair(lambda s: s.steps), half_step=half, ladder=rungs)
+
+
+def _force_away(solution):
+    """Return the peak |force per span| of the samples away from rear folds (N/m)."""
+    force = np.abs(np.asarray(solution.force_per_span))
+    away = ~fold_samples(solution)
+    return float(force[away].max()) if away.any() else math.nan
 
 
 def run_grid(overrides=None, progress=None, half_step=True, ladder=0):
@@ -185,7 +203,8 @@ def run_grid(overrides=None, progress=None, half_step=True, ladder=0):
 def grid_table(cases):
     """Markdown table of the grid: both runs' stops and switches, deviations, verdicts."""
     header = ['eps deg', 'U m/s', 'V m/s', 'stop (adaptive / 64 nodes)', 'stop time',
-              'switches', 'peak force kN/m', 'rel. dev.', 'peak stress MPa', 'rel. dev.',
+              'switches', 'peak force kN/m', 'away from folds (fold samples)', 'rel. dev.',
+              'peak stress MPa', 'rel. dev.',
               'agree', 'physical', 'loads agree', 'resolved', 'half step (stop, switches)']
     rows = []
     for c in cases:
@@ -193,7 +212,10 @@ def grid_table(cases):
         rows.append([f'{c.angle_deg:g}', f'{c.horizontal_speed:g}', f'{c.vertical_speed:g}',
                      stop, f'{c.stop_time[0]:.4f} / {c.stop_time[1]:.4f}',
                      f'{c.switches[0]} / {c.switches[1]}',
-                     _fmt(c.peak_force[0] / 1e3, '.1f'), _fmt(c.force_deviation, '.1e'),
+                     _fmt(c.peak_force[0] / 1e3, '.1f'),
+                     '-' if c.peak_force_away is None else
+                     f'{_fmt(c.peak_force_away[0] / 1e3, ".1f")} ({c.fold_count[0]} / '
+                     f'{c.fold_count[1]})', _fmt(c.force_deviation, '.1e'),
                      _fmt(c.peak_stress[0] / 1e6, '.2f'), _fmt(c.stress_deviation, '.1e'),
                      yes_no(c.agree), yes_no(c.physical), yes_no(c.loads_agree),
                      yes_no(c.resolved),

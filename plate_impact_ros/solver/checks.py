@@ -182,22 +182,32 @@ def result_warnings(solution):
     return notes
 
 
-def rear_fold_note(solution):
-    """Return a warning if the peak force is a sample at a fold of eq. (17), else ''.
+def fold_samples(solution):
+    """Return the mask of the samples at a fold of eq. (17): rear, ``|d1'| > REAR_RATE_FOLD``.
 
     ``docs/rear_fold.md``: where ``S1 -> 0`` in the rear phase ``d1' = K/S1`` diverges, and
-    with it the rear singular pressure (``c1 = d1' K / (pi (d2 - d1))``); the steps pass such
-    a fold, and a force sampled next to it is as large as the sample happens to lie close.
-    Samples of the rear phase with ``|d1'| > REAR_RATE_FOLD`` are such; if the peak force is
-    one of them, the note gives the peak of the others.
+    with it the rear singular pressure (``c1 = d1' K / (pi (d2 - d1))``) and the force, like
+    ``(t* - t)^(-1/2)``; the steps pass such a fold, and a force sampled next to it is as
+    large as the sample happens to lie close.
     """
     import numpy as np
     from plate_impact_ros.solver.integrator import WAGNER_REAR
+    rate = np.abs(np.nan_to_num(np.asarray(solution.dd1, dtype=float)))
+    rear = np.array([r == WAGNER_REAR for r in solution.regime], dtype=bool)
+    return rear & (rate > REAR_RATE_FOLD)
+
+
+def rear_fold_note(solution):
+    """Return a warning if the peak force is a sample at a fold of eq. (17), else ''.
+
+    The samples of :func:`fold_samples`; if the peak force is one of them, the note gives
+    the peak of the others.
+    """
+    import numpy as np
     force = np.abs(np.asarray(solution.force_per_span))
     if force.size == 0:
         return ''
-    rate = np.abs(np.nan_to_num(np.asarray(solution.dd1, dtype=float)))
-    fold = np.array([r == WAGNER_REAR for r in solution.regime]) & (rate > REAR_RATE_FOLD)
+    fold = fold_samples(solution)
     i = int(np.argmax(force))
     if not fold[i]:
         return ''
