@@ -29,7 +29,7 @@ from plate_impact_ros.solver.checks import check_inputs
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.hydro import StateOutOfDomain
-from plate_impact_ros.solver.integrator import EVENT_REFINEMENT
+from plate_impact_ros.solver.integrator import ALPHA_LANDING, EVENT_REFINEMENT
 from plate_impact_ros.solver.kernel import phi_table
 from plate_impact_ros.solver.nondim import SolverInputError
 
@@ -253,22 +253,25 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
     assert runs.stop_time == pytest.approx(python.stop_time, rel=1e-12)
 
 
-def test_the_last_sample_before_alpha_turns_negative_is_within_the_events_resolution():
+def test_the_last_sample_before_alpha_turns_negative_lands_next_to_the_stop():
     # the paper's ventilated case: the force rises steeply as alpha falls to zero, and the
     # peak force is the last sample before the alpha_negative stop. etd4's steps approach
-    # that stop (Stepper.step_bound, alpha_fraction) down to the events' resolution h/64,
-    # so the last sample lies at most h/64 before the stop and the peak force is short of
-    # the force at the stop by at most F' h/64 (F' from a run at a 16 times shorter step).
-    # Without the bound the last sample lay 6e-4 before the stop and the peak was 10 % low
+    # that stop (Stepper.step_bound, integrator.alpha_bound) down to the events' resolution
+    # h/64 and then land h/64/ALPHA_LANDING short of the predicted zero, so the last sample
+    # lies within twice that of the stop (the landing's rule) and the peak force is the
+    # force at the stop (from a run at a 16 times shorter step, extrapolated linearly to its
+    # stop) within the issue's 0.05 %: measured 9.0e-5; landing anywhere within h/64 it was
+    # 1.8e-3 low, and without the bound 10 %
     problem = ImpactProblem()
     default = solve(problem, SolverSettings(integrator='etd4'))
     fine = solve(problem, SolverSettings(integrator='etd4', dt_max=5.5e-5))
     for sol in (default, fine):
         assert sol.stop_reason == 'alpha_negative', sol.message
-    resolution = default.step_nominal / EVENT_REFINEMENT
-    assert 0.0 < default.stop_time - default.t[-1] <= resolution * (1.0 + 1e-9)
+    landing = default.step_nominal / EVENT_REFINEMENT / ALPHA_LANDING
+    # the zero is predicted from a1's rate: 2.5 rather than 2 landings (measured 1.02)
+    assert 0.0 < default.stop_time - default.t[-1] <= 2.5 * landing
     slope = (fine.force[-1] - fine.force[-2]) / (fine.t[-1] - fine.t[-2])
     assert slope > 0.0
-    shortfall = fine.force[-1] + slope * (fine.stop_time - fine.t[-1]) - default.force[-1]
+    at_stop = fine.force[-1] + slope * (fine.stop_time - fine.t[-1])
     assert np.max(np.abs(default.force)) == pytest.approx(default.force[-1], rel=1e-12)
-    assert 0.0 < shortfall <= 1.5 * slope * resolution
+    assert default.force[-1] == pytest.approx(at_stop, rel=5e-4)

@@ -18,7 +18,7 @@ from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
-    BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper,
+    ALPHA_LANDING, BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper,
     TRAILING_EDGE, WAGNER_REAR)
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
@@ -37,7 +37,8 @@ D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is th
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
-# (the first, the d2 fraction, is the stepper's; its leading-edge and alpha fractions follow)
+# (the first, the d2 fraction, is the stepper's; its leading-edge and alpha fractions and
+# ALPHA_LANDING follow)
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
 
@@ -215,7 +216,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                                    targets[0] if targets[:-1] else math.nan,
                                    math.nan if bracket is None else bracket])
                 rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:]
-                         + (stepper.leading_edge_fraction, stepper.alpha_fraction))
+                         + (stepper.leading_edge_fraction, stepper.alpha_fraction,
+                            ALPHA_LANDING))
                 if regime == WAGNER_REAR:
                     done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
                         t, ev, rate, limits, recorder, rules)

@@ -51,6 +51,7 @@ ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
+ALPHA_LANDING = 64        # the approach to alpha = 0 lands this part of the resolution short
 D2_STEP_FRACTION = 0.1    # largest d2 advance per step, as a fraction of d2 - d1
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
@@ -81,6 +82,22 @@ def _lagrange_extrapolate(points, t1):
                 weight *= (t1 - tj) / (ti - tj)
         total += weight * di
     return total
+
+
+def alpha_bound(left, fraction, floor):
+    """Return the bound of a step approaching alpha = 0, ``left`` the time left at its rate.
+
+    ``fraction`` of it while that is above the events' resolution ``floor``; then one step
+    that lands ``floor / ALPHA_LANDING`` short of the predicted zero (the last sample, where
+    the force of a ventilated impact is largest, then lies that close to the stop instead of
+    anywhere within ``floor``), and the step that crosses. ``kernel._plain_step_size`` alike.
+    """
+    if fraction * left >= floor:
+        return fraction * left
+    landing = floor / ALPHA_LANDING
+    if left > 2.0 * landing:
+        return left - landing
+    return floor
 
 
 class Stepper:
@@ -533,7 +550,7 @@ class Stepper:
         if self.leading_edge_fraction > 0.0 and closing > 0.0:
             bound = max(self.leading_edge_fraction * (t + 1.0 - ev.d2) / closing, floor)
         if self.alpha_fraction > 0.0 and ev.ad[1] < 0.0 < ev.a[1]:
-            bound = min(bound, max(self.alpha_fraction * ev.a[1] / -ev.ad[1], floor))
+            bound = min(bound, alpha_bound(ev.a[1] / -ev.ad[1], self.alpha_fraction, floor))
         return bound
 
     def remember(self, regime, ev, continued):

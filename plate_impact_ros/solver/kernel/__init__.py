@@ -202,7 +202,7 @@ def warm_up():
     from plate_impact_ros.solver.samples import SampleRecorder
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
     limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan])
-    rules = RUN_RULES + (0.0, 0.0)              # the leading-edge and alpha fractions: none
+    rules = RUN_RULES + (0.0, 0.0, 64.0)        # the leading-edge and alpha fractions: none
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
     stepper.exponential = True                  # the same run with the exponential steps
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)

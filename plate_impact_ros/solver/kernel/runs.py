@@ -29,7 +29,13 @@ def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
     if rules[8] > 0.0 and dd2 > 1.0:        # Stepper.step_bound: the approach to the edge
         dt = min(dt, max(rules[8] * (t + 1.0 - d2) / (dd2 - 1.0), step / rules[4]))
     if rules[9] > 0.0 and ad1 < 0.0 < a1:   # Stepper.step_bound: the approach to alpha = 0
-        dt = min(dt, max(rules[9] * a1 / -ad1, step / rules[4]))
+        left, floor = a1 / -ad1, step / rules[4]      # integrator.alpha_bound
+        if rules[9] * left >= floor:
+            dt = min(dt, rules[9] * left)
+        elif left > 2.0 * floor / rules[10]:
+            dt = min(dt, left - floor / rules[10])
+        else:
+            dt = min(dt, floor)
     closing = (1.0 if math.isnan(rate) else rate) - dd2
     if d2 - d1 < exit_length and closing > 0.0:
         return math.nan                     # a small wetted region that closes
