@@ -149,7 +149,7 @@ def test_the_resolved_period_follows_the_integrator():
     # 5e-3 is 0.7 T_9 (Heun needs T_9 / 10) but T_2 / 46 (etd4 needs T_2 / 10)
     assert check_inputs(problem, SolverSettings(integrator='etd4', dt=5e-3)) == 5e-3
     with pytest.raises(SolverInputError, match='T_9'):
-        check_inputs(problem, SolverSettings(dt=5e-3))
+        check_inputs(problem, SolverSettings(integrator='heun', dt=5e-3))
     with pytest.raises(SolverInputError, match='valid values are heun, etd4'):
         SolverSettings(integrator='rk4')
 

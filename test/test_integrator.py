@@ -49,7 +49,7 @@ def test_time_step_convergence_is_second_order_fast():
     results = []
     for dt in (4e-3, 2e-3, 1e-3):
         sol = solve(ImpactProblem(), SolverSettings(modes=3, ventilation=False, t_end=0.3,
-                                                    dt=dt))
+                                                    dt=dt, integrator='heun'))
         assert sol.stop_reason == 't_end' and abs(sol.t[-1] - 0.3) < 1e-12
         results.append([sol.c2[-1], sol.force[-1], sol.sigma_mid[-1],
                         sol.trailing_edge_depth[-1]])
@@ -63,7 +63,7 @@ def test_time_step_convergence_elastic_m10():
     results = []
     for steps in (20, 40, 80, 160):
         sol = solve(ImpactProblem(), SolverSettings(modes=10, ventilation=False, t_end=0.3,
-                                                    steps_per_period=steps))
+                                                    steps_per_period=steps, integrator='heun'))
         results.append([sol.c2[-1], sol.force[-1], sol.sigma_mid[-1],
                         sol.trailing_edge_depth[-1], sol.alpha[-1]])
     orders = _observed_orders(results)

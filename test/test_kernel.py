@@ -102,7 +102,8 @@ def test_solves_with_both_kernels_agree(ventilation):
     # M = 6 to t = 0.3 (ventilated: trailing-edge, Brillouin-Villat and rear phases)
     problem = ImpactProblem()
     runs = [solve(problem, SolverSettings(modes=6, t_end=0.3, ventilation=ventilation,
-                                          kernel=name)) for name in ('numpy', 'numba')]
+                                          kernel=name, integrator='heun'))
+            for name in ('numpy', 'numba')]
     assert [run.kernel for run in runs] == ['numpy', 'numba']
     assert len(runs[0].t) == len(runs[1].t)
     assert [s['to'] for s in runs[0].switches] == [s['to'] for s in runs[1].switches]

@@ -19,7 +19,8 @@ CASES = {
     'non-ventilated': (ImpactProblem(), SolverSettings(modes=6, ventilation=False)),
     'clamped, prescribed': (ImpactProblem(supports='clamped', motion='prescribed'),
                             SolverSettings(modes=6, t_end=0.5)),
-    'numpy path': (ImpactProblem(), SolverSettings(modes=4, t_end=0.4, kernel='numpy')),
+    'numpy path': (ImpactProblem(), SolverSettings(modes=4, t_end=0.4, kernel='numpy',
+                                                   integrator='heun')),
 }
 
 SERIES = ('physical_time', 'force_per_span', 'moment_per_span', 'transmitted_force_per_span',

@@ -48,7 +48,7 @@ OUTPUT_TIMES = {'landings': dict(pressure_times=(0.05, 0.1, 0.2), free_surface_t
 
 def _run(name, compiled_step, plain_run=True):
     problem, overrides = CASES[name]
-    settings = SolverSettings(**overrides)
+    settings = SolverSettings(**dict({'integrator': 'heun'}, **overrides))   # Heun's steps
     stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
     assert stepper.compiled_step and stepper.model.compiled   # the default with numba
     assert stepper.plain_run

@@ -206,7 +206,7 @@ def test_numpy_and_compiled_paths_agree_for_a_supported_plate():
     if not kernel.AVAILABLE:
         pytest.skip('numba not installed')
     problem = ImpactProblem(supports='pinned', carrier_mass=2e4, carrier_pitch_inertia=1e4)
-    runs = [solve(problem, SolverSettings(modes=5, t_end=0.2, kernel=name))
+    runs = [solve(problem, SolverSettings(modes=5, t_end=0.2, kernel=name, integrator='heun'))
             for name in ('numpy', 'numba')]
     assert len(runs[0].t) == len(runs[1].t)
     for name in ('d2', 'force', 'a', 'support_moment_per_span'):

@@ -223,7 +223,7 @@ def kernel_comparison(quick=False, repeat=None):
     rows = []
     for name, overrides in cases:
         (w_numpy, _w, s_numpy), (w_numba, _w2, s_numba) = (
-            time_solve(SolverSettings(**overrides, kernel=which), runs)
+            time_solve(SolverSettings(**overrides, kernel=which, integrator='heun'), runs)
             for which in ('numpy', 'numba'))
         deviation = max(abs(_relative(x, y)) for x, y in
                         zip(key_outputs(s_numba) + (s_numba.stop_time,),

@@ -42,7 +42,7 @@ def methods(problem, overrides):
     settings = SolverSettings(integrator='etd4', **overrides)
     _name, period = checks.resolved_period(problem, settings)
     coarse = min(0.01, period / 80.0) if math.isfinite(period) else 0.01
-    return [('heun', SolverSettings(**overrides)), ('etd4', settings),
+    return [('heun', SolverSettings(integrator='heun', **overrides)), ('etd4', settings),
             (f'etd4, dt_max = T_2/80 = {coarse:.3g}',
              SolverSettings(integrator='etd4', dt_max=coarse, **overrides))]
 
@@ -55,8 +55,9 @@ def reference(problem, overrides):
     sequences means nothing (the paper's case with M = 20 needs 640 steps per period and a
     reference from 2560, ``docs/validation.md``; its errors are in ``docs/integrator2.md``).
     """
-    runs = [solve(problem, SolverSettings(steps_per_period=steps, dt_max=0.01,
-                                          max_steps=REFERENCE_MAX_STEPS, **overrides),
+    runs = [solve(problem, SolverSettings(integrator='heun', steps_per_period=steps,
+                                          dt_max=0.01, max_steps=REFERENCE_MAX_STEPS,
+                                          **overrides),
                   pressure_times=(T_FORCE,) if overrides.get('t_end', 1.0) >= T_FORCE else ())
             for steps in REFERENCE_STEPS]
     coarse, fine = (measure(run, T_FORCE) for run in runs)
