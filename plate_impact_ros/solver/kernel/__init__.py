@@ -199,10 +199,13 @@ def warm_up():
                           np.ascontiguousarray(ev_rear.wet_mass), 1e-4, REAR_CODE)
     # the compiled loop of the rear phase: one step, returned pending (steps_left = 1)
     from plate_impact_ros.solver.driver import RUN_RULES
+    from plate_impact_ros.solver.integrator import ALPHA_LANDING
     from plate_impact_ros.solver.samples import SampleRecorder
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
     limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan])
-    rules = RUN_RULES + (0.0, 0.0, 64.0)        # the leading-edge and alpha fractions: none
+    # the leading-edge and alpha fractions (none) and ALPHA_LANDING: the driver's tuple, the
+    # same element types (numba compiles a new signature for an int in place of a float)
+    rules = RUN_RULES + (0.0, 0.0, ALPHA_LANDING)
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
     stepper.exponential = True                  # the same run with the exponential steps
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
