@@ -256,7 +256,7 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
 def test_the_last_sample_before_alpha_turns_negative_lands_next_to_the_stop():
     # the paper's ventilated case: the force rises steeply as alpha falls to zero, and the
     # peak force is the last sample before the alpha_negative stop. etd4's steps approach
-    # that stop (Stepper.step_bound, integrator.alpha_bound) down to the events' resolution
+    # that stop (Stepper.step_bound, kernel._alpha_bound) down to the events' resolution
     # h/64 and then land h/64/ALPHA_LANDING short of the predicted zero, so the last sample
     # lies within twice that of the stop (the landing's rule) and the peak force is the
     # force at the stop (from a run at a 16 times shorter step, extrapolated linearly to its

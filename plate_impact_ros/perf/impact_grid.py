@@ -41,14 +41,11 @@ step. Nothing here prints.
 
 from dataclasses import dataclass
 import itertools
-import math
-
-import numpy as np
 
 from plate_impact_ros.perf.convergence import normalise_overrides, relative_error
 from plate_impact_ros.perf.markdown import fmt as _fmt, table, yes_no
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-from plate_impact_ros.solver.checks import fold_samples, nominal_step
+from plate_impact_ros.solver.checks import fold_samples, nominal_step, peak_force_away
 
 ANGLES_DEG = (5.0, 8.0, 11.0)
 HORIZONTAL_SPEEDS = (15.0, 30.0)
@@ -176,17 +173,10 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
                     stop=pair(lambda s: s.stop_reason), stop_time=pair(lambda s: s.stop_time),
                     switches=pair(lambda s: len(s.switches)),
                     peak_force=pair(lambda s: s.peak('force_per_span')[0]),
-                    peak_force_away=pair(_force_away),
+                    peak_force_away=pair(peak_force_away),
                     fold_count=pair(lambda s: int(fold_samples(s).sum())),
                     peak_stress=pair(lambda s: s.peak('sigma_max')[0]),
                     steps=pair(lambda s: s.steps), half_step=half, ladder=rungs)
-
-
-def _force_away(solution):
-    """Return the peak |force per span| of the samples away from rear folds (N/m)."""
-    force = np.abs(np.asarray(solution.force_per_span))
-    away = ~fold_samples(solution)
-    return float(force[away].max()) if away.any() else math.nan
 
 
 def run_grid(overrides=None, progress=None, half_step=True, ladder=0):

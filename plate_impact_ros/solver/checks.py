@@ -197,6 +197,18 @@ def fold_samples(solution):
     return rear & (rate > REAR_RATE_FOLD)
 
 
+def peak_force_away(solution):
+    """Return the peak ``|force per span|`` of the samples away from folds (N/m; NaN: none).
+
+    The samples not in :func:`fold_samples`: the peak force a fold's divergence leaves
+    defined, which ``rear_fold_note`` names and the 12-impact grid compares.
+    """
+    import numpy as np
+    force = np.abs(np.asarray(solution.force_per_span))
+    away = ~fold_samples(solution)
+    return float(force[away].max()) if away.any() else float('nan')
+
+
 def rear_fold_note(solution):
     """Return a warning if the peak force is a sample at a fold of eq. (17), else ''.
 
@@ -211,7 +223,7 @@ def rear_fold_note(solution):
     i = int(np.argmax(force))
     if not fold[i]:
         return ''
-    others = force[~fold].max() if (~fold).any() else float('nan')
+    others = peak_force_away(solution)
     return (f"the peak force {force[i] / 1e3:.4g} kN/m is a sample at t = "
             f"{solution.physical_time[i] * 1e3:.4g} ms where the rear contact point moves at "
             f"d1' = {solution.dd1[i]:.3g} (in units of U): a fold of eq. (17) that the steps "

@@ -84,22 +84,6 @@ def _lagrange_extrapolate(points, t1):
     return total
 
 
-def alpha_bound(left, fraction, floor):
-    """Return the bound of a step approaching alpha = 0, ``left`` the time left at its rate.
-
-    ``fraction`` of it while that is above the events' resolution ``floor``; then one step
-    that lands ``floor / ALPHA_LANDING`` short of the predicted zero (the last sample, where
-    the force of a ventilated impact is largest, then lies that close to the stop instead of
-    anywhere within ``floor``), and the step that crosses. ``kernel._plain_step_size`` alike.
-    """
-    if fraction * left >= floor:
-        return fraction * left
-    landing = floor / ALPHA_LANDING
-    if left > 2.0 * landing:
-        return left - landing
-    return floor
-
-
 class Stepper:
     """Integrates one impact; ``run`` returns the samples and the stop information."""
 
@@ -550,7 +534,8 @@ class Stepper:
         if self.leading_edge_fraction > 0.0 and closing > 0.0:
             bound = max(self.leading_edge_fraction * (t + 1.0 - ev.d2) / closing, floor)
         if self.alpha_fraction > 0.0 and ev.ad[1] < 0.0 < ev.a[1]:
-            bound = min(bound, alpha_bound(ev.a[1] / -ev.ad[1], self.alpha_fraction, floor))
+            bound = min(bound, kernel._alpha_bound(ev.a[1] / -ev.ad[1], self.alpha_fraction,
+                                                   floor, ALPHA_LANDING))
         return bound
 
     def remember(self, regime, ev, continued):

@@ -18,6 +18,24 @@ from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE
 
 
 @compiled()
+def _alpha_bound(left, fraction, floor, landing_ratio):
+    """Return the bound of a step approaching alpha = 0, ``left`` the time left at its rate.
+
+    ``fraction`` of it while that is above the events' resolution ``floor``; then one step
+    that lands ``floor / landing_ratio`` short of the predicted zero (the last sample, where
+    the force of a ventilated impact is largest, then lies that close to the stop instead of
+    anywhere within ``floor``), and the step that crosses. ``Stepper.step_bound`` and
+    ``_plain_step_size`` call it.
+    """
+    if fraction * left >= floor:
+        return fraction * left
+    landing = floor / landing_ratio
+    if left > 2.0 * landing:
+        return left - landing
+    return floor
+
+
+@compiled()
 def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
     """Return the step size of ``driver.integrate`` if it is plain, else NaN (``kutta_run``).
 
@@ -29,13 +47,7 @@ def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
     if rules[8] > 0.0 and dd2 > 1.0:        # Stepper.step_bound: the approach to the edge
         dt = min(dt, max(rules[8] * (t + 1.0 - d2) / (dd2 - 1.0), step / rules[4]))
     if rules[9] > 0.0 and ad1 < 0.0 < a1:   # Stepper.step_bound: the approach to alpha = 0
-        left, floor = a1 / -ad1, step / rules[4]      # integrator.alpha_bound
-        if rules[9] * left >= floor:
-            dt = min(dt, rules[9] * left)
-        elif left > 2.0 * floor / rules[10]:
-            dt = min(dt, left - floor / rules[10])
-        else:
-            dt = min(dt, floor)
+        dt = min(dt, _alpha_bound(a1 / -ad1, rules[9], step / rules[4], rules[10]))
     closing = (1.0 if math.isnan(rate) else rate) - dd2
     if d2 - d1 < exit_length and closing > 0.0:
         return math.nan                     # a small wetted region that closes
