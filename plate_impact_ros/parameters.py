@@ -154,12 +154,12 @@ SOLVER = (
                   'fixed nondimensional time step (0 = automatic from dt_max and '
                   'steps_per_period); must resolve the period of steps_per_period with at '
                   'least 10 steps'),
-    ParameterSpec('solver.integrator', str, 'heun',
-                  description="time integration: 'heun' (Heun's method, its step resolving "
-                              "the highest retained mode's period T_(M-1)) or 'etd4' (the "
-                              'exponential integrator of docs/integrator2.md: the modal '
-                              'oscillators exactly, its step resolving the first elastic '
-                              "period T_2; not yet compiled)",
+    ParameterSpec('solver.integrator', str, 'etd4',
+                  description="time integration: 'etd4' (the exponential integrator of "
+                              'docs/integrator2.md: the modal oscillators exactly, its step '
+                              "resolving the first elastic period T_2) or 'heun' (Heun's "
+                              "method, its step resolving the highest retained mode's "
+                              'period T_(M-1); kept for comparison until it is retired)',
                   choices=('heun', 'etd4')),
     ParameterSpec('solver.chebyshev_nodes', int, 0, 0, 256, '',
                   'Chebyshev nodes on the wetted interval (hydrodynamic quadrature); 0 = '

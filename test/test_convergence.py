@@ -122,10 +122,12 @@ def test_short_ladder_level_zero_is_the_default_run_and_steps_halve():
     assert first.steps == plain.steps and first.step == plain.step_nominal
     assert first.values == convergence.measure(plain)
     assert [run.step / first.step for run in result.runs] == [1.0, 0.5, 0.25]
+    # extrapolated with the default integrator's order (etd4: 3)
+    assert result.order == convergence.ORDERS['etd4'] == 3.0
     # the force sample is landed at t = 0.3 in every run
     assert all(math.isfinite(run.values['force_03']) for run in result.runs)
     assert result.reference['force_03'] == convergence.richardson(
-        result.runs[1].values['force_03'], result.runs[2].values['force_03'])
+        result.runs[1].values['force_03'], result.runs[2].values['force_03'], order=3.0)
     assert len(result.orders['force_03']) == 1
     assert result.uncertainty['force_03'] == abs(result.extrapolations['force_03'][1]
                                                  - result.extrapolations['force_03'][0])
@@ -160,7 +162,7 @@ DOCUMENTED_ERRORS = {'force_03': -1.71e-3, 'peak_stress': 8.72e-4, 't0': 5.15e-4
 
 @pytest.mark.slow
 def test_heun_is_second_order_on_the_paper_case():
-    result = convergence.run_convergence(levels=6)
+    result = convergence.run_convergence(overrides={'integrator': 'heun'}, levels=6)
     # the two finest triples (steps 40 x 4..32 per period): measured 1.99, 2.00 for F(0.3),
     # 2.00, 2.00 for the peak stress. +-0.1 admits the next-order term still seen at the
     # coarser triple (F: 1.89 for levels 1-3) and excludes a first or third order method

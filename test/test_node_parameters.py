@@ -25,13 +25,15 @@ def integer_param(name, value):
                                                         integer_value=value))
 
 
-#: sets inside every parameter's own range that the solver cannot solve with the default
-#: solver settings (M = 10 to t_end = 1), which the CLI refuses through the same check
+#: sets inside every parameter's own range that the solver cannot solve from the default
+#: solver settings (M = 10 to t_end = 1, etd4), which the CLI refuses through the same check.
+#: etd4's step resolves T_2, not T_9: a short, a slow or a stiff plate is solvable with it
+#: (test_heun_refuses_what_etd4_solves), so the physical cases here are Heun's.
 UNSOLVABLE = [
-    {'plate.length': 0.01},                 # a short, fast-ringing plate: too many steps
-    {'impact.horizontal_speed': 0.1},       # a slow one: the same
-    {'plate.flexural_rigidity': 1e12},      # a stiff one: the same
-    {'solver.dt': 0.009},                   # cannot resolve the shortest dry period
+    {'solver.integrator': 'heun', 'plate.length': 0.01},  # short, fast-ringing: too many steps
+    {'solver.integrator': 'heun', 'impact.horizontal_speed': 0.1},   # a slow one: the same
+    {'solver.integrator': 'heun', 'plate.flexural_rigidity': 1e12},  # a stiff one: the same
+    {'plate.flexural_rigidity': 2.3e8, 'solver.dt': 0.005},  # a stiffer plate's T_2 = 0.0231
     {'solver.dt_max': 1e-6},                # more steps than the solver's limit
 ]
 
@@ -43,7 +45,7 @@ DEFAULT_SOLVER = {name: parameters.IMPACT_PARAMETERS[name].default for name in C
 def test_a_set_the_solver_cannot_solve_is_refused_at_set_parameters(harness, change):
     h = harness(**DEFAULT_SOLVER)
     before = {name: h.node.get_parameter(name).value for name in change}
-    result = h.node.set_parameters([Parameter(n, value=v) for n, v in change.items()])[0]
+    result = h.node.set_parameters_atomically([Parameter(n, value=v) for n, v in change.items()])
     assert not result.successful
     assert 'the solver cannot solve these parameters' in result.reason
     assert {name: h.node.get_parameter(name).value for name in change} == before
@@ -58,6 +60,20 @@ def test_a_set_the_solver_cannot_solve_is_refused_at_set_parameters(harness, cha
     assert cli.returncode == 2, cli.stderr
     reason = result.reason.split('the solver cannot solve these parameters: ')[1]
     assert reason in cli.stderr
+
+
+@pytest.mark.parametrize('change', UNSOLVABLE[:3], ids=lambda c: ','.join(c))
+def test_heun_refuses_what_etd4_solves(harness, change):
+    # the same physical change under the default integrator is accepted: etd4's step is set
+    # by T_2 (docs/integrator2.md), 43 000 to 114 000 steps to t_end = 1 where Heun needs
+    # 1.4 to 3.6 million
+    h = harness(**DEFAULT_SOLVER)
+    assert h.node.get_parameter('solver.integrator').value == 'etd4'
+    physical = {name: value for name, value in change.items() if name != 'solver.integrator'}
+    result = h.node.set_parameters_atomically(
+        [Parameter(n, value=v) for n, v in physical.items()])
+    assert result.successful, result.reason
+    assert {name: h.node.get_parameter(name).value for name in physical} == physical
 
 
 def test_integers_are_taken_where_floats_are_declared(harness):

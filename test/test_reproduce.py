@@ -46,8 +46,9 @@ def direct():
     overrides = dict(QUICK, **{'impact.angle_deg': 8.0, 'solver.modes': MODES,
                                'solver.ventilation': True})
     values = parameters.resolve(overrides)
+    # the report's output times: its snapshots and the window's end 0.42, landed
     return solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values),
-                 pressure_times=(0.20, 0.37, 0.39))
+                 pressure_times=(0.20, 0.37, 0.39, 0.42))
 
 
 def test_half_step_column_is_a_run_with_half_the_step(report_dir):
@@ -133,7 +134,8 @@ def test_table_numbers_are_the_solvers(report_dir, direct):
     ks = np.arange(2, MODES)
     slope = np.polyfit(np.log(ks), np.log(maxima[ks]), 1)[0]
     assert rows['decay_exponent']['package'] == pytest.approx(slope, rel=1e-12)
-    # largest wetted length up to t = 0.42
+    # largest wetted length up to t = 0.42 (a sample landed there: it still grows)
+    assert np.any(np.abs(direct.t - 0.42) < 1e-12)
     wetted = (direct.d2 - direct.d1)[inside].max()
     assert rows['wetted_length']['package'] == pytest.approx(wetted, rel=1e-12)
     # switches: entries into the rear Wagner condition after t0 up to 0.42

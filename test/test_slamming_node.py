@@ -667,10 +667,11 @@ def test_the_load_stream_delivers_the_impulse_at_its_rate_and_ends_with_zero(har
     # the solver's first sample is at t_start = 1e-6 L/U (0.1 us), stamped to the ns
     assert force.sum() * 0.5e-3 == pytest.approx(impulse, rel=1e-6)
     assert torque.sum() * 0.5e-3 == pytest.approx(angular, rel=1e-6)
-    # one message per solver sample, applied for 0.5 ms each, would have delivered more
-    # than twice the impulse (237 samples in 10 ms here; 2538 in 42 ms in the paper's case)
+    # one message per solver sample, applied for 0.5 ms each, would have delivered the wrong
+    # impulse: its samples are not 0.5 ms apart (measured 1.16 times the impulse with
+    # etd4's 59 samples in 10 ms here, more than twice with Heun's 237)
     assert len(wrenches) * 0.5e-3 * np.mean([w.wrench.force.z for w in wrenches]) > \
-        2.0 * impulse
+        1.1 * impulse
     hull, world = h.messages('load_hull'), h.messages('load_world')
     assert len(hull) == len(world) == len(loads)
     for a, b in zip(hull[::9], world[::9]):

@@ -49,7 +49,14 @@ def test_bad_parameter_is_one_line_error_and_nothing_written(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and 'plate.thickness' in lines[0] and 'range' in lines[0]
     assert not out.exists()
-    result = run('solve', '--set', 'solver.dt=0.005', '--output', str(out))
+    # a fixed step beyond a tenth of the period the integrator resolves: T_2 = 0.02315 of a
+    # plate 100 times stiffer (etd4, the default), T_9 = 0.007263 (Heun, M = 10)
+    result = run('solve', '--set', 'solver.dt=0.005', '--set', 'plate.flexural_rigidity=2.3e8',
+                 '--output', str(out))
+    assert result.returncode == 2 and 'solver.dt' in result.stderr
+    assert 'T_2' in result.stderr and not out.exists()
+    result = run('solve', '--set', 'solver.dt=0.005', '--set', 'solver.integrator=heun',
+                 '--output', str(out))
     assert result.returncode == 2 and 'solver.dt' in result.stderr
     assert 'T_9' in result.stderr and not out.exists()
 

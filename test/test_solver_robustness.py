@@ -57,29 +57,34 @@ def test_turning_point_stop_time_converges_with_the_step():
 
 
 def test_step_across_the_pole_is_still_a_turning_point(monkeypatch):
-    # without the step control near the pole the step from t = 0.149635 (d2' = 83.7) crosses
-    # it; the corrector's d2 then moves backwards: caught as the same physical stop
+    # without the step control near the pole Heun's step from t = 0.149635 (d2' = 83.7)
+    # crosses it; the corrector's d2 then moves backwards: caught as the same physical stop.
+    # (etd4's steps do not cross it: without the control it stops at the located pole,
+    # 0.149985, as with it)
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
-    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    sol = solve(_turning_point_case(), SolverSettings(modes=3, integrator='heun'))
     assert sol.stop_reason == 'free_surface_contact', sol.message
     assert sol.t[-1] == pytest.approx(0.149635, abs=1e-6)
     # within 10 % of a nominal step (8.8e-4) of the located pole 0.149964 (measured 5.4e-5)
     assert abs(sol.stop_time - 0.149964) < 0.1 * sol.step_nominal
 
 
-def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch):
-    # both turning-point detections off: the step across the pole fails, either in a stage
-    # outside 0 < d1 < d2 or, when a stage lands just before the pole with d2' ~ 200, in the
-    # E = 0 solve of the rear phase's Kutta retry: no root, or a root past the pole where
-    # d2' < 0 (which one depends on where the step sequence lands); the message names the
-    # failure and the last accepted state
+@pytest.mark.parametrize('integrator', ['heun', 'etd4'])
+def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch, integrator):
+    # both turning-point detections off. Heun: the step across the pole fails, either in a
+    # stage outside 0 < d1 < d2 or, when a stage lands just before the pole with d2' ~ 200,
+    # in the E = 0 solve of the rear phase's Kutta retry: no root, or a root past the pole
+    # where d2' < 0 (which one depends on where the step sequence lands). etd4: its steps
+    # shrink with the leading edge's approach until they underflow at d2' ~ 1e13. The
+    # message names the failure and the last accepted state
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
     monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
-    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    sol = solve(_turning_point_case(), SolverSettings(modes=3, integrator=integrator))
     assert sol.stop_reason == 'numerical_failure'
     assert 'math domain' not in sol.message
     diagnoses = ('wetted interval outside 0 < d1 < d2',
-                 'no Brillouin-Villat root E(d1) = 0 in', 'Wagner condition fails')
+                 'no Brillouin-Villat root E(d1) = 0 in', 'Wagner condition fails') \
+        if integrator == 'heun' else ('below 1e-10',)
     assert any(text in sol.message for text in diagnoses), sol.message
     for part in (f'regime {sol.regime[-1]}', 'd1 = ', 'd2 = ', "d2' = ",
                  f't = {sol.t[-1]:.6g}'):
@@ -194,7 +199,8 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
 
     monkeypatch.setattr(driver, '_try_kutta', record)
     problem = ImpactProblem(angle_deg=8.0, horizontal_speed=15.0, vertical_speed=9.0)
-    sol = solve(problem, SolverSettings(modes=10))
+    # Heun's step sequence is the one that meets this state at t = 0.2082
+    sol = solve(problem, SolverSettings(modes=10, integrator='heun'))
     assert sol.stop_reason == 'free_surface_contact', sol.message
     stepper, wake, t1, ev, d1 = next(item for item in tried if 0.207 < item[2] < 0.21)
     # the root is the first sign change of E sampled independently on 400 points of the
@@ -210,24 +216,26 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
     assert stepper.kutta_eval(t1, ev.a, ev.ad, ev.d2, d1).dd2 > 0.0     # a physical root
 
 
-def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
-    # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (Heun, M = 10): in its rear
-    # phases d1' = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and the force
-    # sampled next to such a fold is as large as the sample lies close (9.5 MN/m against
-    # 0.36 MN/m for the others): the warning says so and gives the
-    # peak of the samples away from the folds, computed here independently
+@pytest.mark.parametrize('integrator, nodes', [('heun', 0), ('etd4', 64)])
+def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others(integrator, nodes):
+    # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): in its rear phases d1'
+    # = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and the force sampled
+    # next to such a fold is as large as the sample lies close: 9.5 MN/m at d1' = 2804
+    # (Heun, adaptive quadrature) or 1.53 MN/m at d1' = -558 (etd4, 64 nodes; etd4's
+    # adaptive run has no sample there), against 0.36 MN/m for the others. The warning says
+    # so and gives the peak of the samples away from the folds, computed here independently
     sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=9.0),
-                SolverSettings(modes=10))
+                SolverSettings(modes=10, integrator=integrator, chebyshev_nodes=nodes))
     force = np.abs(sol.force_per_span)
     i = int(np.argmax(force))
-    assert sol.regime[i] == 'wagner_rear' and abs(sol.dd1[i]) > 1000.0
+    assert sol.regime[i] == 'wagner_rear' and abs(sol.dd1[i]) > checks.REAR_RATE_FOLD
     away = [f for f, r, rate in zip(force, sol.regime, sol.dd1)
             if not (r == 'wagner_rear' and abs(rate) > 20.0)]
     notes = [w for w in sol.warnings if 'fold of eq. (17)' in w]
     assert len(notes) == 1
     assert f'{force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
     assert f'the peak force of the others is {max(away) / 1e3:.4g} kN/m' in notes[0]
-    assert max(away) < 0.1 * force[i]
+    assert max(away) < 0.5 * force[i]
     # the paper's case has no such sample: no warning
     paper = solve(ImpactProblem(), SolverSettings(modes=10, t_end=0.3))
     assert not [w for w in paper.warnings if 'fold' in w]

@@ -195,13 +195,24 @@ def test_rear_wagner_phases(elastic):
     assert rear.sum() > 50
     # d1' = K(d1)/S1 < 0 while the wake shrinks; the rear singularity of eq. (15) is weak
     # (paper: "weakly pronounced due to small |K(d1, t)|"): measured <= 0.2 % of the front one
-    assert np.all(sol.dd1[rear] < 0.0) and np.all(sol.k1[rear] <= 0.0)
+    assert np.all(sol.k1[rear] <= 0.0)
+    # a rear phase's first sample is the switch, the critical point K = S1 = 0 where d1' =
+    # K/S1 is 0/0, the ratio of two residuals (docs/rear_fold.md section 1): measured |d1'|
+    # <= 2.7e-4 there (etd4; Heun 1.1e-6), against -0.04 to -0.28 one step later
+    entry = rear & ~np.concatenate(([False], rear[:-1]))
+    assert entry.sum() == len(rear_entries(sol, 0.0))
+    assert np.all(sol.dd1[rear & ~entry] < 0.0)
+    assert np.all(np.abs(sol.dd1[entry]) < 1e-3)
     assert np.all(np.abs(sol.singular_rear[rear]) < 0.01 * sol.singular_front[rear])
     for switch in sol.switches:
         i = int(np.searchsorted(sol.t, switch['t'] - 1e-12))
         jump = sol.d1[min(i + 1, len(sol.t) - 1)] - sol.d1[max(i - 1, 0)]
         if switch['to'] == 'wagner_rear':
-            assert abs(jump) < 1e-4           # d1 is continuous when the rear phase starts
+            # d1 is continuous when the rear phase starts: the switch's sample (the last of
+            # the Brillouin-Villat phase) and the rear phase's first (measured <= 1.3e-9
+            # apart, etd4, 1.4e-5 later)
+            assert sol.regime[i] != 'wagner_rear' and sol.regime[i + 1] == 'wagner_rear'
+            assert abs(sol.d1[i + 1] - sol.d1[i]) < 1e-6
         if (switch['from'], switch['to']) == ('wagner_rear', 'brillouin_villat'):
             assert jump > 0.0                 # the paper's forward jump of d1
 

@@ -69,9 +69,10 @@ def register(subparsers):
                        help='--convergence: modes M of the case (default 10)')
     bench.add_argument('--no-ventilation', action='store_true',
                        help='--convergence: the non-ventilated case (d1 = t)')
-    bench.add_argument('--order', type=float, default=2.0,
-                       help='--convergence: formal order of the method for the Richardson '
-                            'extrapolation (default 2, Heun)')
+    bench.add_argument('--order', type=float, default=None,
+                       help='--convergence: order of the method for the Richardson '
+                            "extrapolation (default: the integrator's, 3 for etd4, its "
+                            "global order uniform in the step, 2 for Heun)")
     bench.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                        help='--convergence, --grid: a solver setting (repeatable), e.g. '
                             '--set solver.chebyshev_nodes=64')
@@ -103,7 +104,8 @@ def _overrides(assignments):
 def run_convergence(args):
     """Print the convergence tables of one case; return the exit code."""
     from plate_impact_ros.perf import convergence
-    if args.levels < 3 or not 2 <= args.modes <= 40 or not args.order > 0.0:
+    if args.levels < 3 or not 2 <= args.modes <= 40 or not (args.order is None
+                                                             or args.order > 0.0):
         print('plate-impact: error: --levels must be >= 3, --modes in [2, 40], --order > 0',
               file=sys.stderr)
         return 2
@@ -111,10 +113,11 @@ def run_convergence(args):
         overrides = dict(_overrides(args.set), modes=args.modes,
                          ventilation=not args.no_ventilation)
         from plate_impact_ros.solver import SolverSettings
-        SolverSettings(**convergence.normalise_overrides(overrides))   # names, then values
+        settings = SolverSettings(**convergence.normalise_overrides(overrides))  # names, values
     except ValueError as error:
         print(f'plate-impact: error: {error}', file=sys.stderr)
         return 2
+    order = convergence.ORDERS[settings.integrator] if args.order is None else args.order
 
     from plate_impact_ros.solver import kernel
     kernel.warm_up()   # the compilation or cache load is not in the first run's wall time
@@ -123,9 +126,9 @@ def run_convergence(args):
         print(f'level {run.level}: dt = {run.step:.4e}, {run.steps} steps, '
               f'{run.wall:.2f} s', file=sys.stderr, flush=True)
     result = convergence.run_convergence(overrides=overrides, levels=args.levels,
-                                         order=args.order, progress=progress)
+                                         order=order, progress=progress)
     case = (f'M = {args.modes}, ' + ('non-ventilated' if args.no_ventilation else 'ventilated')
-            + ''.join(f', {item}' for item in args.set))
+            + ''.join(f', {item}' for item in args.set) + f', order {order:g}')
     print(f'## Convergence in the time step: {case}\n')
     print(convergence.runs_table(result) + '\n')
     print(convergence.reference_table(result))

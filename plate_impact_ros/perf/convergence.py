@@ -65,6 +65,9 @@ LABELS = {'force_03': 'F(0.3)', 'peak_stress': 'peak sigma_max Pa (parabola)',
           'peak_stress_dense': 'peak sigma_max Pa (between samples)', 't0': 't0',
           'stop_time': 'stop'}
 T_FORCE = 0.3
+#: the order of each integrator for the extrapolation: Heun's 2; etd4's 3, its global order
+#: uniform in the step (docs/integrator2.md section 3; 4 only where omega h << 1)
+ORDERS = {'heun': 2.0, 'etd4': 3.0}
 LANDED_TOLERANCE = 1e-12  # a landed sample is at t_force to round-off
 
 
@@ -295,7 +298,7 @@ def solve_run(problem, level, step, values, t_force=T_FORCE):
                message=solution.message)
 
 
-def run_convergence(problem=None, overrides=None, levels=5, ratio=2.0, order=2.0, start=0,
+def run_convergence(problem=None, overrides=None, levels=5, ratio=2.0, order=None, start=0,
                     t_force=T_FORCE, progress=None, ladder=ladder_settings):
     """Solve a ladder of steps and return its ``ConvergenceResult``.
 
@@ -313,8 +316,9 @@ def run_convergence(problem=None, overrides=None, levels=5, ratio=2.0, order=2.0
         Number of runs (>= 3 for an order, >= 3 for an uncertainty of the reference).
     ratio : float
         Step ratio between consecutive levels (> 1).
-    order : float
-        Formal order of the method, used by the Richardson extrapolation.
+    order : float, optional
+        Order of the method, used by the Richardson extrapolation (default: ``ORDERS`` of
+        the settings' integrator).
     start : int
         First level (0: the base settings' own step).
     t_force : float
@@ -333,6 +337,8 @@ def run_convergence(problem=None, overrides=None, levels=5, ratio=2.0, order=2.0
     if not ratio > 1.0:
         raise ValueError(f'ratio = {ratio}: must be > 1')
     problem = problem or ImpactProblem()
+    if order is None:
+        order = ORDERS[SolverSettings(**normalise_overrides(overrides)).integrator]
     runs = []
     for level, step, values in ladder(problem, overrides, levels, ratio, start):
         run = solve_run(problem, level, step, values, t_force)

@@ -12,6 +12,7 @@ import inspect
 import multiprocessing
 import time
 
+from plate_impact_ros.report.cases import SWITCH_WINDOW_END
 from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
 from plate_impact_ros.solver.checks import nominal_step
 
@@ -35,12 +36,15 @@ def run_case(case):
     """Solve one case; return a ``Run`` (top-level so that worker processes can import it).
 
     ``free_surface_times`` is passed only if the solver accepts it; otherwise the ``Run`` says
-    so in ``unavailable`` (the report shows it, nothing is substituted).
+    so in ``unavailable`` (the report shows it, nothing is substituted). A sample is landed
+    at the end of the paper's window (``SWITCH_WINDOW_END``, with its pressure) so that the
+    window's maxima (the wetted length, which still grows there) do not depend on where the
+    last sample before it falls.
     """
     values = case.values()
     problem = ImpactProblem.from_parameters(values)
     settings = SolverSettings.from_parameters(values)
-    kwargs = {'pressure_times': case.pressure_times}
+    kwargs = {'pressure_times': landed_times(case, settings)}
     unavailable = []
     if case.free_surface_times:
         if solver_accepts('free_surface_times'):
@@ -51,6 +55,12 @@ def run_case(case):
     clock = time.perf_counter()
     solution = solve(problem, settings, **kwargs)
     return Run(case, solution, time.perf_counter() - clock, tuple(unavailable))
+
+
+def landed_times(case, settings):
+    """Return the output times of a case: its snapshots and the window's end (sorted)."""
+    window = (SWITCH_WINDOW_END,) if SWITCH_WINDOW_END <= settings.t_end else ()
+    return tuple(sorted(set(case.pressure_times) | set(window)))
 
 
 def _cost(case):
