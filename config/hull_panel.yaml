@@ -43,4 +43,4 @@
                                  # panel 4x faster than Heun's method and 250x closer to the
                                  # converged force; over 48 slams (3-14 deg, 8-22 m/s, 0.5-7 m/s)
                                  # the same stops, the peaks within Heun's own error (3.5e-4);
-                                 # 'heun' stays selectable and the package's default
+                                 # the package's default too; 'heun' stays selectable

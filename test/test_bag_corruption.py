@@ -1,8 +1,8 @@
 """Damaged bags: every tool gives one line with the bag and the cause, none calls them healthy.
 
-The 40 variants are built here from the ventilated sample bag (one 805 kB chunk, 1310
-messages) and from the same messages rewritten in 64 kB chunks (20 each): a file of 8 bytes
-(the magic only) and of 0 bytes, truncations at three places in the data and one in the
+The 40 variants are built here from the ventilated sample bag (5 chunks, as recorded) and
+from the same messages rewritten in 64 kB chunks (20 each): a file of 8 bytes (the magic
+only) and of 0 bytes, truncations at three places in the data and one in the
 summary, bit flips in the header, at three places in chunk data, in a message index, in the
 summary and in the footer, a falsified ``message_count`` (total and one topic), a binary, a
 list-shaped and an alias-bomb ``metadata.yaml``, and a missing ``metadata.yaml`` or storage
@@ -19,6 +19,7 @@ import sys
 
 from mcap.reader import make_reader
 import pytest
+import yaml
 
 from plate_impact_ros.cli import main as cli_main
 from plate_impact_ros.io.bag_reader import BagReader
@@ -27,12 +28,16 @@ from test_bag_support import mcap_messages
 
 SAMPLE = Path(__file__).resolve().parent.parent / 'bags' / 'steel_plate_ventilated'
 NAME = SAMPLE.name
-MESSAGES = 1310
+INFO = yaml.safe_load((SAMPLE / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+MESSAGES = INFO['message_count']
+#: the first topic whose count is not the total's (falsified alone)
+TOPIC_COUNT = next(topic['message_count'] for topic in INFO['topics_with_message_count']
+                   if topic['message_count'] != MESSAGES)
 
 
 @pytest.fixture(scope='module')
 def chunked(tmp_path_factory):
-    """Rewrite the sample bag's messages with 64 kB chunks (13 chunks)."""
+    """Rewrite the sample bag's messages with 64 kB chunks (4 chunks)."""
     path = tmp_path_factory.mktemp('chunked') / NAME
     with BagReader(SAMPLE) as reader, BagWriter(path, chunk_size=64 * 1024,
                                                 ros_distro='jazzy') as bag:
@@ -93,9 +98,9 @@ def _variants(source):
     yield 'flip in the footer', 'rebuilt', _flip(data, len(data) - 8 - 12), meta
     text = meta.decode()
     yield 'message_count falsified', 'metadata', data, text.replace(
-        f'message_count: {MESSAGES}', 'message_count: 1999', 1).encode()
+        f'message_count: {MESSAGES}\n', 'message_count: 1999\n', 1).encode()
     yield 'topic count falsified', 'metadata', data, text.replace(
-        'message_count: 256', 'message_count: 255', 1).encode()
+        f'message_count: {TOPIC_COUNT}\n', f'message_count: {TOPIC_COUNT - 1}\n', 1).encode()
     yield 'binary metadata.yaml', 'metadata', data, bytes(range(256)) * 4
     yield 'metadata.yaml a list', 'metadata', data, b'- 1\n- 2\n'
     bomb = '\n'.join(['a: &a [x, x, x, x, x, x, x, x, x]'] + [
@@ -144,8 +149,8 @@ def test_damaged_bags_are_refused_with_one_line(tmp_path, capsys, chunked, base)
 
 CAUSES = {
     '8 bytes': 'no readable MCAP header', '0 bytes': 'not an MCAP file',
-    'message_count falsified': 'says message_count 1999 but the storage files hold 1310',
-    'topic count falsified': 'says 255 messages on',
+    'message_count falsified': f'says message_count 1999 but the storage files hold {MESSAGES}',
+    'topic count falsified': f'says {TOPIC_COUNT - 1} messages on',
     'binary metadata.yaml': 'not UTF-8 text', 'metadata.yaml a list': 'not a YAML map',
     'metadata.yaml alias bomb': 'expands to more than', 'no metadata.yaml': 'no metadata.yaml',
     'no storage file': 'is missing', 'flip in the summary': 'summary section',

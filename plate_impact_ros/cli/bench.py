@@ -104,8 +104,8 @@ def _overrides(assignments):
 def run_convergence(args):
     """Print the convergence tables of one case; return the exit code."""
     from plate_impact_ros.perf import convergence
-    if args.levels < 3 or not 2 <= args.modes <= 40 or not (args.order is None
-                                                             or args.order > 0.0):
+    order_ok = args.order is None or args.order > 0.0
+    if args.levels < 3 or not 2 <= args.modes <= 40 or not order_ok:
         print('plate-impact: error: --levels must be >= 3, --modes in [2, 40], --order > 0',
               file=sys.stderr)
         return 2
