@@ -75,16 +75,17 @@ def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch, integ
     # stage outside 0 < d1 < d2 or, when a stage lands just before the pole with d2' ~ 200,
     # in the E = 0 solve of the rear phase's Kutta retry: no root, or a root past the pole
     # where d2' < 0 (which one depends on where the step sequence lands). etd4: its steps
-    # shrink with the leading edge's approach until they underflow at d2' ~ 1e13. The
-    # message names the failure and the last accepted state
+    # shrink with the leading edge's approach until one crosses the pole (d2' < 0, measured)
+    # or they underflow (d2' ~ 1e13, measured before the landing next to the leading edge).
+    # The message names the failure and the last accepted state
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
     monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
     sol = solve(_turning_point_case(), SolverSettings(modes=3, integrator=integrator))
     assert sol.stop_reason == 'numerical_failure'
     assert 'math domain' not in sol.message
     diagnoses = ('wetted interval outside 0 < d1 < d2',
-                 'no Brillouin-Villat root E(d1) = 0 in', 'Wagner condition fails') \
-        if integrator == 'heun' else ('below 1e-10',)
+                 'no Brillouin-Villat root E(d1) = 0 in', 'Wagner condition fails',
+                 'below 1e-10')
     assert any(text in sol.message for text in diagnoses), sol.message
     for part in (f'regime {sol.regime[-1]}', 'd1 = ', 'd2 = ', "d2' = ",
                  f't = {sol.t[-1]:.6g}'):

@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 894533976
+    nanoseconds: 877529588
   starting_time:
-    nanoseconds_since_epoch: 1798077496044811401
+    nanoseconds_since_epoch: 1798078418417762112
   message_count: 447
   topics_with_message_count:
   - topic_metadata:
@@ -278,9 +278,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798077496044811401
+      nanoseconds_since_epoch: 1798078418417762112
     duration:
-      nanoseconds: 894533976
+      nanoseconds: 877529588
     message_count: 447
   custom_data: null
   ros_distro: jazzy

@@ -18,7 +18,7 @@ from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
-    ALPHA_LANDING, BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper,
+    END_LANDING, BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper,
     TRAILING_EDGE, WAGNER_REAR)
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
@@ -38,7 +38,7 @@ MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
 # (the first, the d2 fraction, is the stepper's; its leading-edge and alpha fractions and
-# ALPHA_LANDING follow)
+# END_LANDING follow)
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
 
@@ -217,7 +217,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                                    math.nan if bracket is None else bracket])
                 rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:]
                          + (stepper.leading_edge_fraction, stepper.alpha_fraction,
-                            ALPHA_LANDING))
+                            END_LANDING))
                 if regime == WAGNER_REAR:
                     done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
                         t, ev, rate, limits, recorder, rules)

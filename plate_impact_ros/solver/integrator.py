@@ -51,7 +51,7 @@ ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
-ALPHA_LANDING = 64        # the approach to alpha = 0 lands this part of the resolution short
+END_LANDING = 64          # an approach to an end (alpha = 0, the edge) lands 1/64 of dt/64 short
 D2_STEP_FRACTION = 0.1    # largest d2 advance per step, as a fraction of d2 - d1
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
@@ -522,7 +522,8 @@ class Stepper:
         ``leading_edge_fraction`` of the time left until the wetted region reaches the leading
         edge, ``(t + 1 - d2) / (d2' - 1)`` (while ``d2' > 1``), and ``alpha_fraction`` of the
         time left until the mean angle's coordinate ``a_1`` reaches zero at its present rate
-        (while it falls), neither below the events' resolution (the step that crosses ends the
+        (while it falls), neither below the events' resolution but for one step that lands
+        next to the predicted end (``kernel._end_bound``; the step that crosses ends the
         impact, its last sample before); inf with the fractions 0 (Heun's method). The loads
         are largest at either end: the pressure at the leading edge drives the modes where
         they are largest, and the force of a ventilated impact rises steeply as alpha falls to
@@ -532,10 +533,11 @@ class Stepper:
         floor = self.step_nominal / EVENT_REFINEMENT
         closing = ev.dd2 - 1.0
         if self.leading_edge_fraction > 0.0 and closing > 0.0:
-            bound = max(self.leading_edge_fraction * (t + 1.0 - ev.d2) / closing, floor)
+            bound = kernel._end_bound((t + 1.0 - ev.d2) / closing, self.leading_edge_fraction,
+                                      floor, END_LANDING)
         if self.alpha_fraction > 0.0 and ev.ad[1] < 0.0 < ev.a[1]:
-            bound = min(bound, kernel._alpha_bound(ev.a[1] / -ev.ad[1], self.alpha_fraction,
-                                                   floor, ALPHA_LANDING))
+            bound = min(bound, kernel._end_bound(ev.a[1] / -ev.ad[1], self.alpha_fraction,
+                                                 floor, END_LANDING))
         return bound
 
     def remember(self, regime, ev, continued):

@@ -108,7 +108,7 @@ from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
                                                   rear_step, resolve_kutta, _resolve_kutta,
                                                   _secant, SINGULAR, TRAILING_EDGE_CODE, _unpack,
                                                   WAGNER_REAR_CODE)
-from plate_impact_ros.solver.kernel.runs import (_alpha_bound, _first_min, kutta_run,
+from plate_impact_ros.solver.kernel.runs import (_end_bound, _first_min, kutta_run,
                                                  _plain_after, _plain_step_size, rear_run,
                                                  _record_sample, _run_check)
 from plate_impact_ros.solver.kernel.etd import etd_kutta_step, etd_rear_step, phi_table
@@ -125,7 +125,7 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            'LAYOUT_FIELDS', 'MIXED_CODE', 'NO_INTERVAL', 'NO_ROOT', 'NOT_CONVERGED', 'OK',
            'OUT_OF_DOMAIN', '_rear_eval', 'rear_step', 'resolve_kutta', '_resolve_kutta',
            '_secant', 'SINGULAR', 'TRAILING_EDGE_CODE', '_unpack', 'WAGNER_REAR_CODE',
-           '_alpha_bound', '_first_min', 'kutta_run', '_plain_after', '_plain_step_size',
+           '_end_bound', '_first_min', 'kutta_run', '_plain_after', '_plain_step_size',
            'rear_run', '_record_sample', '_run_check', 'etd_kutta_step', 'etd_rear_step',
            'phi_table']
 
@@ -200,14 +200,14 @@ def warm_up():
                           np.ascontiguousarray(ev_rear.wet_mass), 1e-4, REAR_CODE)
     # the compiled loop of the rear phase: one step, returned pending (steps_left = 1)
     from plate_impact_ros.solver.driver import RUN_RULES
-    from plate_impact_ros.solver.integrator import ALPHA_LANDING
+    from plate_impact_ros.solver.integrator import END_LANDING
     from plate_impact_ros.solver.samples import SampleRecorder
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
     limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan])
-    # the leading-edge and alpha fractions (none) and ALPHA_LANDING: the driver's tuple, the
+    # the leading-edge and alpha fractions (none) and END_LANDING: the driver's tuple, the
     # same element types (numba compiles a new signature for an int in place of a float)
-    rules = RUN_RULES + (0.0, 0.0, ALPHA_LANDING)
-    _alpha_bound(1e-3, 0.5, 1e-5, ALPHA_LANDING)   # Stepper.step_bound's call, from Python
+    rules = RUN_RULES + (0.0, 0.0, END_LANDING)
+    _end_bound(1e-3, 0.5, 1e-5, END_LANDING)     # Stepper.step_bound's call, from Python
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
     stepper.exponential = True                  # the same run with the exponential steps
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)

@@ -18,19 +18,20 @@ from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE
 
 
 @compiled()
-def _alpha_bound(left, fraction, floor, landing_ratio):
-    """Return the bound of a step approaching alpha = 0, ``left`` the time left at its rate.
+def _end_bound(left, fraction, floor, landing_ratio):
+    """Return the bound of a step approaching an end, ``left`` the time left at its rate.
 
-    ``fraction`` of it while that is above the events' resolution ``floor``; then one step
-    that lands ``floor / landing_ratio`` short of the predicted zero (the last sample, where
-    the force of a ventilated impact is largest, then lies that close to the stop instead of
-    anywhere within ``floor``), and the step that crosses. ``Stepper.step_bound`` and
-    ``_plain_step_size`` call it.
+    The ends: alpha = 0 and the wetted region reaching the leading edge. ``fraction`` of the
+    time left while that is above the events' resolution ``floor``; then steps of ``floor``
+    until at most two are left, one step that lands ``floor / landing_ratio`` short of the
+    predicted end (the last sample, where the force is largest, then lies that close to the
+    stop instead of anywhere within ``floor``), and the step that crosses.
+    ``Stepper.step_bound`` and ``_plain_step_size`` call it.
     """
     if fraction * left >= floor:
         return fraction * left
     landing = floor / landing_ratio
-    if left > 2.0 * landing:
+    if 2.0 * landing < left <= 2.0 * floor:
         return left - landing
     return floor
 
@@ -45,9 +46,10 @@ def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
     fraction, exit_length, rate_large, min_step = rules[0], rules[1], rules[2], rules[3]
     dt = min(step, growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
     if rules[8] > 0.0 and dd2 > 1.0:        # Stepper.step_bound: the approach to the edge
-        dt = min(dt, max(rules[8] * (t + 1.0 - d2) / (dd2 - 1.0), step / rules[4]))
+        dt = min(dt, _end_bound((t + 1.0 - d2) / (dd2 - 1.0), rules[8], step / rules[4],
+                                rules[10]))
     if rules[9] > 0.0 and ad1 < 0.0 < a1:   # Stepper.step_bound: the approach to alpha = 0
-        dt = min(dt, _alpha_bound(a1 / -ad1, rules[9], step / rules[4], rules[10]))
+        dt = min(dt, _end_bound(a1 / -ad1, rules[9], step / rules[4], rules[10]))
     closing = (1.0 if math.isnan(rate) else rate) - dd2
     if d2 - d1 < exit_length and closing > 0.0:
         return math.nan                     # a small wetted region that closes
