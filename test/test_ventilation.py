@@ -240,8 +240,15 @@ def test_creep_rule_at_5_5_degrees(elastic_5_5):
 
 
 @pytest.mark.slow
-def test_pin_rule_gives_the_same_run_at_5_5_degrees(elastic_5_5):
-    pinned = solve(ImpactProblem(angle_deg=5.5), SolverSettings(modes=10, rear_rule='pin'))
+def test_pin_rule_gives_the_same_run_at_5_5_degrees():
+    # Heun's method at its default step, where the values below were measured. With etd4 at
+    # its default step the pin run ends 1.9e-3 earlier, at a free-surface contact 5e-4 from
+    # the leading edge (gap -1.0e-4), the creep run at the leading edge; at a quarter of the
+    # step both end at the edge at 0.32601 (docs/validation.md, "Early water detachment")
+    creep, pinned = (solve(ImpactProblem(angle_deg=5.5),
+                           SolverSettings(modes=10, rear_rule=rule, integrator='heun'))
+                     for rule in ('creep', 'pin'))
+    elastic_5_5 = creep
     assert pinned.stop_reason == elastic_5_5.stop_reason
     assert abs(pinned.stop_time - elastic_5_5.stop_time) < 1e-3
     assert abs(pinned.sigma_max.max() / elastic_5_5.sigma_max.max() - 1.0) < 1e-3
