@@ -135,7 +135,7 @@ def prepare_kernel(out=print):
     seconds it took (0.0 without numba).
     """
     if not kernel.AVAILABLE:
-        out('demo: numba is not installed: the solver runs its numpy path')
+        out('demo: numba is not installed: the solver cannot run (requirements.txt pins it)')
         return 0.0
     out('demo: compiling the solver kernel, once per install (loaded from numba\'s cache '
         'afterwards) ...')

@@ -394,8 +394,8 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
             seconds = kernel.warm_up()
             self.get_logger().info(f'solver kernel ready in {seconds:.2f} s')
         else:
-            self.get_logger().warning('numba is not installed: the solver runs its numpy '
-                                      'path, about 4x slower')
+            self.get_logger().error('numba is not installed: the solver cannot run '
+                                    '(requirements.txt pins it); impacts will be refused')
         while True:
             with self._lock:
                 while not self._queue and not self._closing:

@@ -4,7 +4,6 @@ import subprocess
 import sys
 
 from plate_impact_ros.perf import bench
-from plate_impact_ros.solver import kernel
 
 CASES = ('rigid M=2 non-vent', 'rigid M=2 vent', 'elastic M=10 non-vent', 'elastic M=10 vent',
          'elastic M=20 vent', 'free ends M=10 prescribed', 'clamped M=10 prescribed',
@@ -50,15 +49,6 @@ def test_bench_quick_prints_every_case_with_finite_numbers():
         # peak force (observed order 2: the x2 run differs by ~1e-4 at these steps)
         assert abs(float(accuracy[2])) < 1e-2
         assert re.match(r'x2 steps \(\d+\)', accuracy[7])
-    for case in ('kernels, rigid M=2 non-vent', 'kernels, elastic M=10 vent')[
-            :2 if kernel.AVAILABLE else 0]:
-        cells = rows[case][0]
-        numpy_ms, numba_ms, speed_up = (float(v) for v in cells[2:5])
-        assert numpy_ms > 0.0 and numba_ms > 0.0
-        assert math.isclose(numpy_ms / numba_ms, speed_up, rel_tol=2e-2)   # printed rounding
-        # the same arithmetic in another order: key outputs agree to round-off (1e-8 leaves
-        # room for the secant iterations' round-off, still far below the x2-step deviation)
-        assert float(cells[8]) < 1e-8
     # the integrators side by side: three methods a case, costs counted, the regime
     # sequence compared (quick: t_end 0.05, so no force at t = 0.3)
     for case in ('paper M=10 vent', 'paper M=20 vent', 'paper M=10 non-vent',

@@ -139,11 +139,6 @@ def test_the_users_panel_is_solved_by_etd4_to_the_converged_loads():
     assert abs(solution.stop_time / stop - 1.0) < 1e-4
 
 
-def test_etd4_needs_the_compiled_kernel():
-    with pytest.raises(SolverInputError, match="kernel = 'numpy' is the reference path"):
-        SolverSettings(integrator='etd4', kernel='numpy')
-
-
 def test_the_resolved_period_follows_the_integrator():
     problem = ImpactProblem()
     # 5e-3 is 0.7 T_9 (Heun needs T_9 / 10) but T_2 / 46 (etd4 needs T_2 / 10)

@@ -160,10 +160,9 @@ def test_plate_state_and_si_outputs(steel_elastic):
 
 
 def test_peak_stress_search_equals_the_whole_table(steel_elastic):
-    # Solution._stress_max searches |sigma| over the stations: by numpy a block of samples at
-    # a time, which must find the same peaks as the whole (samples x stations) table, also
-    # with blocks that do not divide the samples (11) and a block larger than all of them;
-    # by the compiled kernel (no BLAS, sums in mode order) the same. These are products of
+    # Solution._stress_max searches |sigma| over the stations by the compiled kernel
+    # (kernel.stress_peaks: bounded intervals, no BLAS, sums in mode order), which must find
+    # the same peaks as numpy's whole (samples x stations) table. These are products of
     # different shapes (OpenBLAS picks its kernel, and so the order of the M products of a
     # sum, by processor and block shape), so they agree to round-off, not bit for bit: each
     # entry sum_k a_k psi_k'' has an error of at most gamma_M sum_k |a_k psi_k''| (Higham,
@@ -190,12 +189,8 @@ def test_peak_stress_search_equals_the_whole_table(steel_elastic):
                       + bound[rows, index])
         assert np.mean(index == where) > 0.99
 
-    assert len(sol.t) % 11 != 0
     assert bound.max() < 1e-12 * best.max()      # the bound is round-off, not a tolerance
-    for block in (11, 256, len(sol.t) + 1):
-        assert_same_peaks(*sol._stress_max(stations, block, compiled=False))
-    if sol._model.compiled:
-        assert_same_peaks(*sol._stress_max(stations, compiled=True))
+    assert_same_peaks(*sol._stress_max(stations))
     # the same function on the same data: the same operations in the same order
     assert np.array_equal(sol.sigma_max_position, stations[sol._stress_max(stations)[1]])
     assert sol.sigma_max.max() > 80e6            # the case bends (not a trivial zero table)

@@ -1,4 +1,12 @@
-"""The compiled right-hand side (solver/kernel.py) against the numpy path (hydro.py)."""
+"""The compiled kernel's parts against independent computations (solver/kernel/).
+
+The kernel is the solver's one implementation of the right-hand side, the free surface, the
+steps and the stress search. Its numpy twins (``hydro.py``'s evaluation, ``free_surface.py``'s
+elevation, the numpy blocks and stress search) were retired after these tests had shown them
+equal (1e-11 relative per evaluation in every phase, 1e-8 over whole solves, 1e-12 for the
+elevation); here its parts are checked against the mode set's direct formulas, numpy's
+linear algebra and abs-argmax, and the model's arrays.
+"""
 
 import math
 
@@ -8,80 +16,8 @@ import pytest
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.chebyshev import ChebyshevRule
-from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.hydro import HydroModel
 from plate_impact_ros.solver.modes import ModeSet
-from plate_impact_ros.solver.wake import Wake
-
-pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason='numba not installed')
-
-FIELDS = ('dd1', 'dd2', 'k1', 'k2', 'r2', 's1', 'e', 'force', 'moment', 'c1', 'c2',
-          'phi_new', 'a_new', 'residual17', 'residual18', 'rate_free')
-ARRAYS = ('add', 'modal', 'omega_tt')
-
-
-def _wake(count, seed=5):
-    # a nonuniform, nonlinear spline wake on [0, ~0.3] (nodes 1e-3 apart on average)
-    rng = np.random.default_rng(seed)
-    x = np.concatenate([[0.0], np.cumsum(1e-3 * (0.5 + rng.random(count - 1)))])
-    wake = Wake()
-    for xi in x:
-        wake.append(xi, -1.1 + 0.5 * xi + 0.3 * np.cos(30 * xi), 0.2 * np.sin(20 * xi) + xi)
-    return wake
-
-
-def _state(modes, seed):
-    rng = np.random.default_rng(seed)
-    a = 0.01 * rng.standard_normal(modes) / (1.0 + np.arange(modes)) ** 2
-    a[:2] = (0.4, 0.1)
-    return a, 0.3 * rng.standard_normal(modes) / (1.0 + np.arange(modes)) ** 2
-
-
-def _compare(numpy_ev, compiled_ev):
-    # same operations in another summation order, and the modes by angle addition: both are
-    # round-off (~1e-15 relative per value); 1e-11 relative leaves room for the condition of
-    # the 10x10 mass system (~1e2) and the cancellations in K and R2, and still fails on any
-    # real difference of the equations (a wrong term changes values at 1e-3 or more)
-    for name in FIELDS:
-        want, got = getattr(numpy_ev, name), getattr(compiled_ev, name)
-        if want is None or (isinstance(want, float) and np.isnan(want)):
-            assert got is None or np.isnan(got), name
-        else:
-            assert got == pytest.approx(want, rel=1e-11, abs=1e-12), name
-    for name in ARRAYS:
-        want, got = getattr(numpy_ev, name), getattr(compiled_ev, name)
-        scale = max(np.max(np.abs(want)), 1e-300)
-        assert np.max(np.abs(got - want)) <= 1e-11 * scale, name
-
-
-@pytest.mark.parametrize('kind', [KUTTA, REAR, PINNED])
-@pytest.mark.parametrize('compressed', [False, True])
-@pytest.mark.parametrize('modes', [2, 10])
-def test_kernel_matches_the_numpy_evaluation(kind, compressed, modes):
-    numpy_model = HydroModel(0.16, 0.24, 0.28, modes)
-    compiled_model = HydroModel(0.16, 0.24, 0.28, modes, compiled=True)
-    wake = _wake(400)
-    last = wake.x[wake.count - 1]
-    t, d2 = 0.2, last + 0.25
-    d1 = last + 2e-4 if kind == KUTTA else last - 3e-4
-    if compressed:
-        wake.compress(d1)
-    far = wake.far_field(d1) if compressed else None
-    assert (far is not None) == compressed
-    a, ad = _state(modes, seed=modes)
-    if kind == KUTTA:
-        x, phi, big_a = wake.view(1)
-        x[-1] = d1
-    else:           # the truncated wake of the rear phase ends at d1
-        n = int(np.searchsorted(wake.x[:wake.count], d1))
-        x = np.append(wake.x[:n], d1)
-        phi = np.append(wake.phi[:n], wake.values_at(d1)[0])
-        big_a = np.append(wake.big_a[:n], wake.values_at(d1)[1])
-    results = []
-    for model in (numpy_model, compiled_model):
-        results.append(model.evaluate(t, a, ad, d1, d2, x.copy(), phi.copy(), big_a.copy(),
-                                      kind, far))
-    _compare(*results)
-    assert results[1].kind == kind
 
 
 def test_kernel_modes_match_the_mode_set():
@@ -97,52 +33,13 @@ def test_kernel_modes_match_the_mode_set():
         assert np.max(np.abs(values[order] - direct[order])) < 1e-13 * scale
 
 
-@pytest.mark.parametrize('ventilation', [False, True])
-def test_solves_with_both_kernels_agree(ventilation):
-    # M = 6 to t = 0.3 (ventilated: trailing-edge, Brillouin-Villat and rear phases)
-    problem = ImpactProblem()
-    runs = [solve(problem, SolverSettings(modes=6, t_end=0.3, ventilation=ventilation,
-                                          kernel=name, integrator='heun'))
-            for name in ('numpy', 'numba')]
-    assert [run.kernel for run in runs] == ['numpy', 'numba']
-    assert len(runs[0].t) == len(runs[1].t)
-    assert [s['to'] for s in runs[0].switches] == [s['to'] for s in runs[1].switches]
-    # round-off differences carried through ~1000 steps: the Brillouin-Villat root is
-    # solved to 1e-9 in u, so d1 agrees to ~1e-10 and the loads to far below 1e-8 relative
-    for name in ('force', 'd1', 'd2', 'moment'):
-        want, got = getattr(runs[0], name), getattr(runs[1], name)
-        assert np.max(np.abs(got - want)) <= 1e-8 * np.max(np.abs(want)), name
-
-
-def test_numba_kernel_is_the_default_when_available():
+def test_the_compiled_kernel_is_the_only_one():
     assert SolverSettings().kernel == 'auto'
     run = solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.01))
-    assert run.kernel == ('numba' if kernel.AVAILABLE else 'numpy')
-
-
-def test_compiled_free_surface_matches_numpy():
-    # the wake sum of eta (free_surface.elevation) behind d1 (principal value) and ahead of
-    # d2, on a ventilated state with d1 > t (M = 4 to t = 0.25)
-    from plate_impact_ros.solver.driver import integrate
-    from plate_impact_ros.solver.free_surface import elevation, wake_arrays
-    from plate_impact_ros.solver.integrator import Stepper
-    settings = SolverSettings(modes=4, t_end=0.25)
-    stepper = Stepper(ImpactProblem(), settings, 2e-4)
-    sol = integrate(stepper)
-    t, a, d1, d2 = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1]
-    assert d1 > t + 0.01
-    ev = stepper.rear_eval(t, a, sol.a_dot[-1], d2, d1) if sol.regime[-1] == 'wagner_rear' \
-        else stepper.kutta_eval(t, a, sol.a_dot[-1], d2, d1)
-    wx, wphi, wa = wake_arrays(stepper, ev)
-    x = np.concatenate([np.linspace(t + 1e-3, d1 - 1e-3, 9), np.linspace(d2 + 0.01, t + 1, 9)])
-    for blocks, leaves in ((None, None), (stepper.wake.block_arrays(), None),
-                           (stepper.wake.block_arrays(), stepper.wake.leaf_arrays())):
-        stepper.model.compiled = True
-        compiled = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)
-        stepper.model.compiled = False
-        reference = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves)
-        # same sums in another order (and the principal-value mask): round-off only
-        assert np.max(np.abs(compiled - reference)) <= 1e-12 * np.max(np.abs(reference))
+    assert run.kernel == 'numba'
+    from plate_impact_ros.solver import SolverInputError
+    with pytest.raises(SolverInputError, match="kernel = 'numpy' is retired.*NUMBA_DISABLE_JIT"):
+        SolverSettings(kernel='numpy')
 
 
 def test_warm_up_compiles_the_signatures_a_solve_uses():
@@ -251,7 +148,7 @@ def test_packed_constants_unpack_to_the_models_arrays():
     # hydro.packed_constants puts the kernel's constants in one array (one reference count
     # per call instead of ten); kernel._unpack's views are the model's arrays and rule_for's
     # rule at every rung of the ladder
-    model = HydroModel(0.16, 0.24, 0.28, 7, nodes=0, compiled=True)   # the adaptive ladder
+    model = HydroModel(0.16, 0.24, 0.28, 7, nodes=0)   # the adaptive ladder
     packed, layout, lam_max, first = model._constants
     assert len(layout) == len(kernel.LAYOUT_FIELDS) and packed.ndim == 1 and first == 0.0
     for r in (1e-4, 0.05, 0.2, 0.5):

@@ -13,14 +13,13 @@ from plate_impact_ros.solver.samples import STREAM_STEPS
 
 #: the cases: the paper's ventilated plate (its Brillouin-Villat and rear phases, stop at
 #: alpha < 0, which drops the last sample), the non-ventilated one, a held plate (prescribed
-#: motion, clamped) and the numpy path
+#: motion, clamped) and Heun's method
 CASES = {
     'paper ventilated': (ImpactProblem(), SolverSettings(modes=6)),
     'non-ventilated': (ImpactProblem(), SolverSettings(modes=6, ventilation=False)),
     'clamped, prescribed': (ImpactProblem(supports='clamped', motion='prescribed'),
                             SolverSettings(modes=6, t_end=0.5)),
-    'numpy path': (ImpactProblem(), SolverSettings(modes=4, t_end=0.4, kernel='numpy',
-                                                   integrator='heun')),
+    "Heun's method": (ImpactProblem(), SolverSettings(modes=4, t_end=0.4, integrator='heun')),
 }
 
 SERIES = ('physical_time', 'force_per_span', 'moment_per_span', 'transmitted_force_per_span',

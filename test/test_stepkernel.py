@@ -50,7 +50,7 @@ def _run(name, compiled_step, plain_run=True):
     problem, overrides = CASES[name]
     settings = SolverSettings(**dict({'integrator': 'heun'}, **overrides))   # Heun's steps
     stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
-    assert stepper.compiled_step and stepper.model.compiled   # the default with numba
+    assert stepper.compiled_step                            # the default
     assert stepper.plain_run
     stepper.compiled_step = compiled_step
     stepper.plain_run = plain_run

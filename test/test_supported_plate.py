@@ -199,18 +199,3 @@ def test_combinations_the_theory_does_not_cover_are_refused_by_name():
     assert any('impact.pitch_rate = 10 rad/s' in note for note in fast.warnings)
     slow = solve(ImpactProblem(motion='prescribed', pitch_rate=0.5), long)
     assert not any('impact.pitch_rate' in note for note in slow.warnings)
-
-
-def test_numpy_and_compiled_paths_agree_for_a_supported_plate():
-    from plate_impact_ros.solver import kernel
-    if not kernel.AVAILABLE:
-        pytest.skip('numba not installed')
-    problem = ImpactProblem(supports='pinned', carrier_mass=2e4, carrier_pitch_inertia=1e4)
-    runs = [solve(problem, SolverSettings(modes=5, t_end=0.2, kernel=name, integrator='heun'))
-            for name in ('numpy', 'numba')]
-    assert len(runs[0].t) == len(runs[1].t)
-    for name in ('d2', 'force', 'a', 'support_moment_per_span'):
-        got, want = getattr(runs[1], name), getattr(runs[0], name)
-        # different sums (BLAS and LU against compiled loops and Cholesky), amplified by the
-        # time stepping: the tolerance of test_kernel's numpy-numba comparison
-        assert np.max(np.abs(got - want)) <= 1e-8 * np.max(np.abs(want)), name

@@ -85,33 +85,24 @@ def _leaf_extended(x, phi, big_a, i0, i1):
     return np.array(rows) @ basis.T
 
 
-def test_compiled_block_moments_equal_numpy():
+def test_block_moments_equal_the_exact_ones():
     # kernel.block_leaf (the Gauss sums for the moments of T_m, then the Lagrange basis) and
-    # kernel.block_merge against FarBlock.leaf and FarBlock.merge (barycentric basis at each
-    # Gauss point): the same moments in other operations, so round-off only. Each leaf sums
-    # 32 x 13 Gauss points; the bound is 64 eps of the largest moment (O(1e-2)), and the
-    # extended-precision sums show that both are that close to the exact moments (measured:
-    # 18-25 eps for both, the merged block included)
-    wake = _wake()
-    args = (wake.x, wake.phi, wake.big_a)
-    for compiled in (False, True):
-        first, second = (FarBlock.leaf(*args, 0, 32, compiled),
-                         FarBlock.leaf(*args, 32, 64, compiled))
-        if not compiled:
-            leaves, merged = (first, second), FarBlock.merge(first, second)
-    union = FarBlock.merge(first, second, True)
-    bound = 64 * np.finfo(float).eps * np.max(np.abs(merged.nu))
-    assert np.max(np.abs(first.nu - leaves[0].nu)) < bound
-    assert np.max(np.abs(second.nu - leaves[1].nu)) < bound
-    assert np.max(np.abs(union.nu - merged.nu)) < bound
+    # kernel.block_merge (the children's moments in the parent's basis) against the moments
+    # summed in extended precision (_leaf_extended). Each leaf sums 32 x 13 Gauss points; the
+    # bound is 64 eps of the largest moment (O(1e-2)) (measured: 18-25 eps, the merged block
+    # included; the numpy twin retired from wake.py measured the same)
     if np.finfo(np.longdouble).eps > 1e-18:
         pytest.skip('no extended precision here for the reference moments')
-    for moments, (i0, i1) in ((first.nu, (0, 32)), (second.nu, (32, 64)),
-                              (union.nu, (0, 64)), (merged.nu, (0, 64))):
+    wake = _wake()
+    args = (wake.x, wake.phi, wake.big_a)
+    first, second = FarBlock.leaf(*args, 0, 32), FarBlock.leaf(*args, 32, 64)
+    union = FarBlock.merge(first, second)
+    bound = 64 * np.finfo(float).eps * np.max(np.abs(union.nu))
+    for moments, (i0, i1) in ((first.nu, (0, 32)), (second.nu, (32, 64)), (union.nu, (0, 64))):
         exact = _leaf_extended(*args, i0, i1)
         assert np.max(np.abs(moments - exact)) < bound
     # not vacuous: a moment of the next leaf is far outside it
-    assert np.max(np.abs(FarBlock.leaf(*args, 64, 96).nu - leaves[1].nu)) > 1e3 * bound
+    assert np.max(np.abs(FarBlock.leaf(*args, 64, 96).nu - second.nu)) > 1e3 * bound
 
 
 def test_truncation_drops_blocks_reaching_the_cut():
@@ -145,8 +136,7 @@ def test_solve_with_and_without_compression_agree(ventilation):
         assert {'brillouin_villat', 'wagner_rear'} <= set(fast.regime)
 
 
-@pytest.mark.parametrize('compiled', [True, False])
-def test_free_surface_with_far_blocks_equals_the_node_by_node_sum(compiled):
+def test_free_surface_with_far_blocks_equals_the_node_by_node_sum():
     # eta behind d1 (principal value, blocks on both sides of the point and blocks too close
     # to it) and ahead of d2, on a ventilated state (M = 4 to t = 0.25, d1 - t ~ 0.19, ~1400
     # nodes in 8 blocks), by the far blocks' moments against every segment summed
@@ -161,7 +151,6 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum(compiled):
     blocks = stepper.wake.block_arrays()
     assert len(stepper.wake.blocks) >= 4 and d1 - t > 0.1
     x = np.concatenate([np.linspace(1e-3, d1 - 1e-3, 25), np.linspace(d2 + 0.01, t + 1, 9)])
-    stepper.model.compiled = compiled
     near = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x)
     far = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks)
     # the moments are exact for the spline and the kernel's interpolant is good to < 1e-15

@@ -14,8 +14,6 @@ the wall time is the median. Printed as Markdown tables:
 * a sweep of impacts over eps, U, V (``batch.run_sweep``, in this process unless ``jobs``);
 * the integrators side by side (``perf/integrators.py``): Heun's method and the exponential
   integrator on three cases against the converged solution;
-* kernels: the M = 2 and M = 10 cases on the numpy path and on the compiled one (numba:
-  evaluation and steps), their wall times and the deviation of their key outputs;
 * scaling: cost against the number of modes M at a fixed step, against the number of
   Chebyshev nodes N, and against the length of the impact (``t_end``: the wake grows by one
   node per step, so the cost of a step grows with the history).
@@ -208,37 +206,6 @@ def accuracy_table(timings, factor):
                    'peak stress MPa', 'rel. dev.', 'reference'], rows)
 
 
-def kernel_comparison(quick=False, repeat=None):
-    """Markdown table: the numpy path against the compiled one (``kernel.py``), same cases.
-
-    The key outputs (peak force, t0, peak stress, stop time) of the two must agree to far
-    below the discretisation error (the kernel is the same arithmetic; ``test_kernel.py``).
-    """
-    if not kernel.AVAILABLE:
-        return 'numba is not installed: only the numpy right-hand side is available'
-    runs = repeat or (2 if quick else 3)
-    short = {'t_end': 0.05} if quick else {}
-    cases = (('rigid M=2 non-vent', dict(short, modes=2, ventilation=False)),
-             ('elastic M=10 vent', dict(short, modes=10, ventilation=True)))
-    rows = []
-    for name, overrides in cases:
-        (w_numpy, _w, s_numpy), (w_numba, _w2, s_numba) = (
-            time_solve(SolverSettings(**overrides, kernel=which, integrator='heun'), runs)
-            for which in ('numpy', 'numba'))
-        deviation = max(abs(_relative(x, y)) for x, y in
-                        zip(key_outputs(s_numba) + (s_numba.stop_time,),
-                            key_outputs(s_numpy) + (s_numpy.stop_time,))
-                        if math.isfinite(x) and math.isfinite(y))
-        rows.append([f'kernels, {name}', runs, _fmt(w_numpy * 1e3, '.1f'),
-                     _fmt(w_numba * 1e3, '.1f'),
-                     _fmt(w_numpy / w_numba, '.2f'), s_numpy.evaluations, s_numba.evaluations,
-                     _fmt(w_numba / max(s_numba.evaluations, 1) * 1e6, '.1f'),
-                     _fmt(deviation, '.1e')])
-    return _table(['case', 'runs', 'numpy ms (median)', 'numba ms (median)', 'speed-up',
-                   'evaluations numpy', 'evaluations numba', 'numba us/evaluation',
-                   'largest rel. deviation (peak F, t0, peak stress, stop)'], rows)
-
-
 def sweep_axes(quick=False):
     """Return the sweep grid over eps, U, V: 5 x 4 x 5 = 100 impacts (quick: 2 x 1 x 2)."""
     if quick:
@@ -352,12 +319,9 @@ def run_bench(quick=False, repeat=None, reference_factor=2.0, sweep_modes=3, job
     """
     clock = time.perf_counter()
     warm = kernel.warm_up()
-    if kernel.AVAILABLE:
-        import numba
-        out(f'right-hand side: numba {numba.__version__} kernel (solver/kernel/); its '
-            f'compilation or cache load took {warm:.2f} s before the timings\n')
-    else:
-        out('right-hand side: numpy (numba is not installed)\n')
+    import numba
+    out(f'right-hand side: numba {numba.__version__} kernel (solver/kernel/); its '
+        f'compilation or cache load took {warm:.2f} s before the timings\n')
     out('## Fixed cases (steel plate of the paper, eps = 8 deg, U = 25, V = 6 m/s, free and '
         'held by a hull; the hull panel of config/hull_panel.yaml; '
         + ('quick: short runs' if quick else 'to the physical stop') + ')\n')
@@ -370,8 +334,6 @@ def run_bench(quick=False, repeat=None, reference_factor=2.0, sweep_modes=3, job
         '(Heun at 160 and 320 steps per period, extrapolated; docs/integrator2.md)\n')
     from plate_impact_ros.perf import integrators
     out(integrators.table(integrators.run(quick, repeat)) + '\n')
-    out('## Compiled (numba: evaluation and steps) against the numpy path\n')
-    out(kernel_comparison(quick) + '\n')
     out('## Sweep\n')
     rows, wall = run_sweep_case(quick, sweep_modes, jobs)
     out(sweep_table(rows, wall, jobs) + '\n')

@@ -64,17 +64,17 @@ def check_settings(settings):
         raise SolverInputError(f'wake_gauss = {settings.wake_gauss}: valid range is [2, 32]')
     if not 0.0 < settings.t_start <= 1e-3:
         raise SolverInputError(f't_start = {settings.t_start}: valid range is (0, 1e-3]')
-    if settings.kernel not in ('auto', 'numba', 'numpy'):
+    if settings.kernel == 'numpy':
         raise SolverInputError(
-            f"kernel = {settings.kernel!r}: valid values are 'auto', 'numba' and 'numpy'")
-    if settings.kernel == 'numba' and not kernel.AVAILABLE:
-        raise SolverInputError("kernel = 'numba' needs the numba package, which is not "
-                               "installed: use 'auto' or 'numpy'")
-    if settings.integrator == 'etd4' and (settings.kernel == 'numpy' or not kernel.AVAILABLE):
+            "kernel = 'numpy' is retired: the compiled kernel is the solver's one "
+            "implementation (NUMBA_DISABLE_JIT=1 runs it as Python, for stepping through it); "
+            "use 'auto' or 'numba'")
+    if settings.kernel not in ('auto', 'numba'):
         raise SolverInputError(
-            "solver.integrator = 'etd4' runs on the compiled kernel (kernel/etd.py; "
-            "NUMBA_DISABLE_JIT=1 runs the same code as Python): kernel = 'numpy' is the "
-            "reference path of 'heun' only")
+            f"kernel = {settings.kernel!r}: valid values are 'auto' and 'numba'")
+    if not kernel.AVAILABLE:
+        raise SolverInputError('the solver needs the numba package, which is not installed '
+                               '(requirements.txt pins it)')
     if settings.rear_rule not in ('creep', 'pin'):
         raise SolverInputError(
             f"rear_rule = {settings.rear_rule!r}: valid values are 'creep' and 'pin'")

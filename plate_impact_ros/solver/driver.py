@@ -175,7 +175,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     steps = 0
     previous_dd2, dt_previous = ev.dd2, settings.t_start
     bracket = None            # step bound while a located switch lies just ahead
-    run = stepper.plain_run and stepper.compiled_step and stepper.model.compiled
+    run = stepper.plain_run and stepper.compiled_step
 
     def contact(ev, t):
         """Check eq. (11) behind d1 and the dry plate ahead of d2 at ``t``.

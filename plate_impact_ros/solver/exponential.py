@@ -19,8 +19,7 @@ driver from the final evaluation, which is the next step's first stage.
 The steps are ``kernel.etd_kutta_step`` and ``kernel.etd_rear_step`` (``kernel/etd.py``, the
 one source: compiled, or plain Python under ``NUMBA_DISABLE_JIT=1``); this class hands them
 the state and runs under ``driver.integrate`` (events, switches and stops as for Heun's
-method). It needs the compiled kernel's evaluation (``SolverSettings.kernel`` 'numpy' is
-Heun's reference path only: ``checks``).
+method).
 """
 
 import math

@@ -20,8 +20,6 @@ first part by Gauss-Chebyshev (smooth integrand). The wake integral uses the spl
 integration of ``wake.py``, with the same subtraction for the principal value.
 """
 
-import math
-
 import numpy as np
 
 from plate_impact_ros.solver import kernel
@@ -65,91 +63,20 @@ def _elevation_and_plate(model, t, a, d1, d2, wx, wphi, wa, x, blocks, leaves=No
     """Return ``(eta, omega)`` at ``x``: ``elevation`` and the plate's ``omega(x - t)``."""
     x = np.asarray(x, dtype=float)
     quad = model.quad
-    m, r = 0.5 * (d1 + d2), 0.5 * (d2 - d1)
-    rule = model.rule_for(r)
+    rule = model.rule_for(0.5 * (d2 - d1))
     weights = rule.w_root * rule.root                           # (pi/N) (1 - y^2)
     low, high, last, xq, nu, *_rest, separation, _points = (
         blocks if blocks is not None else NO_BLOCKS)
     leaves = leaves if leaves is not None else NO_LEAVES
-    if model.compiled:
-        return kernel.surface_elevation(x, t, a, d1, d2, rule.y, weights, model.modes.lam,
-                                        model.modes.by_mode, wx, wphi, wa, quad.unit,
-                                        quad.point_weights, (low, high, last, xq, nu,
-                                                             separation), leaves, CHEB_Y)
-    nodes = m + r * rule.y
-    omega_nodes = model.modes.values(nodes - t, derivatives=0)[0] @ a
-    omega_x = model.modes.values(x - t, derivatives=0)[0] @ a
-    z = (x - m) / r
-    # plate part: r * int sqrt(1-eta^2) omega / (eta - z) d eta
-    difference = (omega_nodes[None, :] - omega_x[:, None]) / (rule.y[None, :] - z[:, None])
-    singular = -math.pi * (z - np.sign(z) * np.sqrt(z * z - 1.0))
-    plate = r * (difference @ weights + omega_x * singular)
-    # wake part: F(xi) = sqrt((d1-xi)(d2-xi)) Phi_x(xi) sampled at the Gauss points
-    big_phi = t * wphi + wa
-    wake = _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu,
-                           separation, leaves)
-    g = np.where(x > d2, 1.0, -1.0) * np.sqrt(np.abs((x - d1) * (x - d2)))
-    return (wake + plate) / (math.pi * g), omega_x
+    return kernel.surface_elevation(x, t, a, d1, d2, rule.y, weights, model.modes.lam,
+                                    model.modes.by_mode, wx, wphi, wa, quad.unit,
+                                    quad.point_weights, (low, high, last, xq, nu, separation),
+                                    leaves, CHEB_Y)
 
 
 NO_BLOCKS = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0),
              np.zeros((4, 0)), 0.0, 0.0, FAR_SEPARATION, FAR_POINTS)
 NO_LEAVES = (np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK)
-
-
-def _wake_elevation(quad, x, wx, big_phi, d1, d2, t, low, high, last, xq, nu, separation,
-                    leaves):
-    """Return the wake sum of ``kernel.wake_elevation`` by numpy (same sums, same blocks)."""
-    leaf_nu, leaf_count, far_block = leaves
-    tau, base_minus, _base_plus, gap = quad.prepare(wx, d1, d2)
-    behind = np.maximum(gap - (d2 - d1), 0.0)                   # d1 - xi = v^2
-    dxi = base_minus * np.sqrt(behind)                          # Gauss weights in xi
-    xi = d2 - gap
-    spline = big_phi[:-1] + (big_phi[1:] - big_phi[:-1]) * tau
-    f_xi = np.sqrt(behind * gap) * spline
-    usable = int(np.argmin(np.append(d1 - high >= separation * (high - low), False)))
-    per_block = xq.size // max(low.size, 1)
-    start = np.concatenate([[0], last[:-1]]).astype(int)
-    wake = np.empty_like(x)
-    for i, xv in enumerate(x):
-        principal = 0.0 < xv < d1
-        f_x = math.sqrt((d1 - xv) * (d2 - xv)) * float(np.interp(xv, wx, big_phi)) \
-            if principal else 0.0
-        near = np.ones(xi.shape[1], dtype=bool)                 # segments summed by Gauss
-        total = 0.0
-        for b in range(usable):
-            width = high[b] - low[b]
-            if not (xv - high[b] >= separation * width or low[b] - xv >= separation * width):
-                # too close: its leaves that are far from x by their moments
-                for leaf in range(start[b] // far_block, min(last[b] // far_block, leaf_count)):
-                    i0, i1 = leaf * far_block, (leaf + 1) * far_block
-                    lo, hi = wx[i0], wx[i1]
-                    lw = hi - lo
-                    if not (xv - hi >= separation * lw or lo - xv >= separation * lw):
-                        continue
-                    near[i0:i1] = False
-                    points = 0.5 * (lo + hi) + 0.5 * (hi - lo) * CHEB_Y
-                    kernel_q = np.sqrt((d1 - points) * (d2 - points)) / (points - xv)
-                    total += float(kernel_q @ (t * leaf_nu[leaf, 0] + leaf_nu[leaf, 1]))
-                    if principal:
-                        total -= f_x * math.log((hi - xv) / (lo - xv))
-                continue
-            near[start[b]:last[b]] = False
-            q = slice(b * per_block, (b + 1) * per_block)
-            kernel_q = np.sqrt((d1 - xq[q]) * (d2 - xq[q])) / (xq[q] - xv)
-            total += float(kernel_q @ (t * nu[0, q] + nu[1, q]))
-            if principal:
-                total -= f_x * math.log((high[b] - xv) / (low[b] - xv))
-        xs, fs, ws = xi[:, near], f_xi[:, near], dxi[:, near]
-        if principal:
-            # principal value: int (F(xi) - F(x))/(xi - x) + F(x) ln((d1 - x)/x)
-            with np.errstate(divide='ignore', invalid='ignore'):
-                ratio = np.where(xs != xv, (fs - f_x) / (xs - xv), 0.0)
-            total += float((ratio * ws).sum()) + f_x * math.log((d1 - xv) / xv)
-        else:
-            total += float((fs * ws / (xs - xv)).sum())
-        wake[i] = total
-    return wake
 
 
 # Points and tolerance of the along-the-way checks of eq. (11) (units of eps L). The gap

@@ -22,11 +22,10 @@ numbers of the paper, reconstruction in ``model.md`` sections 1.2-1.7 and 3.2):
 import math
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
 from plate_impact_ros.solver import chebyshev, kernel
 from plate_impact_ros.solver.chebyshev import LADDER, reach
-from plate_impact_ros.solver.modes import ModeSet, SQRT3
+from plate_impact_ros.solver.modes import ModeSet
 from plate_impact_ros.solver.wake import WakeQuadrature
 
 KUTTA = 'kutta'
@@ -165,11 +164,12 @@ class HydroModel:
         (``rule_for``).
     wake_points : int
         Gauss points per wake segment.
-    compiled : bool
-        Evaluate with the compiled kernel (``kernel.py``; needs numba) instead of numpy.
+
+    ``evaluate`` runs the compiled kernel (``kernel/evaluation.py``, the one implementation
+    of eqs. 13-21 and 31; plain Python under ``NUMBA_DISABLE_JIT=1``).
     """
 
-    def __init__(self, mu, theta, kappa, modes, nodes=32, wake_points=4, compiled=False,
+    def __init__(self, mu, theta, kappa, modes, nodes=32, wake_points=4,
                  supports='free', carrier=(0.0, 0.0), prescribed=False):
         self.mu, self.theta, self.kappa = mu, theta, kappa
         self.modes = ModeSet(modes, supports)
@@ -197,9 +197,9 @@ class HydroModel:
         for level, rule in enumerate(self.rules):
             self.check_weights[level, :rule.count] = rule.w_root * rule.root
         self.evaluations = 0      # calls of ``evaluate`` (cost accounting for the benchmark)
-        if compiled and not kernel.AVAILABLE:
-            raise ImportError('the compiled kernel needs numba (pip install numba)')
-        self.compiled = compiled
+        if not kernel.AVAILABLE:
+            raise ImportError('the solver needs numba (pip install numba; '
+                              'NUMBA_DISABLE_JIT=1 runs its kernels as Python)')
         # constants of the compiled kernel: one array and its layout (``kernel._unpack``
         # makes the views), lambda_max and mu
         self._constants = packed_constants(self.modes, self.rules, self.reach, self.quad,
@@ -243,7 +243,7 @@ class HydroModel:
         return x, values[0], values[1], values[2], omega, omega_x, omega_t, omega_tt0
 
     def evaluate(self, t, a, ad, d1, d2, wx, wphi, wa, kind=KUTTA, far=None):
-        """Evaluate the coupled right-hand side at one state.
+        """Evaluate the coupled right-hand side at one state (``kernel.evaluate_compiled``).
 
         Parameters
         ----------
@@ -274,124 +274,6 @@ class HydroModel:
         if not 0.0 < d1 < d2:
             # a stage of a step past a singular event (the driver stops on the events)
             raise StateOutOfDomain.at(kind, t, d1, d2)
-        if self.compiled:
-            return self._evaluate_compiled(t, a, ad, d1, d2, wx, wphi, wa, kind, far)
-        quad = self.quad
-        delta = d2 - d1
-        r = 0.5 * delta
-        rule = self.rule_for(r)
-        x, p0, p1, p2, omega, omega_x, omega_t, omega_tt0 = self.plate_functions(
-            t, a, ad, d1, d2)
-        if far is not None:
-            i_near, xq, nu, phi0, a0 = far
-            nu_phi, nu_a = nu[0], nu[1]
-            wx, wphi, wa = wx[i_near:], wphi[i_near:], wa[i_near:]
-        tau, base_minus, base_plus, gap = quad.prepare(wx, d1, d2)
-        root_gap = np.sqrt(gap)
-        # Wake integrals sum_j W_j f_j (hat weights W) as sums over the Gauss points of the
-        # factor times the spline f at the points: one (3, points) x (points, 2) product for
-        # the kernels mp, pm, r2 and f = phibar_x, A
-        factors = np.empty((3,) + gap.shape)
-        f_mp = np.multiply(base_minus, root_gap, out=factors[0])  # (d1-xi)^-1/2 (d2-xi)^1/2
-        f_pm = np.divide(base_plus, root_gap, out=factors[1])     # (d1-xi)^1/2 (d2-xi)^-1/2
-        np.divide(f_pm, gap, out=factors[2])                      # (d1-xi)^1/2 (d2-xi)^-3/2
-        phi_new = a_new = None
-        if kind == KUTTA:
-            # eqs. (19) and (17) - t (19) for the last node's values: the sums over the other
-            # nodes (last value 0) plus the last node's hat weight times the unknown
-            wphi[-1] = 0.0
-            wa[-1] = 0.0
-        samples = np.empty((2,) + gap.shape)
-        phi_g = quad.sample(tau, wphi, samples[0])
-        a_g = quad.sample(tau, wa, samples[1])
-        sums = factors.reshape(3, -1) @ samples.reshape(2, -1).T
-        if far is not None:
-            distances = np.array(((d1,), (d2,))) - xq              # d1 - xi, d2 - xi
-            root_d, root_g = np.sqrt(distances)
-            kernels = np.empty((3, xq.size))
-            k_mp = np.divide(root_g, root_d, out=kernels[0])
-            np.divide(root_d, root_g, out=kernels[1])
-            np.divide(kernels[1], distances[1], out=kernels[2])
-            sums += kernels @ nu[:2].T
-        # plate integrals of eqs. (14), (17)-(19): weights (1-y)/(1+y) and (1+y)/(1-y)
-        plate = rule.weight_pair @ np.array((omega, omega_t, omega_x, (x - d1) * omega_x)).T
-        (m_omega, m_omega_t, m_omega_x, m_x_omega_x), plus = plate.tolist()
-        p_omega, p_omega_t, _p_omega_x, p_x_omega_x = plus
-        if kind == KUTTA:
-            last_tau = tau[:, -1]
-            w_last = factors[:, :, -1] @ last_tau             # last node's weight per kernel
-            rhs19 = r * m_omega_t
-            rhs17 = r * (m_omega - t * m_omega_t)
-            phi_new = float((rhs19 - sums[0, 0]) / w_last[0])
-            a_new = float((rhs17 - sums[0, 1]) / w_last[0])
-            wphi[-1] = phi_new
-            wa[-1] = a_new
-            sums[:, 0] += w_last * phi_new
-            sums[:, 1] += w_last * a_new
-        (mp_phi, mp_a), (pm_phi, pm_a), (r2_phi, r2_a) = sums.tolist()
-        k2 = -pm_phi - r * p_omega_t                                 # K(d2), eq. (14)
-        r2 = -0.5 * (t * r2_phi + r2_a) + (r / delta) * (
-            p_omega + p_x_omega_x)                                    # dR/dd2, model.md 1.5
-        dd2 = k2 / r2
-        residual18 = (t * pm_phi + pm_a) + r * p_omega                # eq. (18)
-        residual17 = (t * mp_phi + mp_a) - r * m_omega                # eq. (17)
-        if kind == KUTTA:
-            k1, s1, dd1, c1, rate_free = 0.0, math.nan, None, 0.0, None
-        else:
-            big_phi = t * wphi + wa                                   # Phi_x in the wake
-            k1 = -mp_phi + r * m_omega_t                              # K(d1), eq. (14)
-            f_mm = base_minus / root_gap
-            box = quad.box(f_mp)
-            slope = (big_phi[1:] - big_phi[:-1]) / (wx[1:] - wx[:-1])
-            wake_s1 = box @ slope - 0.5 * (t * quad.integral(f_mm, phi_g)
-                                           + quad.integral(f_mm, a_g))  # phi_g, a_g: no Kutta
-            if far is None:
-                phi_start = big_phi[0]
-            else:
-                phi_start = t * phi0 + a0
-                k_mm = 1.0 / (root_d * root_g)
-                wake_s1 += float(k_mp @ (t * nu[2] + nu[3])) - 0.5 * float(
-                    k_mm @ (t * nu_phi + nu_a))
-            # (d2 - x) omega_x = delta omega_x - (x - d1) omega_x
-            s1 = (math.sqrt(d2 / d1) * phi_start + wake_s1
-                  + (r / delta) * (m_omega - delta * m_omega_x + m_x_omega_x))
-            rate_free = k1 / s1                                       # d1' of eq. (17)'
-            dd1 = rate_free if kind == REAR else 0.0
-            c1 = dd1 * k1 / (math.pi * delta)
-        c2 = dd2 * k2 / (math.pi * delta)
-        # modal forces f = f0 - M_add a'' (eq. 30 with the pressure of eq. 15)
-        singular = (r * c2) * rule.w_plus
-        if c1:
-            singular += (r * c1) * rule.w_minus
-        # r^2 P^T diag(w_root) Q: the regular pressure's modal projection; M_add = -proj P
-        projector = (r * r) * (p0.T @ rule.weighted_operator)          # (M, N)
-        f0 = p0.T @ singular + projector @ omega_tt0
-        minus_m_add = projector @ p0
-        first = self.first
-        add = np.zeros(self.modes.count)
-        _lu, _piv, add[first:], info = dgesv(
-            self.mass[first:, first:] - minus_m_add[first:, first:],
-            (f0 - (self.stiffness * a + self.gravity))[first:])
-        if info != 0:
-            raise np.linalg.LinAlgError(f'eq. (31): singular mass matrix (dgesv info {info})')
-        modal = f0 + minus_m_add @ add
-        wet_mass = self.mass - minus_m_add                            # eq. (31)'s matrix
-        omega_tt = omega_tt0 + p0 @ add
-        force = modal[0]
-        moment = 0.5 * (modal[1] / SQRT3 + modal[0])
-        if kind == KUTTA:
-            e = (r * (rule.w_minus @ omega_tt) - dd2 * k2 / (2.0 * delta)) / (
-                math.pi * math.sqrt(delta))                           # eq. (21), corrected
-        else:
-            e = math.nan
-        return Evaluation(t=t, a=a, ad=ad, add=add, d1=d1, d2=d2, dd1=dd1, dd2=dd2, k1=k1,
-                          k2=k2, r2=r2, s1=s1, e=e, force=force, moment=moment, modal=modal,
-                          c1=c1, c2=c2, phi_new=phi_new, a_new=a_new, residual18=residual18,
-                          residual17=residual17, rate_free=rate_free,
-                          omega_tt=omega_tt, kind=kind, wet_mass=wet_mass)
-
-    def _evaluate_compiled(self, t, a, ad, d1, d2, wx, wphi, wa, kind, far):
-        """``evaluate`` by the compiled kernel (``kernel.evaluate_compiled``)."""
         if far is None:
             has_far, xq, nu, phi0, a0 = False, _NO_FAR[0], _NO_FAR[1], 0.0, 0.0
         else:

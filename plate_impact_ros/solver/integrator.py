@@ -98,21 +98,19 @@ class Stepper:
         self.leading_edge_fraction = 0.0     # step_bound: none
         self.alpha_fraction = 0.0            # step_bound: none
         self.exponential = False             # the compiled runs take Heun's steps
-        compiled = settings.kernel == 'numba' or (settings.kernel == 'auto'
-                                                  and kernel.AVAILABLE)
         self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
-                                settings.chebyshev_nodes, settings.wake_gauss, compiled,
+                                settings.chebyshev_nodes, settings.wake_gauss,
                                 problem.supports, problem.carrier_groups, problem.prescribed)
         self.ventilation = settings.ventilation
-        self.wake = Wake(compiled=self.model.compiled)
+        self.wake = Wake()
         self.switches = []
         self._slope = None        # dE/dd1 at the last Brillouin-Villat root (_secant)
         self.rear_rule = settings.rear_rule
         self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
         self.history = []         # (t, d1) of the last accepted Brillouin-Villat samples
         self.compress = settings.wake_compression   # far wake in blocks (wake.py)
-        # the Kutta-phase step compiled (kernel.kutta_step) whenever the evaluation is; the
-        # Python methods below are its reference (tests set this False to compare)
+        # Heun's steps compiled (kernel.kutta_step, rear_step); the Python methods below are
+        # their reference (tests set this False to compare)
         self.compiled_step = True
         # the plain steps taken by kernel.kutta_run and kernel.rear_run, the driver's loop
         # compiled (driver.integrate; tests set this False to compare)
@@ -150,7 +148,7 @@ class Stepper:
         wake node. ``keep`` ``trailing_edge``: ``(abandoned, None)`` instead of the
         Brillouin-Villat root when ``E > 0`` at the trailing edge.
         """
-        if self.compiled_step and self.model.compiled and keep is None:
+        if self.compiled_step and keep is None:
             return self._resolve_compiled(t, a, ad, d2, guess, math.nan)
         wake = self.wake
         last = wake.x[wake.count - 1]
@@ -171,7 +169,7 @@ class Stepper:
         Returns ``(brillouin_villat, ev)``, or ``(wagner_rear, None)`` when ``E(low+) < 0``
         (``E`` decreases through its root, so there is no root ahead).
         """
-        if self.compiled_step and self.model.compiled:
+        if self.compiled_step:
             return self._resolve_compiled(t, a, ad, d2, guess, low)
         delta = d2 - low
         if not delta > 0.0:
@@ -336,7 +334,7 @@ class Stepper:
         as soon as a stage shows that it does not (the driver's attempts longer than the event
         resolution, which are repeated shorter whatever their regime).
         """
-        if self.compiled_step and self.model.compiled:
+        if self.compiled_step:
             return self._kutta_step_compiled(t, ev, dt, guess_rate, keep)
         a, ad, d2 = ev.a, ev.ad, ev.d2
         t1 = t + dt
@@ -551,7 +549,7 @@ class Stepper:
 
     def rear_step(self, t, ev, dt):
         """Heun step in the rear Wagner phase (``d1`` integrated with ``d1' = K(d1)/S1``)."""
-        if self.compiled_step and self.model.compiled:
+        if self.compiled_step:
             return self._rear_step_compiled(t, ev, dt)
         t1 = t + dt
         ev_p = self.rear_eval(t1, ev.a + dt * ev.ad, ev.ad + dt * ev.add,

@@ -237,7 +237,7 @@ class SolverSettings:
     max_steps: int = 200000
     rear_rule: str = 'creep'       # rear phase with d1' > 0 and no Brillouin-Villat root ahead
     wake_compression: bool = True  # far wake in Chebyshev blocks (wake.py; False: node by node)
-    kernel: str = 'auto'           # right-hand side: 'numba' (kernel.py), 'numpy', 'auto'
+    kernel: str = 'auto'           # 'auto' or 'numba': the compiled kernel ('numpy' retired)
     integrator: str = 'etd4'       # 'etd4' (exponential.py) or 'heun' (integrator.py)
 
     def __post_init__(self):

@@ -14,7 +14,7 @@ from plate_impact_ros.solver import kernel, loads
 from plate_impact_ros.solver.modes import SQRT3
 
 
-STRESS_ROWS = 256         # samples per block of the peak-stress search (Solution._stress_max)
+STRESS_ROWS = 256         # samples per block of Solution.stress_envelope's products
 
 
 def transmitted_si(load, moment, groups):
@@ -80,7 +80,8 @@ class Solution:
       ``message``, ``stop_time``, ``t0_separation``, ``wetted_length_max``, ``switches``,
       ``free_surface``, ``violations``, ``pressure_snapshots``, ``warnings``, ``groups``,
       ``problem``, ``settings``, and the cost ``wall_time``, ``steps``, ``evaluations``,
-      ``wake_nodes``, ``step_nominal``, ``kernel`` (``'numba'`` or ``'numpy'``).
+      ``wake_nodes``, ``step_nominal``, ``kernel`` (``'numba'``: the compiled kernel, the one
+      implementation).
 
     ``plate_state(i, s)`` gives deflection, stress and pressure along the plate in SI units;
     ``to_dict()`` the JSON form of the CLI.
@@ -136,7 +137,7 @@ class Solution:
                     'step_nominal': math.nan, 'switches': [],
                     'free_surface': [], 'violations': [], 't0_separation': math.nan,
                     'wetted_length_max': math.nan,
-                    'kernel': 'numba' if model.compiled else 'numpy'}
+                    'kernel': 'numba'}
         defaults.update(extras or {})
         for name, value in defaults.items():
             setattr(self, name, value)
@@ -186,31 +187,18 @@ class Solution:
             np.maximum(envelope, block, out=envelope)
         return envelope * abs(self.groups['stress_scale'])
 
-    def _stress_max(self, stations, rows=STRESS_ROWS, compiled=None):
+    def _stress_max(self, stations):
         """Return ``(|sigma| max over stations, its station index)`` for every sample.
 
-        With the compiled kernel (``compiled``: as the model) ``kernel.stress_peaks``;
-        otherwise the same products as ``_stress``, ``rows`` samples at a time: the (samples
-        x stations) table is never held whole, so it stays in cache (2538 x 401 samples of
-        the paper's case: 9.3 -> 1.6 ms by numpy, 0.8 ms compiled).
+        ``kernel.stress_peaks``: the (samples x stations) table of ``_stress`` is never held
+        whole, each sample's row searched by bounded intervals (0.8 ms for the 2538 x 401
+        samples of the paper's case under Heun's method; 9.3 ms by numpy's whole table).
         """
         table = np.ascontiguousarray(self._model.modes.values(stations)[2].T)
-        if self._model.compiled if compiled is None else compiled:
-            return kernel.stress_peaks(np.ascontiguousarray(self.a), table,
-                                       float(self.groups['stress_scale']),
-                                       self._model.modes.derivative_bounds((2, 4)),
-                                       float(stations[1] - stations[0]))
-        count = len(self.a)
-        peak = np.zeros(count)
-        where = np.zeros(count, dtype=int)
-        for begin in range(0, count, rows):
-            stress = self.a[begin:begin + rows] @ table
-            stress *= self.groups['stress_scale']
-            np.abs(stress, out=stress)
-            index = stress.argmax(axis=1)
-            where[begin:begin + rows] = index
-            peak[begin:begin + rows] = stress[np.arange(index.size), index]
-        return peak, where
+        return kernel.stress_peaks(np.ascontiguousarray(self.a), table,
+                                   float(self.groups['stress_scale']),
+                                   self._model.modes.derivative_bounds((2, 4)),
+                                   float(stations[1] - stations[0]))
 
     def plate_state(self, i, s):
         """SI state of the plate at output sample ``i`` and stations ``s`` (0..1).

@@ -45,14 +45,6 @@ LEAF_RULE = (_CHEB_Y, _CHEB_BARY, CHEB_TO_VALUES) + _LEAF_GAUSS  # the compiled 
 CHEB_Y = _CHEB_Y            # the blocks' Chebyshev points on [-1, 1] (free_surface.py)
 
 
-def _lagrange(y):
-    """Return the Lagrange basis of the block's Chebyshev points at ``y`` in [-1, 1]: (P, n)."""
-    diff = y[None, :] - _CHEB_Y[:, None]
-    diff[diff == 0.0] = 1e-300          # a point on a node: that basis function -> 1
-    terms = _CHEB_BARY[:, None] / diff
-    return terms / terms.sum(axis=0)
-
-
 class FarBlock:
     """One compressed block: nodes ``i0..i1``, Chebyshev points ``xq`` and moments ``nu``.
 
@@ -69,45 +61,21 @@ class FarBlock:
         self.nu = nu
 
     @classmethod
-    def leaf(cls, x, phi, big_a, i0, i1, compiled=False):
+    def leaf(cls, x, phi, big_a, i0, i1):
         """Block of the segments ``i0..i1`` with moments by Gauss-Legendre (exact).
 
-        ``compiled``: the same sums by ``kernel.block_leaf``.
+        ``kernel.block_leaf``: the moments of the Chebyshev polynomials, converted to the
+        Lagrange basis by ``CHEB_TO_VALUES``.
         """
-        if compiled:
-            nu = kernel.block_leaf(x, phi, big_a, i0, i1, CHEB_TO_VALUES, *_LEAF_GAUSS)
-            return cls(i0, i1, float(x[i0]), float(x[i1]), nu)
-        xs = x[i0:i1 + 1]
-        low, high = float(xs[0]), float(xs[-1])
-        nodes, weights = _LEAF_GAUSS
-        left, length = xs[:-1], np.diff(xs)
-        xg = left + 0.5 * length * (nodes[:, None] + 1.0)             # (G, S)
-        wg = 0.5 * length * weights[:, None]
-        tau = (xg - left) / length
-        basis = _lagrange(((xg - 0.5 * (low + high)) / (0.5 * (high - low))).ravel())
-        rows = []
-        for values in (phi[i0:i1 + 1], big_a[i0:i1 + 1]):
-            step = np.diff(values)
-            rows.append((wg * (values[:-1] + tau * step)).ravel())
-        for values in (phi[i0:i1 + 1], big_a[i0:i1 + 1]):
-            rows.append((wg * (np.diff(values) / length)).ravel())
-        return cls(i0, i1, low, high, np.array(rows) @ basis.T)
+        nu = kernel.block_leaf(x, phi, big_a, i0, i1, CHEB_TO_VALUES, *_LEAF_GAUSS)
+        return cls(i0, i1, float(x[i0]), float(x[i1]), nu)
 
     @classmethod
-    def merge(cls, first, second, compiled=False):
-        """Block of two adjacent blocks; moments from the children's (exact).
-
-        ``compiled``: the same sums by ``kernel.block_merge``.
-        """
+    def merge(cls, first, second):
+        """Block of two adjacent blocks; moments from the children's (``kernel.block_merge``)."""
         low, high = first.low, second.high
-        if compiled:
-            nu = kernel.block_merge(first.nu, first.xq, second.nu, second.xq, low, high,
-                                    _CHEB_Y, _CHEB_BARY)
-            return cls(first.i0, second.i1, low, high, nu)
-        nu = np.zeros((4, FAR_POINTS))
-        for child in (first, second):
-            basis = _lagrange((child.xq - 0.5 * (low + high)) / (0.5 * (high - low)))
-            nu += child.nu @ basis.T
+        nu = kernel.block_merge(first.nu, first.xq, second.nu, second.xq, low, high,
+                                _CHEB_Y, _CHEB_BARY)
         return cls(first.i0, second.i1, low, high, nu)
 
     def usable(self, d1):
@@ -118,8 +86,7 @@ class FarBlock:
 class Wake:
     """Spline nodes ``x_j`` with ``phibar_x`` and ``A`` values, in growable buffers."""
 
-    def __init__(self, capacity=1024, compiled=False):
-        self.compiled = compiled  # the far blocks' moments by the kernel (FarBlock)
+    def __init__(self, capacity=1024):
         self.x = np.empty(capacity)
         self.phi = np.empty(capacity)
         self.big_a = np.empty(capacity)
@@ -226,8 +193,7 @@ class Wake:
             end = start + FAR_BLOCK
             if d1 - self.x[end] < FAR_SEPARATION * (self.x[end] - self.x[start]):
                 break
-            blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end,
-                                        self.compiled))
+            blocks.append(FarBlock.leaf(self.x, self.phi, self.big_a, start, end))
             self.leaf_nu[start // FAR_BLOCK] = blocks[-1].nu
             self._blocks_changed()
             start = end
@@ -237,7 +203,7 @@ class Wake:
             first, second = blocks[i], blocks[i + 1]
             if (first.segments == second.segments
                     and d1 - second.high >= FAR_SEPARATION * (second.high - first.low)):
-                blocks[i:i + 2] = [FarBlock.merge(first, second, self.compiled)]
+                blocks[i:i + 2] = [FarBlock.merge(first, second)]
                 self._blocks_changed()
                 i = min(i, len(blocks) - 2)
             else:
@@ -320,7 +286,7 @@ class Wake:
 
     def copy(self):
         """Make an independent copy of the wake (used for trial steps)."""
-        other = Wake(self.x.size, self.compiled)
+        other = Wake(self.x.size)
         n = self.count
         other.x[:n] = self.x[:n]
         other.phi[:n] = self.phi[:n]

@@ -1,13 +1,16 @@
 """The compiled parts of the solver: the right-hand side, the Kutta-phase step, eqs. (13)-(23).
 
-``evaluate_compiled`` is the arithmetic of ``HydroModel.evaluate`` (``hydro.py``, which holds
-the equations and their derivation) as one loop kernel compiled by numba: the modes (eqs.
+``evaluate_compiled`` is ``HydroModel.evaluate`` (``hydro.py`` holds the model's constants and
+states the equations) as one loop kernel compiled by numba, the solver's one implementation
+of the right-hand side (plain Python under ``NUMBA_DISABLE_JIT=1``): the modes (eqs.
 25-26), the plate functions, the wake integrals of eqs. (14), (17)-(19) (product integration
 near ``d1``, the compressed far blocks of ``wake.py`` behind it), the Kutta node of (19) and
 (17) - t (19), ``K(d1)``, ``K(d2)``, ``d2'`` (18)', ``d1'`` (17)', the pressure's modal
-projection (30), the mass system (31) and ``E`` of eq. (21). Same operations as the numpy
-path, in a different order of summation: the two agree to round-off
-(``test_kernel.py``: 1e-11 relative for the states of every phase, 1e-8 for whole solves).
+projection (30), the mass system (31) and ``E`` of eq. (21). It is checked against what is
+known independently (``K`` of eq. 14 by QUADPACK in ``test_hydro.py``, the self-similar
+solution and the pressure of eq. 15 integrated by QUADPACK in ``test_integrator.py``, eq. 22
+in ``test_ventilation.py``); until the numpy twin was retired it agreed with it to 1e-11
+relative at the states of every phase.
 
 ``kutta_step`` is ``integrator.Stepper.kutta_step`` (with ``resolve_kutta``,
 ``brillouin_villat_root``, ``_secant``, ``kutta_eval``) line by line, on the wake's buffers
@@ -17,9 +20,9 @@ evaluations. The Python methods are its reference; ``test_stepkernel.py`` checks
 give equal solves (the same floating-point operations). Failures come back as codes and
 ``Stepper`` raises the Python methods' exceptions with their messages.
 
-Why compiled: the numpy path spends ~1 us per array operation whatever its size on ~100
-operations on 32-element arrays per evaluation, and the Python around the evaluations cost as
-much again (``docs/performance.md``); here they are loops.
+Why compiled: numpy spends ~1 us per array operation whatever its size on ~100 operations on
+32-element arrays per evaluation, and the Python around the evaluations cost as much again
+(``docs/performance.md``); here they are loops.
 
 Savings of arithmetic, by exact identities:
 
@@ -38,7 +41,7 @@ Savings of arithmetic, by exact identities:
 * in the far wake ``(d1-xi)^{-1/2} (d2-xi)^{-1/2}`` is computed first (one square root, one
   division) and the other kernels from it;
 * ``M_add = -r^2 P^T W P`` (``W`` the weighted pressure operator) is formed as ``projector @
-  P`` with ``projector = r^2 P^T W`` reused for ``f0``, as in the numpy path; ``W`` is
+  P`` with ``projector = r^2 P^T W`` reused for ``f0``; ``W`` is
   symmetric and ``-W`` positive definite, so ``M_add`` is formed on and above its diagonal
   only and ``mu I + M_add`` is solved by Cholesky's factorisation (half the work of LU with
   pivoting).
@@ -77,8 +80,8 @@ solve's kernels load in ~0.15 s in a new process instead of ~0.45 s.
 The entry points release the GIL (``nogil``): in the slamming node the executor thread keeps
 serving callbacks while the solver thread is inside a kernel.
 
-Without numba (``AVAILABLE`` False) the numpy path and the Python step are used
-(``HydroModel``, ``SolverSettings.kernel``).
+Without numba (``AVAILABLE`` False) the solver refuses to run (``checks.check_settings``):
+numba is pinned in ``requirements.txt``.
 """
 
 import math
@@ -162,7 +165,7 @@ def warm_up():
     import time
     from plate_impact_ros.solver.hydro import HydroModel, KUTTA, REAR
     clock = time.perf_counter()
-    model = HydroModel(0.16, 0.24, 0.28, 3, compiled=True)
+    model = HydroModel(0.16, 0.24, 0.28, 3)
     a, ad = model.modes.initial_coordinates(), np.zeros(3)
     x = np.array([0.0, 0.01, 0.02])
     far = (1, x[:1] - 0.5, np.zeros((4, 1)), 0.0, 0.0)     # same argument types as a run
@@ -171,7 +174,7 @@ def warm_up():
             model.evaluate(0.02, a, ad, 0.02, 0.05, x.copy(), np.ones(3), np.zeros(3), kind,
                            use_far)
     from plate_impact_ros.solver.wake import Wake
-    blocks = Wake(compiled=True)
+    blocks = Wake()
     for node in np.linspace(0.0, 1.0, 129):
         blocks.append(node, node, 1.0 - node)
     blocks.compress(3.0)                                    # block_leaf and block_merge
