@@ -248,28 +248,35 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
     assert runs.stop_time == pytest.approx(python.stop_time, rel=1e-12)
 
 
-def test_the_last_sample_before_alpha_turns_negative_lands_next_to_the_stop():
-    # the paper's ventilated case: the force rises steeply as alpha falls to zero, and the
-    # peak force is the last sample before the alpha_negative stop. etd4's steps approach
-    # that stop (Stepper.step_bound, kernel._end_bound) down to the events' resolution
-    # h/64 and then land h/64/END_LANDING short of the predicted zero, so the last sample
-    # lies within twice that of the stop (the landing's rule) and the peak force is the
-    # force at the stop (from a run at a 16 times shorter step, extrapolated linearly to its
-    # stop) within the issue's 0.05 %: measured 9.0e-5; landing anywhere within h/64 it was
-    # 1.8e-3 low, and without the bound 10 %
-    problem = ImpactProblem()
-    default = solve(problem, SolverSettings(integrator='etd4'))
-    fine = solve(problem, SolverSettings(integrator='etd4', dt_max=5.5e-5))
+def _assert_lands_at_its_peak(default, fine, stop):
+    """Assert that the last sample of ``default`` lies next to its ``stop``, its peak force.
+
+    Within 2.5 landings (``h/64/END_LANDING``; the end is predicted from a rate, so 2.5
+    rather than the rule's 2) before the stop, and the force there within the issue's 0.05 %
+    of the force at the stop of ``fine`` (a 16 times shorter step, extrapolated linearly).
+    """
     for sol in (default, fine):
-        assert sol.stop_reason == 'alpha_negative', sol.message
+        assert sol.stop_reason == stop, sol.message
     landing = default.step_nominal / EVENT_REFINEMENT / END_LANDING
-    # the zero is predicted from a1's rate: 2.5 rather than 2 landings (measured 1.02)
     assert 0.0 < default.stop_time - default.t[-1] <= 2.5 * landing
     slope = (fine.force[-1] - fine.force[-2]) / (fine.t[-1] - fine.t[-2])
     assert slope > 0.0
     at_stop = fine.force[-1] + slope * (fine.stop_time - fine.t[-1])
     assert np.max(np.abs(default.force)) == pytest.approx(default.force[-1], rel=1e-12)
     assert default.force[-1] == pytest.approx(at_stop, rel=5e-4)
+
+
+def test_the_last_sample_before_alpha_turns_negative_lands_next_to_the_stop():
+    # the paper's ventilated case: the force rises steeply as alpha falls to zero, and the
+    # peak force is the last sample before the alpha_negative stop. etd4's steps approach
+    # that stop (Stepper.step_bound, kernel._end_bound) down to the events' resolution
+    # h/64 and then land h/64/END_LANDING short of the predicted zero: measured 1.02
+    # landings before the stop, the peak 9.0e-5 from the force at the stop; landing anywhere
+    # within h/64 it was 1.8e-3 low, and without the bound 10 %
+    problem = ImpactProblem()
+    _assert_lands_at_its_peak(solve(problem, SolverSettings(integrator='etd4')),
+                              solve(problem, SolverSettings(integrator='etd4', dt_max=5.5e-5)),
+                              'alpha_negative')
 
 
 @pytest.mark.parametrize('times', [(), (0.42,)])
@@ -278,20 +285,10 @@ def test_the_last_sample_before_the_leading_edge_is_wetted_lands_next_to_the_sto
     # h/64 before the leading_edge_wetted stop, and its peak is the last sample. The approach
     # to the edge lands next to the predicted end as the approach to alpha = 0 does
     # (kernel._end_bound): measured 1.4e-7 and 6.8e-8 before the stop (0.63 and 0.32
-    # landings) with and without an output time at 0.42 that moves the steps; before, 9.6e-7
-    # and 6.4e-6, the peak 4548.1 and 4533.8 kN/m. Against the force at the stop from a run at
-    # a 16 times shorter step, extrapolated linearly to its stop: within the issue's 0.05 %
-    # (measured 7.9e-5 and 4.0e-5)
+    # landings) with and without an output time at 0.42 that moves the steps, the peak 7.9e-5
+    # and 4.0e-5 from the force at the stop; before, 9.6e-7 and 6.4e-6 before it, the peak
+    # 4548.1 and 4533.8 kN/m against 4550.3
     problem = ImpactProblem(supports='pinned', motion='prescribed')
-    default = solve(problem, SolverSettings(), pressure_times=times)
-    fine = solve(problem, SolverSettings(dt_max=5.5e-5))
-    for sol in (default, fine):
-        assert sol.stop_reason == 'leading_edge_wetted', sol.message
-    landing = default.step_nominal / EVENT_REFINEMENT / END_LANDING
-    # the end is predicted from d2's rate: 2.5 rather than 2 landings
-    assert 0.0 < default.stop_time - default.t[-1] <= 2.5 * landing
-    slope = (fine.force[-1] - fine.force[-2]) / (fine.t[-1] - fine.t[-2])
-    assert slope > 0.0
-    at_stop = fine.force[-1] + slope * (fine.stop_time - fine.t[-1])
-    assert np.max(np.abs(default.force)) == pytest.approx(default.force[-1], rel=1e-12)
-    assert default.force[-1] == pytest.approx(at_stop, rel=5e-4)
+    _assert_lands_at_its_peak(solve(problem, SolverSettings(), pressure_times=times),
+                              solve(problem, SolverSettings(dt_max=5.5e-5)),
+                              'leading_edge_wetted')
