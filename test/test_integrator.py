@@ -7,9 +7,8 @@ import pytest
 from scipy.integrate import quad
 
 from plate_impact_ros.solver import ImpactProblem, self_similar, solve, SolverSettings
-from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.driver import integrate, make_stepper
 from plate_impact_ros.solver.hydro import HydroModel
-from plate_impact_ros.solver.integrator import Stepper
 
 PHYSICAL_STOPS = ('alpha_negative', 'leading_edge_wetted')
 
@@ -19,7 +18,7 @@ def test_prescribed_constant_velocity_reproduces_self_similar_solution():
     # stepper (wake marching, d2 ODE, pressure) must give d2 = c t and F = (F/t) t.
     problem = ImpactProblem(gravity=0.0)
     settings = SolverSettings(modes=2, ventilation=False, t_end=0.35, dt=2e-3)
-    stepper = Stepper(problem, settings, settings.dt)
+    stepper = make_stepper(problem, settings, settings.dt)
     stepper.model = HydroModel(1e12, problem.theta, 0.0, 2, settings.chebyshev_nodes,
                                settings.wake_gauss)
     solution = integrate(stepper)
@@ -28,7 +27,8 @@ def test_prescribed_constant_velocity_reproduces_self_similar_solution():
     assert solution.d2[-1] < solution.t[-1] + 1.0          # still inside the plate
     late = solution.t > 1e-3
     # the self-similar state is exactly representable (phibar_x = B, A = a x linear, d2'
-    # constant): what remains is wake quadrature at the start (8e-8 at t = 1e-6, decaying)
+    # constant): what remains is wake quadrature at the start (8e-8 at t = 1e-6, decaying;
+    # measured for t > 1e-3 at most 3.8e-10 with etd4, 2.3e-12 with Heun's method)
     assert np.abs(solution.d2[late] / solution.t[late] - similar.c).max() < 1e-8
     assert np.abs(solution.force[late] / solution.t[late] / similar.force_per_t - 1).max() < 1e-8
     assert np.abs(solution.moment[late] / solution.t[late] ** 2

@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.driver import integrate, make_stepper
 from plate_impact_ros.solver.free_surface import elevation, wake_arrays
-from plate_impact_ros.solver.integrator import Stepper
 
 
 @pytest.fixture(scope='module')
@@ -110,10 +109,11 @@ def test_free_surface_below_plate_at_0_37(elastic):
 def test_eq22_gap_asymptotics_at_trailing_edge():
     # trailing-edge phase, rigid plate, t = 0.05: omega - eta = 4 E (d1-x)^{3/2} / (3 d1'^2)
     # with d1' = 1; fitted with half-integer powers 3/2, 5/2, 7/2 on 5e-4 < d1 - x < 5e-3
-    # (ratio to 4E/3 found: 0.99993, the same with dt = 5e-5)
+    # (ratio to 4E/3 found: 1.00004 with etd4, 1.00013 at dt = 5e-5; Heun's method 0.99993
+    # and 1.00005)
     problem = ImpactProblem()
     settings = SolverSettings(modes=2, ventilation=False, t_end=0.05, dt=2e-4)
-    stepper = Stepper(problem, settings, settings.dt)
+    stepper = make_stepper(problem, settings, settings.dt)
     sol = integrate(stepper)
     t, a, d1, d2, e = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1], sol.e[-1]
     wx, wphi, wa = wake_arrays(stepper, _last(stepper, sol))
@@ -174,7 +174,7 @@ def test_contact_check_detects_plate_below_free_surface_ahead():
     from plate_impact_ros.solver.free_surface import contact_check
     problem = ImpactProblem()
     settings = SolverSettings(modes=2, t_end=0.2)
-    stepper = Stepper(problem, settings, 8.8e-4)
+    stepper = make_stepper(problem, settings, 8.8e-4)
     sol = integrate(stepper)
     ev = _last(stepper, sol)
     assert contact_check(stepper, ev)[0] == []       # the real state: no contact

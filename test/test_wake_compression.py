@@ -138,12 +138,11 @@ def test_solve_with_and_without_compression_agree(ventilation):
 
 def test_free_surface_with_far_blocks_equals_the_node_by_node_sum():
     # eta behind d1 (principal value, blocks on both sides of the point and blocks too close
-    # to it) and ahead of d2, on a ventilated state (M = 4 to t = 0.25, d1 - t ~ 0.19, ~1400
-    # nodes in 8 blocks), by the far blocks' moments against every segment summed
-    from plate_impact_ros.solver.driver import integrate
+    # to it) and ahead of d2, on a ventilated state (M = 4 to t = 0.25, d1 - t ~ 0.19, ~1280
+    # nodes in 9 blocks), by the far blocks' moments against every segment summed
+    from plate_impact_ros.solver.driver import integrate, make_stepper
     from plate_impact_ros.solver.free_surface import elevation, wake_arrays
-    from plate_impact_ros.solver.integrator import Stepper
-    stepper = Stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
+    stepper = make_stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
     sol = integrate(stepper)
     t, a, d1, d2 = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1]
     ev = stepper.kutta_eval(t, a, sol.a_dot[-1], d2, d1)
@@ -155,7 +154,7 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum():
     far = elevation(stepper.model, t, a, d1, d2, wx, wphi, wa, x, blocks)
     # the moments are exact for the spline and the kernel's interpolant is good to < 1e-15
     # relative; the node-by-node Gauss sums (4 points in v per segment) and round-off over
-    # ~5600 terms differ by ~1e-14 (measured 5e-15): 1e-12 of the largest |eta|
+    # ~5100 terms differ by ~1e-14 (measured 1.8e-15): 1e-12 of the largest |eta|
     assert np.max(np.abs(far - near)) <= 1e-12 * np.max(np.abs(near))
     # the blocks too close to a point by their leaves far from it: the same to 1e-12
     leaves = stepper.wake.leaf_arrays()
@@ -172,12 +171,8 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum():
 def test_blocks_of_the_compiled_runs_are_those_of_the_farblocks():
     # kernel.kutta_run compresses the wake itself and Wake.set_blocks keeps its arrays as
     # block_arrays()'s cache: they must equal the arrays built from the FarBlock objects
-    from plate_impact_ros.solver import kernel
-    from plate_impact_ros.solver.driver import integrate
-    from plate_impact_ros.solver.integrator import Stepper
-    if not kernel.AVAILABLE:
-        pytest.skip('numba not installed')
-    stepper = Stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
+    from plate_impact_ros.solver.driver import integrate, make_stepper
+    stepper = make_stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
     integrate(stepper)
     assert stepper.run_steps > 0 and len(stepper.wake.blocks) >= 4
     kept = stepper.wake.block_arrays()

@@ -138,9 +138,14 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
                 f'(0, solver.t_end = {settings.t_end}]')
     warnings = (checks.theory_warnings(problem) + checks.support_warnings(problem, settings)
                 + checks.motion_warnings(problem, settings))
-    stepper_class = ExponentialStepper if settings.integrator == 'etd4' else Stepper
-    return integrate(stepper_class(problem, settings, step), pressure_times, warnings,
+    return integrate(make_stepper(problem, settings, step), pressure_times, warnings,
                      free_surface_times, on_samples)
+
+
+def make_stepper(problem, settings, step):
+    """Return the stepper of ``settings.integrator`` (etd4's or Heun's) at the step ``step``."""
+    stepper_class = ExponentialStepper if settings.integrator == 'etd4' else Stepper
+    return stepper_class(problem, settings, step)
 
 
 def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
