@@ -65,7 +65,8 @@ def _at(solution, t):
 
 def _richardson(problem, settings, steps=(80, 160)):
     """Heun's method at two steps per period and the order-2 extrapolation of F(0.3), stop."""
-    runs = [solve(problem, SolverSettings(steps_per_period=spp, dt_max=0.01, **settings),
+    runs = [solve(problem, SolverSettings(steps_per_period=spp, dt_max=0.01, integrator='heun',
+                                          **settings),
                   pressure_times=(0.3,)) for spp in steps]
     coarse, fine = runs
     force = _at(fine, 0.3) + (_at(fine, 0.3) - _at(coarse, 0.3)) / 3.0
@@ -240,7 +241,7 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
     runs, python = solutions
     assert rejected and all('outside 0 < d1 < d2' in message for _t, _dt, message in rejected)
     assert rejected[0][0] == pytest.approx(0.14176, abs=1e-5)
-    heun = solve(problem, SolverSettings())
+    heun = solve(problem, SolverSettings(integrator='heun'))
     for sol in (runs, python):
         assert sol.stop_reason == heun.stop_reason == 'free_surface_contact', sol.message
         assert sol.stop_time == pytest.approx(heun.stop_time, abs=1e-3)

@@ -17,7 +17,7 @@ def test_prescribed_rigid_plate_is_the_self_similar_solution():
     # a rigid plate (M = 2) in prescribed constant-velocity motion, separation at the
     # trailing edge: exactly self-similar (model.md) until the forward contact point reaches
     # the leading edge, c t = 1 + t. The wake spline represents phibar_x = B exactly and the
-    # contact-point ODE is integrated by Heun's method on a linear solution: round-off only
+    # contact-point ODE is integrated (etd4: by RK4) on a linear solution: round-off only
     problem = ImpactProblem(motion='prescribed')
     solution = solve(problem, SolverSettings(modes=2, ventilation=False))
     similar = self_similar(problem.chi)
