@@ -44,3 +44,8 @@
                                  # converged force; over 48 slams (3-14 deg, 8-22 m/s, 0.5-7 m/s)
                                  # the same stops, the peaks within Heun's own error (3.5e-4);
                                  # the package's default too; 'heun' stays selectable
+      dt_max: 0.002              # L/U: T_2/40 of this panel, the step etd4's physics asks for
+                                 # (the default 8.8e-4 is set by the paper's plate's events):
+                                 # 1.8x faster; over the 48 slams the same stops, no switches,
+                                 # the peak force within 1.3e-4 and the peak stress within
+                                 # 9.2e-5 of a run at 2.2e-4 (at 8.8e-4: 2.3e-5, 3.3e-5)

@@ -123,9 +123,10 @@ def test_etd4_clamped_plate_in_prescribed_motion():
 
 
 def test_the_users_panel_is_solved_by_etd4_to_the_converged_loads():
-    # config/hull_panel.yaml, the demo's and the users' case, sets solver.integrator = etd4:
-    # its slam (10 deg, 15, 2 m/s, clamped, prescribed motion) against Heun's method
-    # extrapolated from 80 and 160 steps per period. Measured 5.4e-8 (F) and 7.6e-8 (stop);
+    # config/hull_panel.yaml, the demo's and the users' case, sets solver.integrator = etd4
+    # and solver.dt_max = 0.002 (T_2/40 of the panel): its slam (10 deg, 15, 2 m/s, clamped,
+    # prescribed motion) against Heun's method extrapolated from 80 and 160 steps per period.
+    # Measured 9.7e-7 (F) and 6.7e-7 (stop) (at the package's dt_max 8.8e-4: 4.3e-7, 7.6e-8);
     # Heun's method at its default step: 1.3e-5 and 4e-10 (docs/integrator2.md). The bound:
     # a tenth of the 0.05 % goal, as for the paper's held plate above
     values = parameters.resolve(parameters.read_parameters_file(
