@@ -1,9 +1,11 @@
-"""The compiled steps (solver/kernel.py: kutta_step, rear_step, kutta_run) against Python.
+"""The compiled runs (kernel.kutta_run, rear_run) and steps against the driver's Python loop.
 
-Three paths on the same compiled evaluation: the Python methods of ``Stepper`` and the loop
-of ``driver.integrate`` (the reference), the compiled single steps, and the compiled single
-steps with the plain steps taken by ``kernel.kutta_run`` and ``kernel.rear_run`` (with their
-halvings across a switch and their free-surface checks).
+For each integrator, on the same compiled evaluation: the loop of ``driver.integrate`` taking
+every step itself (the reference), and the plain steps taken by ``kernel.kutta_run`` and
+``kernel.rear_run`` (with their halvings across a switch and their free-surface checks).
+Heun's method has a third path, its Python steps (``Stepper.kutta_step``, ``rear_step``),
+the reference of its compiled steps (``kernel.kutta_step``, ``rear_step``); etd4's steps
+exist compiled only (``kernel/etd.py``).
 """
 
 import math
@@ -12,11 +14,9 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.solver import checks, free_surface, ImpactProblem, kernel, SolverSettings
-from plate_impact_ros.solver.driver import integrate
-from plate_impact_ros.solver.integrator import NODE_TOL, Stepper
+from plate_impact_ros.solver.driver import integrate, make_stepper
+from plate_impact_ros.solver.integrator import NODE_TOL
 from plate_impact_ros.solver.wake import FAR_BLOCK
-
-pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason='numba not installed')
 
 CASES = {
     # the paper's steel plate, both models (trailing-edge, Brillouin-Villat, rear phases)
@@ -46,24 +46,33 @@ CASES = {
 OUTPUT_TIMES = {'landings': dict(pressure_times=(0.05, 0.1, 0.2), free_surface_times=(0.15,))}
 
 
-def _run(name, compiled_step, plain_run=True):
+INTEGRATORS = ('etd4', 'heun')
+
+
+def _run(name, integrator, compiled_step=True, plain_run=True):
     problem, overrides = CASES[name]
-    settings = SolverSettings(**dict({'integrator': 'heun'}, **overrides))   # Heun's steps
-    stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
+    settings = SolverSettings(**dict({'integrator': integrator}, **overrides))
+    stepper = make_stepper(problem, settings, checks.nominal_step(problem, settings))
     assert stepper.compiled_step                            # the default
     assert stepper.plain_run
-    stepper.compiled_step = compiled_step
+    stepper.compiled_step = compiled_step                   # Heun's Python steps if False
     stepper.plain_run = plain_run
     solution = integrate(stepper, **OUTPUT_TIMES.get(name, {}))
     solution.run_steps = stepper.run_steps
     return solution
 
 
+@pytest.mark.parametrize('integrator', INTEGRATORS)
 @pytest.mark.parametrize('name', sorted(CASES))
-def test_compiled_steps_give_the_same_solve(name):
-    reference = _run(name, False)
+def test_compiled_steps_give_the_same_solve(name, integrator):
+    # Heun: its Python steps in the Python loop against its compiled steps, alone and in
+    # the runs; etd4: the Python loop against the runs (measured equal in all nine cases)
+    heun = integrator == 'heun'
+    reference = _run(name, integrator, compiled_step=not heun, plain_run=False)
     assert reference.run_steps == 0
-    for compiled in (_run(name, True, False), _run(name, True)):
+    others = (_run(name, integrator, True, False), _run(name, integrator)) if heun else (
+        _run(name, integrator),)
+    for compiled in others:
         # the same algorithm on the same kernel: the same decisions and the same
         # floating-point operations, so the solves are equal, not only close
         assert compiled.stop_reason == reference.stop_reason
@@ -85,18 +94,20 @@ def test_compiled_steps_give_the_same_solve(name):
         assert len(compiled.free_surface) == len(reference.free_surface)
 
 
-def test_plain_runs_take_most_steps():
+@pytest.mark.parametrize('integrator', INTEGRATORS)
+def test_plain_runs_take_most_steps(integrator):
     # kernel.kutta_run and kernel.rear_run are the path of the steps, not an exception: on
     # the paper's case they take most of the steps of both kinds of phase (the others:
     # events, checks, compressions, truncations across a far block)
-    run = _run('steel M=10 vent', True)
+    run = _run('steel M=10 vent', integrator)
     assert run.run_steps > 0.8 * run.steps
     assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= set(run.regime)
 
 
-def test_cases_cover_the_phases_and_stops():
+@pytest.mark.parametrize('integrator', INTEGRATORS)
+def test_cases_cover_the_phases_and_stops(integrator):
     # the comparison above is only as good as what the cases exercise
-    runs = {name: _run(name, True) for name in CASES}
+    runs = {name: _run(name, integrator) for name in CASES}
     regimes = set().union(*(set(run.regime) for run in runs.values()))
     assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= regimes
     stops = {run.stop_reason for run in runs.values()}
@@ -116,14 +127,15 @@ def test_cases_cover_the_phases_and_stops():
                for s in runs['steel M=10 vent'].switches)
 
 
+@pytest.mark.parametrize('integrator', INTEGRATORS)
 @pytest.mark.parametrize('name', ['contact ahead', 'steel M=10 vent'])
-def test_run_check_is_the_drivers_check(name, monkeypatch):
+def test_run_check_is_the_drivers_check(name, integrator, monkeypatch):
     # kernel._run_check (the runs' free-surface check) against free_surface.contact_check at
     # every check of the Python path: the same verdict and the same smallest gap ahead (the
     # driver interpolates a contact time from it), bit for bit
     problem, overrides = CASES[name]
-    settings = SolverSettings(**overrides)
-    stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
+    settings = SolverSettings(**dict({'integrator': integrator}, **overrides))
+    stepper = make_stepper(problem, settings, checks.nominal_step(problem, settings))
     stepper.plain_run = False
     seen = []
     drivers_check = free_surface.contact_check
