@@ -182,8 +182,14 @@ def test_bracket_finds_the_first_root_of_e(angle, speed_u, speed_v, stop):
     assert 'brillouin_villat' in sol.regime and 'wagner_rear' in sol.regime
 
 
-def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
-    # eps = 8 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): at t = 0.2082 the rear
+BRACKET_CASES = [('etd4', (0.205, 0.207)), ('heun', (0.207, 0.21))]
+
+
+@pytest.mark.parametrize('integrator, window', BRACKET_CASES)
+def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch, integrator,
+                                                                  window):
+    # eps = 8 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): at t = 0.2082 (Heun's
+    # method; etd4: 0.2059, the root at 0.63 of the interval, measured) the rear
     # phase's d1' turns positive and Kutta + E = 0 is tried ahead of d1. E > 0 up to ~0.6 of
     # the wetted interval, < 0 to ~0.95 and > 0 again next to d2 (where d2' < 0): doubling u
     # = sqrt(d1 - low) stepped from ~0.24 to ~0.96 of it and found no sign change, and the
@@ -200,10 +206,9 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
 
     monkeypatch.setattr(driver, '_try_kutta', record)
     problem = ImpactProblem(angle_deg=8.0, horizontal_speed=15.0, vertical_speed=9.0)
-    # Heun's step sequence is the one that meets this state at t = 0.2082
-    sol = solve(problem, SolverSettings(modes=10, integrator='heun'))
+    sol = solve(problem, SolverSettings(modes=10, integrator=integrator))
     assert sol.stop_reason == 'free_surface_contact', sol.message
-    stepper, wake, t1, ev, d1 = next(item for item in tried if 0.207 < item[2] < 0.21)
+    stepper, wake, t1, ev, d1 = next(item for item in tried if window[0] < item[2] < window[1])
     # the root is the first sign change of E sampled independently on 400 points of the
     # interval (finer than the scan's 64), far ahead of d1: the jump the scan found
     stepper.wake = wake
