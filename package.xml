@@ -25,7 +25,7 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <!-- compiled right-hand side of the solver (solver/kernel.py; numpy path without it) -->
+  <!-- the solver's compiled kernel (solver/kernel/: its one implementation; required) -->
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- plate-impact reproduce (figures of the reproduction report) -->
