@@ -1,8 +1,8 @@
 """The hydroelastic impact solver of Reinhard, Korobkin & Cooker (2012): numpy, scipy, numba.
 
-No ROS import. numba compiles the right-hand side and the Kutta and rear steps
-(``kernel``); without numba the numpy path of ``hydro`` and the Python steps of
-``integrator`` are used (``SolverSettings.kernel``), with the same results to round-off.
+No ROS import. numba compiles the right-hand side, the steps and the free surface
+(``kernel``, their one implementation; ``NUMBA_DISABLE_JIT=1`` runs it as Python); without
+numba the solver refuses to run (``checks.check_settings``).
 
 Public API (the solver contract)::
 

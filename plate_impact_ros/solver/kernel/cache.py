@@ -11,7 +11,7 @@ every kernel's entries, and the next call compiles them again (see the package d
 import hashlib
 import os
 
-try:                                  # numba is a dependency; the numpy path is the fallback
+try:                                  # numba is a dependency (the solver refuses without it)
     from numba import njit
     AVAILABLE = True
 except ImportError:                   # pragma: no cover - exercised only without numba
