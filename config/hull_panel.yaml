@@ -43,7 +43,7 @@
                                  # panel 4x faster than Heun's method and 250x closer to the
                                  # converged force; over 48 slams (3-14 deg, 8-22 m/s, 0.5-7 m/s)
                                  # the same stops, the peaks within Heun's own error (3.5e-4);
-                                 # the package's default too; 'heun' stays selectable
+                                 # the package's default too (Heun's method is retired)
       dt_max: 0.002              # L/U: T_2/40 of this panel, the step etd4's physics asks for
                                  # (the default 8.8e-4 is set by the paper's plate's events):
                                  # 1.8x faster; over the 48 slams the same stops, no switches,

@@ -18,7 +18,8 @@ from plate_impact_ros import safe_yaml
 class ParameterSpec:
     """One parameter: name, type, default, range [low, high] or choices, unit and meaning.
 
-    ``choices`` are the valid values of a string parameter.
+    ``choices`` are the valid values of a string parameter; ``retired``, former values and
+    what replaced them (refused with that reason).
     """
 
     name: str
@@ -29,6 +30,7 @@ class ParameterSpec:
     unit: str = ''
     description: str = ''
     choices: tuple = None
+    retired: tuple = ()            # ((value, reason), ...)
 
     def describe(self):
         """Human text with unit and range, used for ROS descriptors and CLI help."""
@@ -83,8 +85,10 @@ class ParameterSpec:
                     f'{self.name} = {value} {self.unit} is out of range: valid range is '
                     f'[{self.low}, {self.high}] {self.unit}'.replace('  ', ' ').strip())
         if self.choices and value not in self.choices:
-            raise ParameterError(f'{self.name} = {value!r}: valid values are '
-                                 + ', '.join(self.choices))
+            reason = dict(self.retired).get(value)
+            raise ParameterError(f'{self.name} = {value!r}: '
+                                 + (f'retired, {reason}; ' if reason else '')
+                                 + 'valid values are ' + ', '.join(self.choices))
         return value
 
 
@@ -148,19 +152,19 @@ SOLVER = (
     ParameterSpec('solver.dt_max', float, 8.8e-4, 1e-6, 1e-2, 'L/U',
                   'largest nondimensional time step'),
     ParameterSpec('solver.steps_per_period', float, 40.0, 10.0, 1000.0, '',
-                  'time steps per resolved dry period: the shortest retained, T_(M-1) '
-                  "(solver.integrator 'heun'), or the first elastic one, T_2 ('etd4')"),
+                  'time steps per resolved dry period: the first elastic one, T_2'),
     ParameterSpec('solver.dt', float, 0.0, 0.0, 1e-2, 'L/U',
                   'fixed nondimensional time step (0 = automatic from dt_max and '
                   'steps_per_period); must resolve the period of steps_per_period with at '
                   'least 10 steps'),
     ParameterSpec('solver.integrator', str, 'etd4',
-                  description="time integration: 'etd4' (the exponential integrator of "
-                              'docs/integrator2.md: the modal oscillators exactly, its step '
-                              "resolving the first elastic period T_2) or 'heun' (Heun's "
-                              "method, its step resolving the highest retained mode's "
-                              'period T_(M-1); kept for comparison until it is retired)',
-                  choices=('heun', 'etd4')),
+                  description="time integration: 'etd4', the exponential integrator of "
+                              'docs/integrator2.md (the modal oscillators exactly, its step '
+                              "resolving the first elastic period T_2); Heun's method "
+                              "('heun') is retired",
+                  choices=('etd4',),
+                  retired=(('heun', "Heun's method was replaced by the exponential integrator "
+                                    '(more accurate at a longer step)'),)),
     ParameterSpec('solver.chebyshev_nodes', int, 0, 0, 256, '',
                   'Chebyshev nodes on the wetted interval (hydrodynamic quadrature); 0 = '
                   'adaptive: 8 to 96 nodes by the wetted length and the highest mode; '

@@ -49,16 +49,6 @@ def test_bench_quick_prints_every_case_with_finite_numbers():
         # peak force (observed order 2: the x2 run differs by ~1e-4 at these steps)
         assert abs(float(accuracy[2])) < 1e-2
         assert re.match(r'x2 steps \(\d+\)', accuracy[7])
-    # the integrators side by side: three methods a case, costs counted, the regime
-    # sequence compared (quick: t_end 0.05, so no force at t = 0.3)
-    for case in ('paper M=10 vent', 'paper M=20 vent', 'paper M=10 non-vent',
-                 'clamped M=10 prescribed', 'hull panel M=10'):
-        methods = rows[f'integrators: {case}']
-        assert [cells[1].split(',')[0] for cells in methods] == ['heun', 'etd4', 'etd4']
-        for cells in methods:
-            assert int(cells[3]) > 0 and int(cells[4]) >= int(cells[3])
-            # quick: to t = 0.05 the two reference runs share their sequence, M = 20 too
-            assert float(cells[5]) > 0.0 and cells[11].endswith('(yes)')
     sweep = [row for name, row in rows.items() if name.startswith('sweep')]
     assert len(sweep) == 1 and int(sweep[0][0][1]) == 4
     assert all(math.isfinite(float(v)) for v in sweep[0][0][3:8])

@@ -52,26 +52,25 @@ def test_rule_grows_with_the_wetted_length_and_the_modes():
     assert {fixed.rule_for(r).count for r in (0.01, 0.5)} == {32}
 
 
-#: how closely two quadratures of one impact can agree under each integrator: the spread of
-#: its root solves of E = 0. Heun solves every root to 1e-9 in u = sqrt(d1 - low) (measured
-#: 1.7e-13); etd4's inner stages stop their secant 1e4 times sooner (kernel.STAGE_LOOSER,
-#: docs/integrator2.md section 2), so a 1e-13 change of the quadrature can move a stage's
-#: root by the secant's last step and the force with it (measured 4.0e-10 in the peak force,
-#: 1.2e-10 in the peak stress, 1.8e-11 in the stop; 8 fixed nodes differ by 1.9e-7)
-QUADRATURE_AGREEMENT = {'heun': 1e-11, 'etd4': 1e-9}
+#: how closely two quadratures of one impact can agree: the spread of its root solves of E = 0.
+#: The inner stages stop their secant 1e4 times sooner than the committed end (1e-9 in u =
+#: sqrt(d1 - low), kernel.STAGE_LOOSER, docs/integrator2.md section 2), so a 1e-13 change of
+#: the quadrature can move a stage's root by the secant's last step and the force with it
+#: (measured 4.0e-10 in the peak force, 1.2e-10 in the peak stress, 1.8e-11 in the stop; 8
+#: fixed nodes differ by 1.9e-7; Heun's method, which solved every root to 1e-9, agreed to
+#: 1.7e-13)
+QUADRATURE_AGREEMENT = 1e-9
 
 
-@pytest.mark.parametrize('integrator', ['etd4', 'heun'])
 @pytest.mark.parametrize('ventilation', [True, False])
-def test_adaptive_rule_reproduces_64_nodes(ventilation, integrator):
+def test_adaptive_rule_reproduces_64_nodes(ventilation):
     # the paper's steel plate (M = 10): the ventilated case wets at most 0.36 (8 to 16
     # nodes), the non-ventilated one the whole plate (8 to 32 nodes). Measured against 64
     # fixed nodes: the same switches, and within the integrator's root solves
     runs = [solve(ImpactProblem(), SolverSettings(modes=10, ventilation=ventilation,
-                                                  chebyshev_nodes=n, integrator=integrator))
-            for n in (64, 0)]
+                                                  chebyshev_nodes=n)) for n in (64, 0)]
     fixed, adaptive = runs
-    rel = QUADRATURE_AGREEMENT[integrator]
+    rel = QUADRATURE_AGREEMENT
     assert adaptive.stop_reason == fixed.stop_reason
     assert [s['to'] for s in adaptive.switches] == [s['to'] for s in fixed.switches]
     for name in ('force_per_span', 'sigma_max'):

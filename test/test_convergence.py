@@ -2,8 +2,8 @@
 
 Fast: the Richardson arithmetic on exact manufactured ladders, the parabola peak, the names of
 the overrides, one short ladder through the solver and the command line. Slow
-(``make test-slow``): today's method (Heun) on the paper's case, its order and its errors at
-the default step as ``docs/validation.md`` states them.
+(``make test-slow``): etd4 on the paper's case at its default step and finer, against the
+converged solution of ``docs/validation.md``.
 """
 
 import math
@@ -148,43 +148,33 @@ def test_cli_convergence_table_and_bad_setting():
     assert refused.returncode == 2 and 'not a solver setting' in refused.stderr
     refused = subprocess.run(base + ['--set', 'solver.integrator=rk3'], capture_output=True,
                              text=True, timeout=60)
-    assert refused.returncode == 2 and 'valid values are heun, etd4' in refused.stderr
+    assert refused.returncode == 2 and 'valid values are etd4' in refused.stderr
     grid = [sys.executable, '-m', 'plate_impact_ros', 'bench', '--grid', '--ladder', '7']
     refused = subprocess.run(grid, capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and '--ladder must be in [0, 6]' in refused.stderr
 
 
-# Today's method at the default step of the paper's case (M = 10 ventilated), against the
-# reference of 7 levels (docs/validation.md, "Convergence in time step"): relative errors.
-DOCUMENTED_ERRORS = {'force_03': -1.71e-3, 'peak_stress': 8.72e-4, 't0': 5.15e-4,
-                     'stop_time': 8.9e-7}
+#: the converged solution of the paper's case (M = 10 ventilated): Heun's method extrapolated
+#: from 1280 and 2560 steps per T_9, the method before etd4 (docs/validation.md, "Convergence
+#: in time step"; known to 1.5e-8, 3e-10, 3.2e-7 and 7.8e-10 relative)
+CONVERGED = {'force_03': 0.467901671, 'peak_stress': 120.572821e6, 't0': 0.16387652,
+             'stop_time': 0.423886006}
 
 
 @pytest.mark.slow
-def test_heun_is_second_order_on_the_paper_case():
-    result = convergence.run_convergence(overrides={'integrator': 'heun'}, levels=6)
-    # the two finest triples (steps 40 x 4..32 per period): measured 1.99, 2.00 for F(0.3),
-    # 2.00, 2.00 for the peak stress. +-0.1 admits the next-order term still seen at the
-    # coarser triple (F: 1.89 for levels 1-3) and excludes a first or third order method
-    for name in ('force_03', 'peak_stress'):
-        for order in result.orders[name][-2:]:
-            assert abs(order - 2.0) < 0.1, (name, result.orders[name])
-    # the same 15 switches at every level
-    assert all(result.same_sequence) and len(result.runs[0].sequence) == 15
-    # the reference is known far better than the 0.05 % goal of issue 21 (measured <= 1e-6)
-    for name in ('force_03', 'peak_stress', 't0', 'stop_time'):
-        assert result.relative_uncertainty(name) < 1e-5, name
-    # the default-step errors as documented. F(0.3) and the peak stress within 2 % of the
-    # stated error (round-off moves them by < 1e-9; a step 1 % off the default by 2 %); t0
-    # within 2 % plus one event resolution (dt/64 relative to t0: 1.7e-5) since round-off
-    # can move a bisected switch by one cell; the stop time (an interpolated event, orders
-    # 0.9-2.1 along the ladder) within 25 %, all three far below the 0.05 % goal
-    errors = {name: result.errors[name][0] for name in DOCUMENTED_ERRORS}
-    resolution = result.runs[0].step / 64.0 / result.reference['t0']
-    bounds = {'force_03': 0.02 * 1.71e-3, 'peak_stress': 0.02 * 8.72e-4,
-              't0': 0.02 * 5.15e-4 + resolution, 'stop_time': 0.25 * 8.9e-7}
-    for name, documented in DOCUMENTED_ERRORS.items():
-        assert abs(errors[name] - documented) < bounds[name], (name, errors[name])
+def test_etd4_is_within_the_goal_at_its_default_step_and_finer():
+    # etd4 at its default step and at 1/2, 1/4, 1/8 of it against the converged solution:
+    # each of F(0.3), the peak stress, t0 and the stop within issue 21's 0.05 % (measured at
+    # the default step 6.5e-6, 1.6e-6, 7.5e-5, 4.6e-7, docs/integrator2.md); the default
+    # run's regime sequence is the converged one (15 switches; the finer runs' are not
+    # asserted: at 3.6e-4 an episode splits, docs/integrator2.md section 4)
+    result = convergence.run_convergence(levels=4)
+    errors = result.errors_against(CONVERGED)
+    for name in CONVERGED:
+        assert all(abs(error) < 5e-4 for error in errors[name]), (name, errors[name])
+    assert len(result.runs[0].sequence) == 15
+    # the errors of F(0.3) fall with the step (not as a power: the switches move by h/64)
+    assert abs(errors['force_03'][-1]) < abs(errors['force_03'][0])
 
 
 def _case(stop, switches, force=(100.0, 100.0), stress=(1e8, 1e8), half=None):

@@ -6,10 +6,13 @@ round-off (the paper's plate free and clamped, ventilated or not, dt = 2.88e-3: 
 coordinates within 1.1e-13, forces within 1.2e-12, the same steps and stops).
 
 Checked against what is known independently: the phi-functions against their power series
-in exact rational arithmetic, and the solves against Heun's method converged by Richardson
-extrapolation (order 2 measured: the differences of successive halvings fall by 3.9-4.0),
-whose remaining uncertainty (the difference of two extrapolations, ``docs/validation.md``)
-is below 5e-7 relative for the quantities used here.
+in exact rational arithmetic, and the solves against Heun's method, the integrator before
+etd4, converged by Richardson extrapolation (order 2 measured: the differences of successive
+halvings fall by 3.9-4.0): the paper's plate from 1280 and 2560 steps per T_9
+(``docs/validation.md``, "Convergence in time step", known to 1.5e-8), the held plate and
+the users' panel from 80 and 160 (2026-12-24, before Heun's method was retired: the two
+runs 4.6e-6 and 1.4e-6 apart in F(0.3), so their extrapolation is known far better than
+the bounds here).
 """
 
 import json
@@ -32,6 +35,18 @@ from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import END_LANDING, EVENT_REFINEMENT
 from plate_impact_ros.solver.kernel import phi_table
 from plate_impact_ros.solver.nondim import SolverInputError
+
+
+#: the stop of 5 deg, 30, 9 m/s (M = 10) under Heun's method at its default step
+HEUN_CONTACT_5_30_9 = 0.214183
+
+#: the converged F(0.3) and stop of each case (Heun's method extrapolated, see above)
+CONVERGED = {
+    'paper ventilated': (0.467901671, 0.423886006),
+    'paper non-ventilated': (0.327609444, 0.445634279),
+    'clamped, prescribed': (5.423573292, 0.4151431825),
+    'hull panel': (1.380827725, 0.7994630508),
+}
 
 
 def _series(x, k, terms=80):
@@ -63,48 +78,32 @@ def _at(solution, t):
     return float(solution.force[i])
 
 
-def _richardson(problem, settings, steps=(80, 160)):
-    """Heun's method at two steps per period and the order-2 extrapolation of F(0.3), stop."""
-    runs = [solve(problem, SolverSettings(steps_per_period=spp, dt_max=0.01, integrator='heun',
-                                          **settings),
-                  pressure_times=(0.3,)) for spp in steps]
-    coarse, fine = runs
-    force = _at(fine, 0.3) + (_at(fine, 0.3) - _at(coarse, 0.3)) / 3.0
-    stop = fine.stop_time + (fine.stop_time - coarse.stop_time) / 3.0
-    return force, stop
-
-
-@pytest.fixture(scope='module')
-def non_ventilated_reference():
-    return _richardson(ImpactProblem(), {'ventilation': False})
-
-
-def test_etd4_default_step_matches_the_converged_solution(non_ventilated_reference):
-    force, stop = non_ventilated_reference
+def test_etd4_default_step_matches_the_converged_solution():
+    force, stop = CONVERGED['paper non-ventilated']
     settings = SolverSettings(ventilation=False, integrator='etd4')
     solution = solve(ImpactProblem(), settings, pressure_times=(0.3,))
     assert solution.stop_reason == 'leading_edge_wetted', solution.message
-    # 5e-6: ten times the reference's uncertainty, a hundredth of the 0.05 % goal (Heun's
-    # method at its default step is 5e-3 off here)
+    # 5e-6: a hundredth of the 0.05 % goal (measured 3e-7; Heun's method at its default step
+    # was 5e-3 off here)
     assert abs(_at(solution, 0.3) / force - 1.0) < 5e-6
     # the stop is interpolated linearly between the last two steps (error O(dt^2))
     assert abs(solution.stop_time / stop - 1.0) < 2e-5
 
 
-def test_etd4_order_is_above_heuns():
+def test_etd4_order_is_above_two():
     problem = ImpactProblem()
     forces = [_at(solve(problem, SolverSettings(ventilation=False, integrator='etd4', dt=dt),
                         pressure_times=(0.3,)), 0.3) for dt in (2.88e-3, 1.44e-3, 7.2e-4)]
     order = math.log2(abs(forces[0] - forces[1]) / abs(forces[1] - forces[2]))
-    # measured 2.7 here (3.3 for the next halving; docs/integrator2.md); Heun's is 2.0
+    # measured 2.7 here (3.3 for the next halving; docs/integrator2.md); Heun's was 2.0
     assert 2.4 < order < 5.0, (order, forces)
 
 
-def test_etd4_steps_beyond_heuns_stability_limit():
+def test_etd4_steps_far_beyond_the_highest_modes_period():
     # the paper's case, ventilated, at 2.5 steps per shortest retained period T_9 (Heun's
-    # method fails below about 14: docs/integrator2.md)
+    # method failed below about 14: docs/integrator2.md)
     problem = ImpactProblem()
-    force, stop = _richardson(problem, {}, steps=(160, 320))
+    force, stop = CONVERGED['paper ventilated']
     solution = solve(problem, SolverSettings(integrator='etd4', dt=2.88e-3),
                      pressure_times=(0.3,))
     assert solution.stop_reason == 'alpha_negative', solution.message
@@ -116,7 +115,7 @@ def test_etd4_steps_beyond_heuns_stability_limit():
 
 def test_etd4_clamped_plate_in_prescribed_motion():
     problem = ImpactProblem(supports='clamped', motion='prescribed')
-    force, stop = _richardson(problem, {})
+    force, stop = CONVERGED['clamped, prescribed']
     solution = solve(problem, SolverSettings(integrator='etd4'), pressure_times=(0.3,))
     assert abs(_at(solution, 0.3) / force - 1.0) < 5e-5
     assert abs(solution.stop_time / stop - 1.0) < 1e-4
@@ -134,20 +133,21 @@ def test_the_users_panel_is_solved_by_etd4_to_the_converged_loads():
     settings = SolverSettings.from_parameters(values)
     assert settings.integrator == 'etd4'
     problem = ImpactProblem.from_parameters(values)
-    force, stop = _richardson(problem, {})
+    force, stop = CONVERGED['hull panel']
     solution = solve(problem, settings, pressure_times=(0.3,))
     assert solution.stop_reason == 'leading_edge_wetted', solution.message
     assert abs(_at(solution, 0.3) / force - 1.0) < 5e-5
     assert abs(solution.stop_time / stop - 1.0) < 1e-4
 
 
-def test_the_resolved_period_follows_the_integrator():
+def test_the_step_resolves_t2_and_heun_is_retired():
     problem = ImpactProblem()
-    # 5e-3 is 0.7 T_9 (Heun needs T_9 / 10) but T_2 / 46 (etd4 needs T_2 / 10)
-    assert check_inputs(problem, SolverSettings(integrator='etd4', dt=5e-3)) == 5e-3
-    with pytest.raises(SolverInputError, match='T_9'):
-        check_inputs(problem, SolverSettings(integrator='heun', dt=5e-3))
-    with pytest.raises(SolverInputError, match='valid values are heun, etd4'):
+    # 5e-3 is 0.7 T_9 (Heun's method needed T_9 / 10) but T_2 / 46 (etd4 needs T_2 / 10)
+    assert check_inputs(problem, SolverSettings(dt=5e-3)) == 5e-3
+    with pytest.raises(SolverInputError, match="'heun': retired, Heun's method was replaced.*"
+                                               'valid values are etd4'):
+        SolverSettings(integrator='heun')
+    with pytest.raises(SolverInputError, match='valid values are etd4'):
         SolverSettings(integrator='rk4')
 
 
@@ -242,10 +242,11 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
     runs, python = solutions
     assert rejected and all('outside 0 < d1 < d2' in message for _t, _dt, message in rejected)
     assert rejected[0][0] == pytest.approx(0.14176, abs=1e-5)
-    heun = solve(problem, SolverSettings(integrator='heun'))
     for sol in (runs, python):
-        assert sol.stop_reason == heun.stop_reason == 'free_surface_contact', sol.message
-        assert sol.stop_time == pytest.approx(heun.stop_time, abs=1e-3)
+        # Heun's method found the contact at 0.214183 at its default step (measured before it
+        # was retired)
+        assert sol.stop_reason == 'free_surface_contact', sol.message
+        assert sol.stop_time == pytest.approx(HEUN_CONTACT_5_30_9, abs=1e-3)
     assert len(runs.switches) == len(python.switches)
     assert runs.stop_time == pytest.approx(python.stop_time, rel=1e-12)
 

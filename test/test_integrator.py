@@ -38,39 +38,6 @@ def test_prescribed_constant_velocity_reproduces_self_similar_solution():
     assert np.all(solution.d1 == solution.t)
 
 
-def _observed_orders(values):
-    values = np.asarray(values)
-    differences = np.abs(np.diff(values, axis=0))
-    return np.log2(differences[:-1] / differences[1:])
-
-
-def test_time_step_convergence_is_second_order_fast():
-    # Heun is second order: differences between dt, dt/2, dt/4 shrink ~4x (M = 3)
-    results = []
-    for dt in (4e-3, 2e-3, 1e-3):
-        sol = solve(ImpactProblem(), SolverSettings(modes=3, ventilation=False, t_end=0.3,
-                                                    dt=dt, integrator='heun'))
-        assert sol.stop_reason == 't_end' and abs(sol.t[-1] - 0.3) < 1e-12
-        results.append([sol.c2[-1], sol.force[-1], sol.sigma_mid[-1],
-                        sol.trailing_edge_depth[-1]])
-    orders = _observed_orders(results)[0]
-    # observed 1.77, 1.88, 1.86, 1.92 (docs/validation.md); second order within [1.6, 2.4]
-    assert np.all((orders > 1.6) & (orders < 2.4)), orders
-
-
-@pytest.mark.slow
-def test_time_step_convergence_elastic_m10():
-    results = []
-    for steps in (20, 40, 80, 160):
-        sol = solve(ImpactProblem(), SolverSettings(modes=10, ventilation=False, t_end=0.3,
-                                                    steps_per_period=steps, integrator='heun'))
-        results.append([sol.c2[-1], sol.force[-1], sol.sigma_mid[-1],
-                        sol.trailing_edge_depth[-1], sol.alpha[-1]])
-    orders = _observed_orders(results)
-    # the last pair is in the asymptotic range: second order
-    assert np.all((orders[-1, :4] > 1.6) & (orders[-1, :4] < 2.5)), orders
-
-
 @pytest.mark.slow
 def test_mode_convergence_non_ventilated():
     values = {}

@@ -46,8 +46,8 @@ def test_warm_up_compiles_the_signatures_a_solve_uses():
     # the node and `make env` warm the kernels up so that no impact compiles: a ventilated
     # solve with far blocks, rear phases and contact checks must add no new signature
     kernel.warm_up()
-    functions = (kernel.evaluate_compiled, kernel.surface_elevation, kernel.kutta_step,
-                 kernel.rear_step, kernel.kutta_run, kernel.rear_run, kernel.resolve_kutta,
+    functions = (kernel.evaluate_compiled, kernel.surface_elevation, kernel.etd_kutta_step,
+                 kernel.etd_rear_step, kernel.kutta_run, kernel.rear_run, kernel.resolve_kutta,
                  kernel.block_leaf, kernel.block_merge)
     before = [list(f.signatures) for f in functions]
     # every entry point is ready (compiled in this process, or loaded from the disk cache:

@@ -26,13 +26,8 @@ def integer_param(name, value):
 
 
 #: sets inside every parameter's own range that the solver cannot solve from the default
-#: solver settings (M = 10 to t_end = 1, etd4), which the CLI refuses through the same check.
-#: etd4's step resolves T_2, not T_9: a short, a slow or a stiff plate is solvable with it
-#: (test_heun_refuses_what_etd4_solves), so the physical cases here are Heun's.
+#: solver settings (M = 10 to t_end = 1), which the CLI refuses through the same check
 UNSOLVABLE = [
-    {'solver.integrator': 'heun', 'plate.length': 0.01},  # short, fast-ringing: too many steps
-    {'solver.integrator': 'heun', 'impact.horizontal_speed': 0.1},   # a slow one: the same
-    {'solver.integrator': 'heun', 'plate.flexural_rigidity': 1e12},  # a stiff one: the same
     {'plate.flexural_rigidity': 2.3e8, 'solver.dt': 0.005},  # a stiffer plate's T_2 = 0.0231
     {'solver.dt_max': 1e-6},                # more steps than the solver's limit
 ]
@@ -49,9 +44,9 @@ def test_a_set_the_solver_cannot_solve_is_refused_at_set_parameters(harness, cha
     assert not result.successful
     assert 'the solver cannot solve these parameters' in result.reason
     assert {name: h.node.get_parameter(name).value for name in change} == before
-    # the CLI refuses the same set, naming the same reason (one process for two of the
+    # the CLI refuses the same set, naming the same reason (one process for one of the
     # sets: the same function refuses them, checks.check_inputs)
-    if change not in (UNSOLVABLE[0], UNSOLVABLE[3]):
+    if change != UNSOLVABLE[0]:
         return
     cli = subprocess.run(
         [sys.executable, '-m', 'plate_impact_ros', 'solve']
@@ -62,18 +57,24 @@ def test_a_set_the_solver_cannot_solve_is_refused_at_set_parameters(harness, cha
     assert reason in cli.stderr
 
 
-@pytest.mark.parametrize('change', UNSOLVABLE[:3], ids=lambda c: ','.join(c))
-def test_heun_refuses_what_etd4_solves(harness, change):
-    # the same physical change under the default integrator is accepted: etd4's step is set
-    # by T_2 (docs/integrator2.md), 43 000 to 114 000 steps to t_end = 1 where Heun needs
-    # 1.4 to 3.6 million
+@pytest.mark.parametrize('change', [{'plate.length': 0.01}, {'impact.horizontal_speed': 0.1},
+                                    {'plate.flexural_rigidity': 1e12}],
+                         ids=lambda c: ','.join(c))
+def test_a_short_slow_or_stiff_plate_is_solvable(harness, change):
+    # at the ends of their ranges: the step resolves T_2, not the highest mode's period
+    # (docs/integrator2.md), 43 000 to 114 000 steps to t_end = 1 (Heun's method, retired,
+    # needed 1.4 to 3.6 million and refused them)
     h = harness(**DEFAULT_SOLVER)
-    assert h.node.get_parameter('solver.integrator').value == 'etd4'
-    physical = {name: value for name, value in change.items() if name != 'solver.integrator'}
-    result = h.node.set_parameters_atomically(
-        [Parameter(n, value=v) for n, v in physical.items()])
+    result = h.node.set_parameters_atomically([Parameter(n, value=v) for n, v in change.items()])
     assert result.successful, result.reason
-    assert {name: h.node.get_parameter(name).value for name in physical} == physical
+    assert {name: h.node.get_parameter(name).value for name in change} == change
+
+
+def test_the_retired_integrator_is_refused_with_its_reason(harness):
+    h = harness(**DEFAULT_SOLVER)
+    result = h.node.set_parameters([Parameter('solver.integrator', value='heun')])[0]
+    assert not result.successful and 'retired' in result.reason
+    assert h.node.get_parameter('solver.integrator').value == 'etd4'
 
 
 def test_integers_are_taken_where_floats_are_declared(harness):

@@ -13,13 +13,15 @@ from plate_impact_ros.solver.samples import STREAM_STEPS
 
 #: the cases: the paper's ventilated plate (its Brillouin-Villat and rear phases, stop at
 #: alpha < 0, which drops the last sample), the non-ventilated one, a held plate (prescribed
-#: motion, clamped) and Heun's method
+#: motion, clamped) and a pinned plate on a carrier (free motion)
 CASES = {
     'paper ventilated': (ImpactProblem(), SolverSettings(modes=6)),
     'non-ventilated': (ImpactProblem(), SolverSettings(modes=6, ventilation=False)),
     'clamped, prescribed': (ImpactProblem(supports='clamped', motion='prescribed'),
                             SolverSettings(modes=6, t_end=0.5)),
-    "Heun's method": (ImpactProblem(), SolverSettings(modes=4, t_end=0.4, integrator='heun')),
+    'pinned, carrier': (ImpactProblem(supports='pinned', carrier_mass=2e4,
+                                      carrier_pitch_inertia=1e4),
+                        SolverSettings(modes=5, t_end=0.2)),
 }
 
 SERIES = ('physical_time', 'force_per_span', 'moment_per_span', 'transmitted_force_per_span',
@@ -80,7 +82,7 @@ def test_blocks_come_while_the_solve_runs():
 
     solution = solve(ImpactProblem(), SolverSettings(modes=6), on_samples=on_samples)
     # a block at least every STREAM_STEPS samples, and more at the switches (measured: 10
-    # blocks for etd4's 533 samples, 12 for Heun's 845)
+    # blocks for the 533 samples)
     assert len(seen) > len(solution) / STREAM_STEPS + 1
     ends = [end for _start, _first, end in seen]
     firsts = [first for _start, first, _end in seen]

@@ -49,16 +49,15 @@ def test_bad_parameter_is_one_line_error_and_nothing_written(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and 'plate.thickness' in lines[0] and 'range' in lines[0]
     assert not out.exists()
-    # a fixed step beyond a tenth of the period the integrator resolves: T_2 = 0.02315 of a
-    # plate 100 times stiffer (etd4, the default), T_9 = 0.007263 (Heun, M = 10)
+    # a fixed step beyond a tenth of the period the step resolves: T_2 = 0.02315 of a plate
+    # 100 times stiffer
     result = run('solve', '--set', 'solver.dt=0.005', '--set', 'plate.flexural_rigidity=2.3e8',
                  '--output', str(out))
     assert result.returncode == 2 and 'solver.dt' in result.stderr
     assert 'T_2' in result.stderr and not out.exists()
-    result = run('solve', '--set', 'solver.dt=0.005', '--set', 'solver.integrator=heun',
-                 '--output', str(out))
-    assert result.returncode == 2 and 'solver.dt' in result.stderr
-    assert 'T_9' in result.stderr and not out.exists()
+    # the retired integrator: one line with the reason
+    result = run('solve', '--set', 'solver.integrator=heun', '--output', str(out))
+    assert result.returncode == 2 and 'retired' in result.stderr and not out.exists()
 
 
 def test_solve_ventilated_outputs_and_free_surface(tmp_path):

@@ -25,13 +25,10 @@ def test_bad_settings():
         SolverSettings(modes=1)
     with pytest.raises(SolverInputError, match='solver.steps_per_period.*range'):
         SolverSettings(steps_per_period=5)
-    # a fixed step that cannot resolve the period its integrator resolves (M = 10): T_2 =
-    # 0.02315 of a plate 100 times stiffer than the steel one for etd4 (the default), the
-    # steel plate's T_9 = 0.00726 for Heun; nothing computed
+    # a fixed step that cannot resolve the first elastic period (M = 10): T_2 = 0.02315 of a
+    # plate 100 times stiffer than the steel one; nothing computed
     with pytest.raises(SolverInputError, match=r'solver\.dt.*T_2.*valid range'):
         solve(ImpactProblem(flexural_rigidity=2.3e8), SolverSettings(modes=10, dt=5e-3))
-    with pytest.raises(SolverInputError, match=r'solver\.dt.*T_9.*valid range'):
-        solve(ImpactProblem(), SolverSettings(modes=10, dt=1e-3, integrator='heun'))
     with pytest.raises(SolverInputError, match='chi'):
         solve(ImpactProblem(angle_deg=0.1, horizontal_speed=0.1, vertical_speed=50.0),
               SolverSettings(modes=2))

@@ -1,6 +1,7 @@
 """In-range impacts that used to end in a bare 'math domain error': physical stops now.
 
-Root cause of all three reported cases: a Heun stage stepped past a singular event and
+Root cause of all three reported cases: a stage of Heun's method (the integrator then)
+stepped past a singular event and
 evaluated the hydrodynamics outside ``0 < d1 < d2`` (``sqrt(d2 - d1 + v^2)``,
 ``sqrt(d2 / d1)`` of eqs. 13-21). eps = 5 deg, U = 20, V = 9, M = 3: a Wagner turning
 point, ``d2' = K(d2)/R2 -> inf`` like ``(t* - t)^(-1/2)``, stepped over because the step
@@ -56,31 +57,27 @@ def test_turning_point_stop_time_converges_with_the_step():
     assert abs(times[1] - times[0]) < abs(times[0] - coarse) < 3e-5
 
 
-def test_step_across_the_pole_is_still_a_turning_point(monkeypatch):
-    # without the step control near the pole Heun's step from t = 0.149635 (d2' = 83.7)
-    # crosses it; the corrector's d2 then moves backwards: caught as the same physical stop.
-    # (etd4's steps do not cross it: without the control it stops at the located pole,
-    # 0.149985, as with it)
+def test_without_the_step_control_near_the_pole_the_turning_point_is_still_found(monkeypatch):
+    # without the step control near the pole the steps approach it by the leading edge's and
+    # d2's bounds and the driver's divergence check stops them at the same physical stop
+    # (Heun's method, retired, stepped across it and was caught by d2 moving backwards)
+    with_control = solve(_turning_point_case(), SolverSettings(modes=3))
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
-    sol = solve(_turning_point_case(), SolverSettings(modes=3, integrator='heun'))
-    assert sol.stop_reason == 'free_surface_contact', sol.message
-    assert sol.t[-1] == pytest.approx(0.149635, abs=1e-6)
-    # within 10 % of a nominal step (8.8e-4) of the located pole 0.149964 (measured 5.4e-5)
-    assert abs(sol.stop_time - 0.149964) < 0.1 * sol.step_nominal
+    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    assert sol.stop_reason == with_control.stop_reason == 'free_surface_contact', sol.message
+    # within 10 % of a nominal step (8.8e-4) of the located pole (measured 1.4e-9)
+    assert abs(sol.stop_time - with_control.stop_time) < 0.1 * sol.step_nominal
 
 
-@pytest.mark.parametrize('integrator', ['heun', 'etd4'])
-def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch, integrator):
-    # both turning-point detections off. Heun: the step across the pole fails, either in a
-    # stage outside 0 < d1 < d2 or, when a stage lands just before the pole with d2' ~ 200,
-    # in the E = 0 solve of the rear phase's Kutta retry: no root, or a root past the pole
-    # where d2' < 0 (which one depends on where the step sequence lands). etd4: its steps
-    # shrink with the leading edge's approach until one crosses the pole (d2' < 0, measured)
-    # or they underflow (d2' ~ 1e13, measured before the landing next to the leading edge).
-    # The message names the failure and the last accepted state
+def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch):
+    # both turning-point detections off: the steps shrink with the leading edge's approach
+    # until one crosses the pole (d2' < 0, 'Wagner condition fails', measured) or they
+    # underflow (d2' ~ 1e13); a stage may also leave 0 < d1 < d2 or the rear phase's Kutta
+    # retry find no root (Heun's method, retired, ended so): which one depends on where the
+    # step sequence lands. The message names the failure and the last accepted state
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
     monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
-    sol = solve(_turning_point_case(), SolverSettings(modes=3, integrator=integrator))
+    sol = solve(_turning_point_case(), SolverSettings(modes=3))
     assert sol.stop_reason == 'numerical_failure'
     assert 'math domain' not in sol.message
     diagnoses = ('wetted interval outside 0 < d1 < d2',
@@ -182,14 +179,9 @@ def test_bracket_finds_the_first_root_of_e(angle, speed_u, speed_v, stop):
     assert 'brillouin_villat' in sol.regime and 'wagner_rear' in sol.regime
 
 
-BRACKET_CASES = [('etd4', (0.205, 0.207)), ('heun', (0.207, 0.21))]
-
-
-@pytest.mark.parametrize('integrator, window', BRACKET_CASES)
-def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch, integrator,
-                                                                  window):
-    # eps = 8 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): at t = 0.2082 (Heun's
-    # method; etd4: 0.2059, the root at 0.63 of the interval, measured) the rear
+def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
+    # eps = 8 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): at t = 0.2059 (the root
+    # at 0.63 of the interval, measured; Heun's method, retired, met it at 0.2082) the rear
     # phase's d1' turns positive and Kutta + E = 0 is tried ahead of d1. E > 0 up to ~0.6 of
     # the wetted interval, < 0 to ~0.95 and > 0 again next to d2 (where d2' < 0): doubling u
     # = sqrt(d1 - low) stepped from ~0.24 to ~0.96 of it and found no sign change, and the
@@ -206,9 +198,9 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch, i
 
     monkeypatch.setattr(driver, '_try_kutta', record)
     problem = ImpactProblem(angle_deg=8.0, horizontal_speed=15.0, vertical_speed=9.0)
-    sol = solve(problem, SolverSettings(modes=10, integrator=integrator))
+    sol = solve(problem, SolverSettings(modes=10))
     assert sol.stop_reason == 'free_surface_contact', sol.message
-    stepper, wake, t1, ev, d1 = next(item for item in tried if window[0] < item[2] < window[1])
+    stepper, wake, t1, ev, d1 = next(item for item in tried if 0.205 < item[2] < 0.207)
     # the root is the first sign change of E sampled independently on 400 points of the
     # interval (finer than the scan's 64), far ahead of d1: the jump the scan found
     stepper.wake = wake
@@ -222,16 +214,15 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch, i
     assert stepper.kutta_eval(t1, ev.a, ev.ad, ev.d2, d1).dd2 > 0.0     # a physical root
 
 
-@pytest.mark.parametrize('integrator, nodes', [('heun', 0), ('etd4', 64)])
-def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others(integrator, nodes):
-    # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10): in its rear phases d1'
-    # = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and the force sampled
-    # next to such a fold is as large as the sample lies close: 9.5 MN/m at d1' = 2804
-    # (Heun, adaptive quadrature) or 1.53 MN/m at d1' = -558 (etd4, 64 nodes; etd4's
-    # adaptive run has no sample there), against 0.36 MN/m for the others. The warning says
-    # so and gives the peak of the samples away from the folds, computed here independently
+def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
+    # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10, 64 Chebyshev nodes): in
+    # its rear phases d1' = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and
+    # the force sampled next to such a fold is as large as the sample lies close: 1.53 MN/m
+    # at d1' = -558 (the adaptive quadrature's run has no sample there; Heun's method, retired,
+    # had 9.5 MN/m at d1' = 2804), against 0.36 MN/m for the others. The warning says so and
+    # gives the peak of the samples away from the folds, computed here independently
     sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=9.0),
-                SolverSettings(modes=10, integrator=integrator, chebyshev_nodes=nodes))
+                SolverSettings(modes=10, chebyshev_nodes=64))
     force = np.abs(sol.force_per_span)
     i = int(np.argmax(force))
     assert sol.regime[i] == 'wagner_rear' and abs(sol.dd1[i]) > checks.REAR_RATE_FOLD

@@ -1,11 +1,8 @@
-"""The compiled runs (kernel.kutta_run, rear_run) and steps against the driver's Python loop.
+"""The compiled runs (kernel.kutta_run, rear_run) against the driver's Python loop.
 
-For each integrator, on the same compiled evaluation: the loop of ``driver.integrate`` taking
-every step itself (the reference), and the plain steps taken by ``kernel.kutta_run`` and
+On the same compiled steps (``kernel/etd.py``): the loop of ``driver.integrate`` taking every
+step itself (the reference), and the plain steps taken by ``kernel.kutta_run`` and
 ``kernel.rear_run`` (with their halvings across a switch and their free-surface checks).
-Heun's method has a third path, its Python steps (``Stepper.kutta_step``, ``rear_step``),
-the reference of its compiled steps (``kernel.kutta_step``, ``rear_step``); etd4's steps
-exist compiled only (``kernel/etd.py``).
 """
 
 import math
@@ -46,68 +43,55 @@ CASES = {
 OUTPUT_TIMES = {'landings': dict(pressure_times=(0.05, 0.1, 0.2), free_surface_times=(0.15,))}
 
 
-INTEGRATORS = ('etd4', 'heun')
-
-
-def _run(name, integrator, compiled_step=True, plain_run=True):
+def _run(name, plain_run=True):
     problem, overrides = CASES[name]
-    settings = SolverSettings(**dict({'integrator': integrator}, **overrides))
+    settings = SolverSettings(**overrides)
     stepper = make_stepper(problem, settings, checks.nominal_step(problem, settings))
-    assert stepper.compiled_step                            # the default
-    assert stepper.plain_run
-    stepper.compiled_step = compiled_step                   # Heun's Python steps if False
+    assert stepper.plain_run                                # the default
     stepper.plain_run = plain_run
     solution = integrate(stepper, **OUTPUT_TIMES.get(name, {}))
     solution.run_steps = stepper.run_steps
     return solution
 
 
-@pytest.mark.parametrize('integrator', INTEGRATORS)
 @pytest.mark.parametrize('name', sorted(CASES))
-def test_compiled_steps_give_the_same_solve(name, integrator):
-    # Heun: its Python steps in the Python loop against its compiled steps, alone and in
-    # the runs; etd4: the Python loop against the runs (measured equal in all nine cases)
-    heun = integrator == 'heun'
-    reference = _run(name, integrator, compiled_step=not heun, plain_run=False)
+def test_compiled_runs_give_the_same_solve(name):
+    reference = _run(name, plain_run=False)
     assert reference.run_steps == 0
-    others = (_run(name, integrator, True, False), _run(name, integrator)) if heun else (
-        _run(name, integrator),)
-    for compiled in others:
-        # the same algorithm on the same kernel: the same decisions and the same
-        # floating-point operations, so the solves are equal, not only close
-        assert compiled.stop_reason == reference.stop_reason
-        assert compiled.message == reference.message
-        assert compiled.stop_time == reference.stop_time
-        assert compiled.evaluations == reference.evaluations
-        assert compiled.regime == reference.regime
-        assert compiled.switches == reference.switches
-        assert compiled.violations == reference.violations
-        for field in ('t', 'd1', 'd2', 'force', 'moment', 'e', 'k1', 'dd1', 'dd2',
-                      'singular_rear', 'singular_front', 'residual18', 'a', 'a_dot', 'a_ddot'):
-            assert np.array_equal(getattr(compiled, field), getattr(reference, field),
-                                  equal_nan=True), field   # e is NaN in rear phases
-        for mine, theirs in zip(compiled.pressure_snapshots + compiled.free_surface,
-                                reference.pressure_snapshots + reference.free_surface):
-            assert mine.keys() == theirs.keys()
-            assert all(np.array_equal(mine[key], theirs[key], equal_nan=True) for key in mine)
-        assert len(compiled.pressure_snapshots) == len(reference.pressure_snapshots)
-        assert len(compiled.free_surface) == len(reference.free_surface)
+    compiled = _run(name)
+    # the same algorithm on the same kernel: the same decisions and the same
+    # floating-point operations, so the solves are equal, not only close
+    assert compiled.stop_reason == reference.stop_reason
+    assert compiled.message == reference.message
+    assert compiled.stop_time == reference.stop_time
+    assert compiled.evaluations == reference.evaluations
+    assert compiled.regime == reference.regime
+    assert compiled.switches == reference.switches
+    assert compiled.violations == reference.violations
+    for field in ('t', 'd1', 'd2', 'force', 'moment', 'e', 'k1', 'dd1', 'dd2',
+                  'singular_rear', 'singular_front', 'residual18', 'a', 'a_dot', 'a_ddot'):
+        assert np.array_equal(getattr(compiled, field), getattr(reference, field),
+                              equal_nan=True), field   # e is NaN in rear phases
+    for mine, theirs in zip(compiled.pressure_snapshots + compiled.free_surface,
+                            reference.pressure_snapshots + reference.free_surface):
+        assert mine.keys() == theirs.keys()
+        assert all(np.array_equal(mine[key], theirs[key], equal_nan=True) for key in mine)
+    assert len(compiled.pressure_snapshots) == len(reference.pressure_snapshots)
+    assert len(compiled.free_surface) == len(reference.free_surface)
 
 
-@pytest.mark.parametrize('integrator', INTEGRATORS)
-def test_plain_runs_take_most_steps(integrator):
+def test_plain_runs_take_most_steps():
     # kernel.kutta_run and kernel.rear_run are the path of the steps, not an exception: on
     # the paper's case they take most of the steps of both kinds of phase (the others:
     # events, checks, compressions, truncations across a far block)
-    run = _run('steel M=10 vent', integrator)
+    run = _run('steel M=10 vent')
     assert run.run_steps > 0.8 * run.steps
     assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= set(run.regime)
 
 
-@pytest.mark.parametrize('integrator', INTEGRATORS)
-def test_cases_cover_the_phases_and_stops(integrator):
+def test_cases_cover_the_phases_and_stops():
     # the comparison above is only as good as what the cases exercise
-    runs = {name: _run(name, integrator) for name in CASES}
+    runs = {name: _run(name) for name in CASES}
     regimes = set().union(*(set(run.regime) for run in runs.values()))
     assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= regimes
     stops = {run.stop_reason for run in runs.values()}
@@ -127,14 +111,13 @@ def test_cases_cover_the_phases_and_stops(integrator):
                for s in runs['steel M=10 vent'].switches)
 
 
-@pytest.mark.parametrize('integrator', INTEGRATORS)
 @pytest.mark.parametrize('name', ['contact ahead', 'steel M=10 vent'])
-def test_run_check_is_the_drivers_check(name, integrator, monkeypatch):
+def test_run_check_is_the_drivers_check(name, monkeypatch):
     # kernel._run_check (the runs' free-surface check) against free_surface.contact_check at
     # every check of the Python path: the same verdict and the same smallest gap ahead (the
     # driver interpolates a contact time from it), bit for bit
     problem, overrides = CASES[name]
-    settings = SolverSettings(**dict({'integrator': integrator}, **overrides))
+    settings = SolverSettings(**overrides)
     stepper = make_stepper(problem, settings, checks.nominal_step(problem, settings))
     stepper.plain_run = False
     seen = []

@@ -130,8 +130,8 @@ def test_stiff_clamped_plate_is_the_static_beam_under_the_same_pressure():
 
 def test_energy_balance_closes_and_converges_with_the_step():
     # the work of the pressure and of the carrier equals the change of the kinetic, strain
-    # and potential energy, up to the time-discretisation error (Heun's method: second
-    # order, so halving the step quarters the residual)
+    # and potential energy, up to the time-discretisation error (second order, the works
+    # integrated on the samples by the trapezoidal rule: halving the step quarters it)
     residuals = []
     for dt in (4e-4, 2e-4):
         solution = solve(ImpactProblem(supports='clamped', motion='prescribed'),

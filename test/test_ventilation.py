@@ -241,31 +241,30 @@ def test_creep_rule_at_5_5_degrees(elastic_5_5):
 
 @pytest.mark.slow
 def test_pin_rule_gives_the_same_run_at_5_5_degrees():
-    # Heun's method at its default step, where the values below were measured. With etd4 at
-    # its default step the pin run ends 1.9e-3 earlier, at a free-surface contact 5e-4 from
-    # the leading edge (gap -1.0e-4), the creep run at the leading edge; at a quarter of the
-    # step both end at the edge at 0.32601 (docs/validation.md, "Early water detachment")
+    # at a quarter of the default step, where the end of this impact is resolved: at the
+    # default step the pin run ends 1.9e-3 earlier, at a free-surface contact 5e-4 from the
+    # leading edge (gap -1.0e-4), the creep run at the leading edge (docs/validation.md,
+    # "Early water detachment"). Here both reach the edge at 0.32601, their peak stresses
+    # 4e-6 apart; the switch counts differ (21 creep, 19 pin: short episodes)
     creep, pinned = (solve(ImpactProblem(angle_deg=5.5),
-                           SolverSettings(modes=10, rear_rule=rule, integrator='heun'))
+                           SolverSettings(modes=10, rear_rule=rule, dt_max=2.2e-4))
                      for rule in ('creep', 'pin'))
-    elastic_5_5 = creep
-    assert pinned.stop_reason == elastic_5_5.stop_reason
-    assert abs(pinned.stop_time - elastic_5_5.stop_time) < 1e-3
-    assert abs(pinned.sigma_max.max() / elastic_5_5.sigma_max.max() - 1.0) < 1e-3
-    assert len(pinned.switches) == len(elastic_5_5.switches)
+    assert pinned.stop_reason == creep.stop_reason == 'leading_edge_wetted'
+    assert abs(pinned.stop_time - creep.stop_time) < 1e-3
+    assert abs(pinned.sigma_max.max() / creep.sigma_max.max() - 1.0) < 1e-3
     # holding d1 violates eq. (17) instead, by what the hold implies and no more: while d1
     # is held, d/dt of the residual of (17) is -K(d1) ((17)' asks S1 d1' = K1), so each
-    # episode's worst residual is the integral of |K1| over it (measured ratio 0.99-1.25
+    # episode's worst residual is the integral of |K1| over it (measured ratio 1.06-1.34
     # where it dominates; 1.5 allows the trapezoid on the samples and the first step), plus
-    # the residual of (17) that the steps leave anyway (~5e-8 in episodes where K1 ~ 0).
-    # The episodes last 0.001-0.01 and shift with the switch times: the longest, 0.0100 (it
-    # begins one event cell later than it did in round 4, 0.0073), reaches 2.1e-5
+    # the residual of (17) that the steps leave anyway (measured up to 1.8e-7 in the short
+    # episodes where K1 ~ 0; Heun's method, retired, left 5e-8). The longest episode,
+    # 0.0092, reaches 1.7e-5
     held = [v for v in pinned.violations if v['where'] == 'rear_pinned']
     assert len(held) >= 5
     for episode in held:
         during = (pinned.t >= episode['t'] - 1e-12) & (pinned.t <= episode['t_end'] + 1e-12)
         hold = np.trapezoid(np.abs(pinned.k1[during]), pinned.t[during])
-        assert episode['value'] <= 1.5 * hold + 1e-7, episode
+        assert episode['value'] <= 1.5 * hold + 2.5e-7, episode
 
 
 def test_conditions_hold_in_each_regime(elastic):

@@ -72,7 +72,7 @@ def register(subparsers):
     bench.add_argument('--order', type=float, default=None,
                        help='--convergence: order of the method for the Richardson '
                             "extrapolation (default: the integrator's, 3 for etd4, its "
-                            "global order uniform in the step, 2 for Heun)")
+                            'global order uniform in the step)')
     bench.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                        help='--convergence, --grid: a solver setting (repeatable), e.g. '
                             '--set solver.chebyshev_nodes=64')

@@ -12,8 +12,6 @@ the wall time is the median. Printed as Markdown tables:
   stress against a high-resolution run of the same case (``steps_per_period`` and
   ``dt_max`` refined by ``reference_factor``);
 * a sweep of impacts over eps, U, V (``batch.run_sweep``, in this process unless ``jobs``);
-* the integrators side by side (``perf/integrators.py``): Heun's method and the exponential
-  integrator on three cases against the converged solution;
 * scaling: cost against the number of modes M at a fixed step, against the number of
   Chebyshev nodes N, and against the length of the impact (``t_end``: the wake grows by one
   node per step, so the cost of a step grows with the history).
@@ -330,10 +328,6 @@ def run_bench(quick=False, repeat=None, reference_factor=2.0, sweep_modes=3, job
     out(f'## Accuracy against a high-resolution run (steps per period and dt_max x '
         f'{reference_factor:g})\n')
     out(accuracy_table(timings, reference_factor) + '\n')
-    out('## The integrators side by side: Heun and etd4 against the converged solution '
-        '(Heun at 160 and 320 steps per period, extrapolated; docs/integrator2.md)\n')
-    from plate_impact_ros.perf import integrators
-    out(integrators.table(integrators.run(quick, repeat)) + '\n')
     out('## Sweep\n')
     rows, wall = run_sweep_case(quick, sweep_modes, jobs)
     out(sweep_table(rows, wall, jobs) + '\n')

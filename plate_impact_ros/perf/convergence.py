@@ -65,9 +65,9 @@ LABELS = {'force_03': 'F(0.3)', 'peak_stress': 'peak sigma_max Pa (parabola)',
           'peak_stress_dense': 'peak sigma_max Pa (between samples)', 't0': 't0',
           'stop_time': 'stop'}
 T_FORCE = 0.3
-#: the order of each integrator for the extrapolation: Heun's 2; etd4's 3, its global order
-#: uniform in the step (docs/integrator2.md section 3; 4 only where omega h << 1)
-ORDERS = {'heun': 2.0, 'etd4': 3.0}
+#: the order of each integrator for the extrapolation: etd4's 3, its global order uniform in
+#: the step (docs/integrator2.md section 3; 4 only where omega h << 1)
+ORDERS = {'etd4': 3.0}
 LANDED_TOLERANCE = 1e-12  # a landed sample is at t_force to round-off
 
 

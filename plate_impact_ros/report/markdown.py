@@ -45,8 +45,7 @@ def _cases(runs):
     return '\n'.join(lines)
 
 
-INTEGRATORS = {'etd4': 'the exponential integrator of docs/integrator2.md',
-               'heun': "Heun's method"}
+INTEGRATORS = {'etd4': 'the exponential integrator of docs/integrator2.md'}
 
 
 def _settings(runs):
@@ -54,12 +53,11 @@ def _settings(runs):
     adaptive = (f' (adaptive: {LADDER[0]} to {LADDER[-1]} nodes by the wetted length)'
                 if not st.chebyshev_nodes else '')
     method = INTEGRATORS.get(st.integrator, st.integrator)
-    period = 'T_2' if st.integrator == 'etd4' else 'T_(M-1)'
     return (f'Solver settings of the paper\'s cases (the "half step" twins halve dt and dt_max '
             f'and double steps_per_period): integrator = {st.integrator} ({method}), '
             f't_end = {st.t_end:g}, dt_max = {st.dt_max:g}, '
             f'steps_per_period = {st.steps_per_period:g}, dt = {st.dt:g} (0 = automatic: '
-            f'min(dt_max, {period} / steps_per_period)), chebyshev_nodes = '
+            f'min(dt_max, T_2 / steps_per_period)), chebyshev_nodes = '
             f'{st.chebyshev_nodes}{adaptive}, wake_gauss = {st.wake_gauss}, '
             f't_start = {st.t_start:g}.')
 

@@ -2,8 +2,8 @@
 
 Errors (``SolverInputError``, nothing computed) name the parameter with its valid range:
 non-positive lengths, densities, rigidity or speeds, an angle outside the small-angle range,
-fewer than 2 modes, a time step that cannot resolve the shortest retained dry period
-``T_(M-1) = 2 pi lambda_(M-1)^-2 (mu / theta)^(1/2)`` (section 3 of the paper).
+fewer than 2 modes, a time step that cannot resolve the first elastic dry period
+``T_2 = 2 pi lambda_2^-2 (mu / theta)^(1/2)`` (section 3 of the paper).
 
 Warnings (strings in ``Solution.warnings``): ``chi = V / (eps U)`` far from O(1), a low Froude
 number ``U / sqrt(g L)`` (gravity is neglected in the hydrodynamics), a large angle.
@@ -15,10 +15,10 @@ from plate_impact_ros import parameters
 from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, SolverInputError
 
-# Fewest time steps per shortest dry period accepted. Heun's method multiplies an undamped
-# oscillation by |1 + i z - z^2/2| = (1 + z^4/4)^(1/2) per step (z = 2 pi / steps): with 10
-# steps per period the amplitude grows 2.9 % per period and the phase lags 6.6 %; fewer
-# steps do not resolve the mode at all.
+# Fewest time steps per resolved dry period (T_2) accepted: the exponential integrator takes
+# the modal oscillators exactly, but the forcing through the first elastic mode must be
+# resolved (its stages sample it at h/2 and h), and the explicitly treated change of the wet
+# mass is stable only for omega h <~ 5 outside narrow bands (docs/integrator2.md section 3).
 MIN_STEPS_PER_PERIOD = 10.0
 
 # Warning thresholds (heuristic limits of the linearised theory of the paper).
@@ -83,11 +83,6 @@ def check_settings(settings):
             f'start_growth = {settings.start_growth}: valid range is (0, 0.5]')
 
 
-def shortest_period(problem, settings):
-    """``T_(M-1) = 2 pi lambda_(M-1)^-2 (mu/theta)^(1/2)`` (inf for the rigid plate M = 2)."""
-    return _dry_period(problem, settings, -1)
-
-
 def _dry_period(problem, settings, index):
     """Return the dry period of the retained elastic mode ``index`` (inf: none)."""
     from plate_impact_ros.solver.modes import elastic_eigenvalues
@@ -100,31 +95,26 @@ def _dry_period(problem, settings, index):
 def resolved_period(problem, settings):
     """Return ``(name, period)`` of the dry period the time step must resolve.
 
-    Heun's method (``'heun'``) must resolve the shortest retained period ``T_(M-1)``: it is
-    stable for the modal oscillators only with a step well below it. The exponential
-    integrator (``'etd4'``, ``docs/integrator2.md``) integrates the oscillators exactly: its
-    step resolves the first elastic mode, ``T_2`` (the forcing's time scale; inf for M = 2).
+    The exponential integrator (``docs/integrator2.md``) integrates the oscillators exactly:
+    its step resolves the first elastic mode, ``T_2 = 2 pi lambda_2^-2 (mu/theta)^(1/2)``
+    (the forcing's time scale; inf for the rigid plate M = 2), not the shortest retained one.
     """
-    if settings.integrator == 'etd4':
-        return 'T_2', _dry_period(problem, settings, 0)
-    return f'T_{settings.modes - 1}', shortest_period(problem, settings)
+    return 'T_2', _dry_period(problem, settings, 0)
 
 
 def nominal_step(problem, settings):
     """Return the nominal time step after checking that it resolves the resolved period.
 
     ``settings.dt > 0`` is used as given and must not exceed a tenth of the period of
-    :func:`resolved_period` (``T_(M-1)`` for Heun's method, ``T_2`` for ``'etd4'``);
+    :func:`resolved_period` (``T_2``);
     otherwise the step is ``min(dt_max, period / steps_per_period)``.
     """
     name, period = resolved_period(problem, settings)
     limit = period / MIN_STEPS_PER_PERIOD
     if settings.dt > 0.0:
         if settings.dt > limit:
-            which = ('the shortest retained dry period' if settings.integrator == 'heun'
-                     else 'the first elastic dry period')
             raise SolverInputError(
-                f'solver.dt = {settings.dt:g} cannot resolve {which} '
+                f'solver.dt = {settings.dt:g} cannot resolve the first elastic dry period '
                 f'{name} = {period:.4g}: valid range is (0, {limit:.4g}] '
                 f'(at least {MIN_STEPS_PER_PERIOD:g} steps per period; 0 = automatic)')
         step = settings.dt

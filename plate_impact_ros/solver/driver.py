@@ -18,7 +18,7 @@ from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
-    END_LANDING, BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper,
+    END_LANDING, BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT,
     TRAILING_EDGE, WAGNER_REAR)
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
@@ -143,9 +143,8 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
 
 
 def make_stepper(problem, settings, step):
-    """Return the stepper of ``settings.integrator`` (etd4's or Heun's) at the step ``step``."""
-    stepper_class = ExponentialStepper if settings.integrator == 'etd4' else Stepper
-    return stepper_class(problem, settings, step)
+    """Return the stepper of ``settings.integrator`` (etd4's, the only one) at ``step``."""
+    return ExponentialStepper(problem, settings, step)
 
 
 def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
@@ -180,7 +179,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     steps = 0
     previous_dd2, dt_previous = ev.dd2, settings.t_start
     bracket = None            # step bound while a located switch lies just ahead
-    run = stepper.plain_run and stepper.compiled_step
+    run = stepper.plain_run
 
     def contact(ev, t):
         """Check eq. (11) behind d1 and the dry plate ahead of d2 at ``t``.
@@ -247,8 +246,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     if first is None:
                         continue      # stopped before a step: run again or step below
             # the forward contact point moves at most a fraction of the wetted length
-            # (the stepper's start and d2 rules: Heun's are settings.start_growth and
-            # D2_STEP_FRACTION, the runs' too)
+            # (the stepper's start and d2 rules, the runs' too)
             dt = min(step, stepper.start_growth * t,
                      stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
                      stepper.step_bound(t, ev))

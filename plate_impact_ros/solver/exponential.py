@@ -1,9 +1,10 @@
 """Exponential time integration of the coupled impact (``docs/integrator2.md``): ETDRK4.
 
 The principal coordinates obey eq. (31), ``M(t) a'' + K a = g``, with the stiffness ``K =
-theta Lambda^4`` (the dry modes' oscillators, stiff: the highest retained mode's period sets
-Heun's step) and the mass ``M = mu G + M_add(d1, d2)`` (the plate's and the water's). Over a
-step from ``t_n`` the mass is frozen at ``M_n``; then
+theta Lambda^4`` (the dry modes' oscillators, stiff: the highest retained mode's period set
+the step of Heun's method, the integrator this one replaced) and the mass ``M = mu G +
+M_add(d1, d2)`` (the plate's and the water's). Over a step from ``t_n`` the mass is frozen
+at ``M_n``; then
 
     M_n a'' + K a = r,     r = M_n a''(evaluated) + K a  (= g + (M_n - M(t)) a''),
 
@@ -18,8 +19,7 @@ driver from the final evaluation, which is the next step's first stage.
 
 The steps are ``kernel.etd_kutta_step`` and ``kernel.etd_rear_step`` (``kernel/etd.py``, the
 one source: compiled, or plain Python under ``NUMBA_DISABLE_JIT=1``); this class hands them
-the state and runs under ``driver.integrate`` (events, switches and stops as for Heun's
-method).
+the state and runs under ``driver.integrate`` (its events, switches and stops).
 """
 
 import math
@@ -30,8 +30,8 @@ from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.hydro import KIND_CODES, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.integrator import STEP_CODES, STEP_TOLERANCES, Stepper
 
-# the start and d2 bounds of the step (Heun's: settings.start_growth 0.05 and 0.1): d2 is
-# integrated by RK4 here; the paper's case errs the same at 2.88e-3 (docs/integrator2.md)
+# the start and d2 bounds of the step (Heun's method had 0.05 and 0.1): d2 is integrated by
+# RK4 here; the paper's case errs the same at 2.88e-3 (docs/integrator2.md)
 START_GROWTH = 0.3
 D2_STEP_FRACTION = 0.4
 LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (step_bound)
@@ -42,8 +42,7 @@ class ExponentialStepper(Stepper):
     """``Stepper`` with ETDRK4 steps in every regime (``kernel/etd.py``).
 
     ``driver.integrate`` calls ``kutta_step`` and ``rear_step`` below, and its compiled plain
-    runs (``kernel.kutta_run``, ``rear_run``) take the same steps (``exponential``). ``step``
-    may exceed the Heun limit of ``checks``.
+    runs (``kernel.kutta_run``, ``rear_run``) take the same steps.
     """
 
     def __init__(self, problem, settings, step):
@@ -55,7 +54,6 @@ class ExponentialStepper(Stepper):
         # non-ventilated impact (Stepper.step_bound, docs/integrator2.md)
         self.leading_edge_fraction = LEADING_EDGE_FRACTION
         self.alpha_fraction = ALPHA_FRACTION
-        self.exponential = True           # the compiled runs take these steps too
 
     def kutta_step(self, t, ev, dt, guess_rate, keep=None):
         """ETDRK4 step in a Kutta phase; the contract of ``Stepper.kutta_step``.

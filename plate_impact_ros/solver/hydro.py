@@ -84,30 +84,6 @@ class Evaluation:
         self.rate_free = rate_free
         self.wet_mass = wet_mass      # mass + M_add of eq. (31) (the etd4 integrator's)
 
-    def interpolated(self, other, w, d1):
-        """Return ``self + w (self - other)`` for every computed value, at ``d1``.
-
-        The linear interpolation of two evaluations of one state that differ only in ``d1``
-        (the secant solve of ``E(d1) = 0``, ``integrator.Stepper._secant``); ``None`` stays
-        ``None``. The same operations as ``kernel._secant`` on the result arrays.
-        """
-        def mix(mine, theirs):
-            if mine is None:
-                return None
-            return mine + w * (mine - theirs)
-        return Evaluation(self.t, self.a, self.ad, mix(self.add, other.add), d1, self.d2,
-                          mix(self.dd1, other.dd1), mix(self.dd2, other.dd2),
-                          mix(self.k1, other.k1), mix(self.k2, other.k2), mix(self.r2, other.r2),
-                          mix(self.s1, other.s1), mix(self.e, other.e),
-                          mix(self.force, other.force), mix(self.moment, other.moment),
-                          mix(self.modal, other.modal), mix(self.c1, other.c1),
-                          mix(self.c2, other.c2), mix(self.phi_new, other.phi_new),
-                          mix(self.a_new, other.a_new), mix(self.residual17, other.residual17),
-                          mix(self.residual18, other.residual18),
-                          mix(self.omega_tt, other.omega_tt), self.kind,
-                          mix(self.rate_free, other.rate_free),
-                          mix(self.wet_mass, other.wet_mass))
-
     def derivative(self):
         """Return ``(a', a'', d2', d1')`` for the time stepper."""
         return self.ad, self.add, self.dd2, self.dd1

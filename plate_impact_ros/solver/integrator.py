@@ -4,13 +4,12 @@ State: ``t``, principal coordinates ``a`` and ``a'`` (M each), forward contact p
 separation point ``d1`` and the regime; the wake splines grow by one node per step at the
 separation point (model.md 3.3).
 
-Scheme (the paper's "modified Euler", i.e. Heun, second order): predictor ``y* = y_n + dt
-f(y_n)``; the wake node at the new separation point is solved with the predicted state;
-corrector ``y_{n+1} = y_n + dt/2 (f(y_n) + f(y*))``; the node is recomputed with the corrected
-state and committed. ``f(y_{n+1})`` is reused as the next predictor slope. Inside a
-Brillouin-Villat phase the predictor stage uses the separation point extrapolated from the
-last three roots (error O(dt^3); the predictor slope needs O(dt^2)) and only the corrector
-solves ``E = 0``.
+``Stepper`` holds what every step needs: the regimes, the stage evaluations (a Kutta node at
+``d1``, or the frozen wake truncated at ``d1``), the commit of the wake node, the solves of
+``E(d1) = 0`` (``kernel.resolve_kutta``), the calls of the compiled steps and runs and the
+step's bounds. The steps themselves are the exponential integrator's
+(``exponential.ExponentialStepper``, ``kernel/etd.py``, ``docs/integrator2.md``: the modal
+oscillators exactly over a step with the wet mass frozen, ETDRK4 for the rest).
 
 Regimes (section 3.1 of the paper; ``model.md`` 3.4):
 
@@ -21,7 +20,7 @@ Regimes (section 3.1 of the paper; ``model.md`` 3.4):
   truncated at ``d1``; entered when no Brillouin-Villat root lies ahead of the last wake node
   (the separation point would have to move backwards, ``d1' < 0``).
 
-Step size: ``dt = min(dt_nominal, start_growth * t)`` (geometric start from the self-similar
+Step size: ``dt = min(dt_nominal, start_growth * t, ...)`` (geometric start from the self-similar
 state at ``t_start``), landing exactly on requested snapshot times and on ``t_end``. A step in
 which the regime changes is repeated with half the step until the step is below
 ``dt_nominal / EVENT_REFINEMENT``, which locates the switch time to that accuracy; after an
@@ -40,52 +39,32 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import free_surface, kernel
-from plate_impact_ros.solver.failures import NumericalFailure, raise_failure
-from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.failures import raise_failure
+from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
 BRILLOUIN_VILLAT = 'brillouin_villat'
 WAGNER_REAR = 'wagner_rear'
-ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (kutta_step)
+ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (its keep)
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
 END_LANDING = 64          # an approach to an end (alpha = 0, the edge) lands 1/64 of dt/64 short
-D2_STEP_FRACTION = 0.1    # largest d2 advance per step, as a fraction of d2 - d1
+D2_STEP_FRACTION = 0.1    # largest d2 advance per step / (d2 - d1) (the stepper sets its own)
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
-CORRECTOR_POINTS = 4      # accepted roots extrapolated for the corrector's first guess
+CORRECTOR_POINTS = 4      # accepted roots kept for the stages' first guesses
 ACCEPT_STEP = 1e-8        # accept the secant iterate after a correction smaller than this
 INTERPOLATE_TOL = 1e-8     # (u2 - u0)(u2 - u1) / u^2 below this: interpolate at the root u2
 
 
-def _interpolable(u0, u1, step, ev0, ev1):
-    """Return True if the secant root ``u1 + step`` may take the interpolated evaluation.
-
-    The linear interpolation of the evaluations at ``u0`` and ``u1`` errs at ``u2 = u1 +
-    step`` by ``f''/2 (u2 - u0)(u2 - u1)`` for each output ``f(u)``; with ``|(u2 - u0)(u2 -
-    u1)| <= INTERPOLATE_TOL u^2`` that is the relative size of the root tolerance (for ``f''
-    u^2 / f = O(1)``). Both evaluations must have the same Chebyshev rule.
-    """
-    return (abs((u1 + step - u0) * step) <= INTERPOLATE_TOL * u1 * u1
-            and ev0.omega_tt.size == ev1.omega_tt.size)
-
-
-def _lagrange_extrapolate(points, t1):
-    """Extrapolate the polynomial through ``points`` [(t, d1), ...] to ``t1``."""
-    total = 0.0
-    for i, (ti, di) in enumerate(points):
-        weight = 1.0
-        for j, (tj, _dj) in enumerate(points):
-            if j != i:
-                weight *= (t1 - tj) / (ti - tj)
-        total += weight * di
-    return total
-
-
 class Stepper:
-    """Integrates one impact; ``run`` returns the samples and the stop information."""
+    """The state of one impact's integration between steps; ``driver.integrate`` runs it.
+
+    The steps (``kutta_step``, ``rear_step``) are the subclass's
+    (``exponential.ExponentialStepper``).
+    """
 
     def __init__(self, problem, settings, step):
         self.problem = problem
@@ -97,21 +76,17 @@ class Stepper:
         self.d2_step_fraction = D2_STEP_FRACTION
         self.leading_edge_fraction = 0.0     # step_bound: none
         self.alpha_fraction = 0.0            # step_bound: none
-        self.exponential = False             # the compiled runs take Heun's steps
         self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
                                 settings.chebyshev_nodes, settings.wake_gauss,
                                 problem.supports, problem.carrier_groups, problem.prescribed)
         self.ventilation = settings.ventilation
         self.wake = Wake()
         self.switches = []
-        self._slope = None        # dE/dd1 at the last Brillouin-Villat root (_secant)
+        self._slope = None        # dE/dd1 at the last Brillouin-Villat root (kernel._secant)
         self.rear_rule = settings.rear_rule
         self.pinned = False       # rule 'pin': d1 held fixed while d1' > 0 has no BV root
         self.history = []         # (t, d1) of the last accepted Brillouin-Villat samples
         self.compress = settings.wake_compression   # far wake in blocks (wake.py)
-        # Heun's steps compiled (kernel.kutta_step, rear_step); the Python methods below are
-        # their reference (tests set this False to compare)
-        self.compiled_step = True
         # the plain steps taken by kernel.kutta_run and kernel.rear_run, the driver's loop
         # compiled (driver.integrate; tests set this False to compare)
         self.plain_run = True
@@ -140,113 +115,23 @@ class Stepper:
         if self.compress:
             wake.compress(ev.d1)
 
-    def resolve_kutta(self, t, a, ad, d2, guess=None, keep=None):
-        """Return ``(regime, ev)`` for a Kutta phase stage at time ``t``.
+    def resolve_kutta(self, t, a, ad, d2, guess=None):
+        """Return ``(regime, ev)`` for a single Kutta stage of the driver at time ``t``.
 
         ``regime`` is ``trailing_edge`` or ``brillouin_villat`` with its evaluation, or
         ``wagner_rear`` (``ev = None``) if no Brillouin-Villat root lies ahead of the last
-        wake node. ``keep`` ``trailing_edge``: ``(abandoned, None)`` instead of the
-        Brillouin-Villat root when ``E > 0`` at the trailing edge.
+        wake node (``kernel.resolve_kutta``).
         """
-        if self.compiled_step and keep is None:
-            return self._resolve_compiled(t, a, ad, d2, guess, math.nan)
-        wake = self.wake
-        last = wake.x[wake.count - 1]
-        if t >= last - NODE_TOL:
-            ev = self.kutta_eval(t, a, ad, d2, max(t, last))
-            if not self.ventilation or ev.e <= 0.0:
-                return TRAILING_EDGE, ev
-            if keep == TRAILING_EDGE:
-                return ABANDONED, None
-            low = max(t, last)
-        else:
-            low = last
-        return self.brillouin_villat_root(t, a, ad, d2, low, guess)
+        return self._resolve_compiled(t, a, ad, d2, guess, math.nan)
 
     def brillouin_villat_root(self, t, a, ad, d2, low, guess):
         """Solve ``E(d1) = 0`` (eq. 23) for ``d1`` in ``(low, d2)``, in ``u = sqrt(d1 - low)``.
 
         Returns ``(brillouin_villat, ev)``, or ``(wagner_rear, None)`` when ``E(low+) < 0``
-        (``E`` decreases through its root, so there is no root ahead).
+        (``E`` decreases through its root, so there is no root ahead): ``kernel.resolve_kutta``
+        from ``low`` (the doubling of ``u``, the bracket's scan, the secant).
         """
-        if self.compiled_step:
-            return self._resolve_compiled(t, a, ad, d2, guess, low)
-        delta = d2 - low
-        if not delta > 0.0:
-            raise NumericalFailure.no_interval(t, low, d2)
-        u_max = math.sqrt(0.999 * delta)
-
-        def energy(u):
-            return self.kutta_eval(t, a, ad, d2, low + u * u)
-
-        u_small = math.sqrt(1e-12 * max(delta, 1e-300)) + 1e-7
-        if guess is not None and low + 4.0 * u_small ** 2 < guess < low + 0.9 * u_max ** 2:
-            found = self._secant(energy, low, math.sqrt(guess - low), 4.0 * u_small, u_max)
-            if found is not None:
-                return BRILLOUIN_VILLAT, found
-        ev_small = energy(u_small)
-        if ev_small.e < 0.0:
-            return WAGNER_REAR, None
-        u0 = math.sqrt(max(guess - low, 0.0)) if guess is not None and guess > low else None
-        if u0 is None or u0 <= u_small or u0 >= u_max:
-            u0 = kernel._first_trial(ev_small.e, math.nan if self._slope is None else self._slope,
-                                     u_small, u_max)
-        lo_u, lo_e = u_small, ev_small.e
-        hi_u = hi_e = None
-        ev0 = energy(u0)
-        if ev0.e > 0.0:
-            lo_u, lo_e = u0, ev0.e
-        else:
-            hi_u, hi_e = u0, ev0.e
-        # bracket: doubling u (E may change sign more than once between low and d2; the
-        # separation point is the first root, found to within a factor 2 of u here)
-        trial = u0
-        while hi_u is None:
-            trial = min(2.0 * trial, u_max)
-            ev_t = energy(trial)
-            if ev_t.e > 0.0:
-                lo_u, lo_e = trial, ev_t.e
-                if trial >= u_max:
-                    break
-            else:
-                hi_u, hi_e = trial, ev_t.e
-        if hi_u is None:
-            # E > 0 at every doubling: its first root may lie between two of them
-            lo_u, lo_e = u_small, ev_small.e
-            for i in range(1, kernel.BRACKET_SCAN + 1):
-                trial = u_small + (u_max - u_small) * i / kernel.BRACKET_SCAN
-                ev_t = energy(trial)
-                if ev_t.e <= 0.0:
-                    hi_u, hi_e = trial, ev_t.e
-                    break
-                lo_u, lo_e = trial, ev_t.e
-            if hi_u is None:
-                raise NumericalFailure.no_root(t, low, d2)
-        # regula falsi (Illinois) on the bracket, in d1 - low = u^2 where E is nearly linear
-        side = 0
-        best = None
-        for _ in range(60):
-            w_lo, w_hi = lo_u * lo_u, hi_u * hi_u
-            u = math.sqrt(max(w_hi - hi_e * (w_hi - w_lo) / (hi_e - lo_e), 0.0))
-            if not lo_u < u < hi_u:
-                u = 0.5 * (lo_u + hi_u)
-            ev_u = energy(u)
-            best = ev_u
-            if ev_u.e > 0.0:
-                lo_u, lo_e = u, ev_u.e
-                if side == -1:
-                    hi_e *= 0.5
-                side = -1
-            else:
-                hi_u, hi_e = u, ev_u.e
-                if side == 1:
-                    lo_e *= 0.5
-                side = 1
-            if hi_u - lo_u < ROOT_TOL * max(1.0, hi_u) or ev_u.e == 0.0:
-                break
-        else:
-            raise NumericalFailure.not_converged(t)
-        return BRILLOUIN_VILLAT, best
+        return self._resolve_compiled(t, a, ad, d2, guess, low)
 
     def _resolve_compiled(self, t, a, ad, d2, guess, low):
         """Solve a stage by ``kernel.resolve_kutta``.
@@ -260,53 +145,6 @@ class Stepper:
         if code == kernel.WAGNER_REAR_CODE:
             return WAGNER_REAR, None
         return STEP_REGIMES[code], self.model.evaluation_from(out, t, a, ad, d1, d2, KUTTA)
-
-    def _secant(self, energy, low, u0, u_low, u_high):
-        """Solve ``E(u) = 0`` (``d1 = low + u^2``) by secant iteration from ``u0``.
-
-        Returns the evaluation at the root, or ``None`` unless it converges inside ``(u_low,
-        u_high)`` to a root where ``E`` decreases (the Brillouin-Villat root). The slope
-        at the previous root starts the iteration (one evaluation saved). It is kept as
-        ``dE/dd1`` (``self._slope``): ``u`` is measured from the last wake node, which moves
-        every step, so ``dE/du = 2 u dE/dd1`` changes with ``u`` while ``dE/dd1`` changes only
-        with the state (M = 10 ventilated: 7589 -> 7294 evaluations).
-        """
-        u = u0
-        ev = energy(u)
-        slope = self._slope
-        if slope is None:
-            u_prev = u0 * (1.0 - 1e-3)
-            slope = (ev.e - energy(u_prev).e) / (u - u_prev)
-        else:
-            slope *= 2.0 * u0                 # dE/du at the guess
-        u_prev = ev_prev = None
-        for _ in range(SECANT_ITERATIONS):
-            if not slope < 0.0:
-                return None
-            step = -ev.e / slope
-            if abs(step) < ROOT_TOL * max(1.0, u) or ev.e == 0.0:
-                self._slope = slope / (2.0 * u)
-                return ev
-            if ev_prev is not None and _interpolable(u_prev, u, step, ev_prev, ev):
-                # the secant root lies so close to the last two evaluations that their
-                # linear interpolation there is as accurate as an evaluation (see
-                # INTERPOLATE_TOL)
-                root = u + step
-                self._slope = slope / (2.0 * root)
-                return ev.interpolated(ev_prev, step / (u - u_prev), low + root * root)
-            u_new = u + step
-            if not u_low < u_new < u_high:
-                return None
-            ev_new = energy(u_new)
-            slope = (ev_new.e - ev.e) / (u_new - u)
-            u_prev, ev_prev = u, ev
-            u, ev = u_new, ev_new
-            if abs(step) < ACCEPT_STEP * max(1.0, u) and slope < 0.0:
-                # the last correction was tiny: the error of u is ~ACCEPT_STEP times the
-                # relative error of the slope (superlinear convergence), below ROOT_TOL
-                self._slope = slope / (2.0 * u)
-                return ev
-        return None
 
     def rear_eval(self, t, a, ad, d2, d1):
         """Evaluate the rear Wagner phase: frozen wake truncated at ``d1`` (ends extrapolated)."""
@@ -327,47 +165,6 @@ class Stepper:
         return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind, far)
 
     # --- one step ------------------------------------------------------------------------
-    def kutta_step(self, t, ev, dt, guess_rate, keep=None):
-        """Heun step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``.
-
-        ``keep`` (a regime): the step is wanted only if it stays in it; ``(abandoned, None)``
-        as soon as a stage shows that it does not (the driver's attempts longer than the event
-        resolution, which are repeated shorter whatever their regime).
-        """
-        if self.compiled_step:
-            return self._kutta_step_compiled(t, ev, dt, guess_rate, keep)
-        a, ad, d2 = ev.a, ev.ad, ev.d2
-        t1 = t + dt
-        a_p = a + dt * ad
-        ad_p = ad + dt * ev.add
-        d2_p = d2 + dt * ev.dd2
-        history = self.extrapolate_d1(t1)
-        last = self.wake.x[self.wake.count - 1]
-        if history is not None and last + 1e3 * NODE_TOL < history < d2_p:
-            # inside a Brillouin-Villat phase the predictor slope needs d1 only to O(dt^2)
-            # (Heun stays second order): the extrapolated d1 (error O(dt^3)) replaces the
-            # root of E = 0 at the Euler-predicted state; the corrector solves E = 0
-            regime_p, ev_p = BRILLOUIN_VILLAT, self.kutta_eval(t1, a_p, ad_p, d2_p, history)
-            guess_c = _lagrange_extrapolate(self.history, t1) if len(self.history) > 3 \
-                else history
-        else:
-            guess = ev.d1 + dt * guess_rate if guess_rate is not None else None
-            regime_p, ev_p = self.resolve_kutta(t1, a_p, ad_p, d2_p, guess, keep)
-            if ev_p is None:
-                return regime_p, None         # wagner_rear, or abandoned
-            guess_c = ev_p.d1
-        if keep is not None and regime_p != keep:
-            return ABANDONED, None
-        a_c = a + 0.5 * dt * (ad + ev_p.ad)
-        ad_c = ad + 0.5 * dt * (ev.add + ev_p.add)
-        d2_c = d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2)
-        regime_c, ev_c = self.resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, keep)
-        if ev_c is None:
-            return regime_c, None
-        if regime_c != regime_p:
-            regime_c = 'mixed'
-        return regime_c, ev_c
-
     def call_compiled(self, step, kind, *args):
         """Call ``kernel.kutta_step`` or ``kernel.rear_step`` with ``args`` and this state.
 
@@ -405,15 +202,6 @@ class Stepper:
         self.run_steps += done
         return result, status
 
-    def _kutta_step_compiled(self, t, ev, dt, guess_rate, keep=None):
-        """``kutta_step`` by ``kernel.kutta_step``; same results, same exceptions."""
-        rate = math.nan if guess_rate is None else guess_rate
-        code, d1, out, a, ad, d2 = self.call_compiled(
-            kernel.kutta_step, KUTTA, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2, dt, rate,
-            self._history_array(), self.ventilation, -1 if keep is None else STEP_CODES[keep],
-            STEP_TOLERANCES)
-        return self.kutta_result(t, dt, code, d1, out, a, ad, d2)
-
     def kutta_result(self, t, dt, code, d1, out, a, ad, d2):
         """Return ``kutta_step``'s ``(regime, ev)`` of a compiled step's result."""
         if code == kernel.WAGNER_REAR_CODE:
@@ -434,7 +222,7 @@ class Stepper:
          bracket, next_check, check_t, check_gap, repeat, pending, *attempt), status = self._run(
             kernel.rear_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
                               math.nan if rate is None else rate, kernel.REAR_CODE, limits,
-                              rules, self._check_args(), self.exponential,
+                              rules, self._check_args(),
                               np.ascontiguousarray(ev.wet_mass)), recorder)
         if done:
             self.history = []
@@ -477,7 +265,7 @@ class Stepper:
                                math.nan if rate is None else rate, self._history_array(),
                                limits, rules, self.ventilation, STEP_TOLERANCES,
                                LEAF_RULE + (self.wake.leaf_nu,), self._check_args(),
-                               self.exponential, np.ascontiguousarray(ev.wet_mass)), recorder)
+                               np.ascontiguousarray(ev.wet_mass)), recorder)
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)
@@ -494,26 +282,6 @@ class Stepper:
                 free_surface.CHECK_TOLERANCE, free_surface.CHECK_INTERVAL, CHEB_Y,
                 self.wake.leaf_nu)
 
-    def _rear_step_compiled(self, t, ev, dt):
-        """``rear_step`` by ``kernel.rear_step``; same results, same exceptions."""
-        kind = PINNED if self.pinned else REAR
-        out, a, ad, d1, d2 = self.call_compiled(
-            kernel.rear_step, kind, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2, dt,
-            KIND_CODES[kind])
-        return self.rear_result(t, dt, out, a, ad, d1, d2)
-
-    def extrapolate_d1(self, t1):
-        """Extrapolate ``d1`` to ``t1`` (quadratic), or return ``None``.
-
-        Uses the last three accepted Brillouin-Villat samples of the current phase.
-        """
-        if len(self.history) < 3:
-            return None
-        (ta, da), (tb, db), (tc, dc) = self.history[-3:]
-        return (da * (t1 - tb) * (t1 - tc) / ((ta - tb) * (ta - tc))
-                + db * (t1 - ta) * (t1 - tc) / ((tb - ta) * (tb - tc))
-                + dc * (t1 - ta) * (t1 - tb) / ((tc - ta) * (tc - tb)))
-
     def step_bound(self, t, ev):
         """Return the bound of a step approaching the end at the leading edge or alpha = 0.
 
@@ -522,7 +290,7 @@ class Stepper:
         time left until the mean angle's coordinate ``a_1`` reaches zero at its present rate
         (while it falls), neither below the events' resolution but for one step that lands
         next to the predicted end (``kernel._end_bound``; the step that crosses ends the
-        impact, its last sample before); inf with the fractions 0 (Heun's method). The loads
+        impact, its last sample before); inf with the fractions 0. The loads
         are largest at either end: the pressure at the leading edge drives the modes where
         they are largest, and the force of a ventilated impact rises steeply as alpha falls to
         zero (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
@@ -546,19 +314,6 @@ class Stepper:
         if not continued:
             self.history = []
         self.history = self.history[-(CORRECTOR_POINTS - 1):] + [(ev.t, ev.d1)]
-
-    def rear_step(self, t, ev, dt):
-        """Heun step in the rear Wagner phase (``d1`` integrated with ``d1' = K(d1)/S1``)."""
-        if self.compiled_step:
-            return self._rear_step_compiled(t, ev, dt)
-        t1 = t + dt
-        ev_p = self.rear_eval(t1, ev.a + dt * ev.ad, ev.ad + dt * ev.add,
-                              ev.d2 + dt * ev.dd2, ev.d1 + dt * ev.dd1)
-        ev_c = self.rear_eval(t1, ev.a + 0.5 * dt * (ev.ad + ev_p.ad),
-                              ev.ad + 0.5 * dt * (ev.add + ev_p.add),
-                              ev.d2 + 0.5 * dt * (ev.dd2 + ev_p.dd2),
-                              ev.d1 + 0.5 * dt * (ev.dd1 + ev_p.dd1))
-        return ev_c
 
 
 STEP_TOLERANCES = (ROOT_TOL, ACCEPT_STEP, SECANT_ITERATIONS, INTERPOLATE_TOL)

@@ -232,13 +232,13 @@ class SolverSettings:
     chebyshev_nodes: int = 0       # 0: adaptive (HydroModel.rule_for)
     wake_gauss: int = 4            # Gauss points per wake spline segment
     t_start: float = 1e-6          # start of the self-similar state (model.md 3.3)
-    start_growth: float = 0.05     # Heun's geometric start: dt_n <= start_growth * t_n (etd4: 0.3)
+    start_growth: float = 0.05     # unused: etd4's geometric start is its own (exponential.py)
     stress_stations: int = 401     # stations on [0, 1] for sigma_max
     max_steps: int = 200000
     rear_rule: str = 'creep'       # rear phase with d1' > 0 and no Brillouin-Villat root ahead
     wake_compression: bool = True  # far wake in Chebyshev blocks (wake.py; False: node by node)
     kernel: str = 'auto'           # 'auto' or 'numba': the compiled kernel ('numpy' retired)
-    integrator: str = 'etd4'       # 'etd4' (exponential.py) or 'heun' (integrator.py)
+    integrator: str = 'etd4'       # 'etd4' (exponential.py); 'heun' retired
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""

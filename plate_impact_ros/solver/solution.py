@@ -192,7 +192,8 @@ class Solution:
 
         ``kernel.stress_peaks``: the (samples x stations) table of ``_stress`` is never held
         whole, each sample's row searched by bounded intervals (0.8 ms for the 2538 x 401
-        samples of the paper's case under Heun's method; 9.3 ms by numpy's whole table).
+        samples of the paper's case under Heun's method, the integrator then; 9.3 ms by
+        numpy's whole table).
         """
         table = np.ascontiguousarray(self._model.modes.values(stations)[2].T)
         return kernel.stress_peaks(np.ascontiguousarray(self.a), table,

@@ -12,12 +12,11 @@ solution and the pressure of eq. 15 integrated by QUADPACK in ``test_integrator.
 in ``test_ventilation.py``); until the numpy twin was retired it agreed with it to 1e-11
 relative at the states of every phase.
 
-``kutta_step`` is ``integrator.Stepper.kutta_step`` (with ``resolve_kutta``,
-``brillouin_villat_root``, ``_secant``, ``kutta_eval``) line by line, on the wake's buffers
-and its far blocks as arrays: the Heun step of the trailing-edge and Brillouin-Villat phases
-with the solves of ``E(d1) = 0`` (eq. 23), so that no Python runs between its 2-5
-evaluations. The Python methods are its reference; ``test_stepkernel.py`` checks that both
-give equal solves (the same floating-point operations). Failures come back as codes and
+``etd_kutta_step`` and ``etd_rear_step`` (``etd.py``, ``docs/integrator2.md``) are the steps,
+on the wake's buffers and its far blocks as arrays, with the solves of ``E(d1) = 0`` (eq. 23)
+of ``steps.py``, so that no Python runs between a step's evaluations; ``kutta_run`` and
+``rear_run`` take the driver's plain steps, and ``test_stepkernel.py`` checks them against the
+driver's Python loop (equal solves). Failures come back as codes and
 ``Stepper`` raises the Python methods' exceptions with their messages.
 
 Why compiled: numpy spends ~1 us per array operation whatever its size on ~100 operations on
@@ -57,8 +56,8 @@ importable from ``kernel`` itself: ``evaluation`` (the right-hand side: ``evalua
 ``_modes``, ``_near_wake``, ``_far_wake``, ``_mass_system``), ``elevation`` (the free surface:
 ``wake_elevation``, ``plate_elevation``, ``surface_elevation``), ``blocks`` (the far blocks'
 moments and the wake compression: ``block_leaf``, ``block_merge``, ``_compress``), ``stress``
-(``stress_peaks``), ``steps`` (the Kutta and rear steps and the root solves: ``kutta_step``,
-``rear_step``, ``resolve_kutta``, the codes and ``LAYOUT_FIELDS``), ``runs`` (the driver's
+(``stress_peaks``), ``steps`` (a stage's evaluations and the root solves: ``_kutta_eval``,
+``_rear_eval``, ``resolve_kutta``, the codes and ``LAYOUT_FIELDS``), ``runs`` (the driver's
 plain steps: ``kutta_run``, ``rear_run``, ``_run_check``), ``etd`` (the exponential
 integrator's steps, ``docs/integrator2.md``: ``etd_kutta_step``, ``etd_rear_step``,
 ``phi_table``) and ``cache`` (``compiled``).
@@ -104,11 +103,10 @@ from plate_impact_ros.solver.kernel.stress import stress_peaks, STRESS_STRIDE
 from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
                                                   BRILLOUIN_VILLAT_CODE,
                                                   _brillouin_villat_root, _evaluate_on,
-                                                  _first_trial,
-                                                  _extrapolate, _kutta_eval, kutta_step,
+                                                  _first_trial, _kutta_eval,
                                                   LAYOUT_FIELDS, MIXED_CODE, NO_INTERVAL, NO_ROOT,
                                                   NOT_CONVERGED, OK, OUT_OF_DOMAIN, _rear_eval,
-                                                  rear_step, resolve_kutta, _resolve_kutta,
+                                                  resolve_kutta, _resolve_kutta,
                                                   _secant, SINGULAR, TRAILING_EDGE_CODE, _unpack,
                                                   WAGNER_REAR_CODE)
 from plate_impact_ros.solver.kernel.runs import (_end_bound, _first_min, kutta_run,
@@ -123,10 +121,9 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            '_block_points', '_compress', '_compress_due', '_lagrange_basis', '_usable_blocks',
            'stress_peaks', 'STRESS_STRIDE', 'ABANDONED_CODE', 'BRACKET_SCAN',
            'BRILLOUIN_VILLAT_CODE',
-           '_brillouin_villat_root', '_evaluate_on', '_first_trial', '_extrapolate',
-           '_kutta_eval', 'kutta_step',
+           '_brillouin_villat_root', '_evaluate_on', '_first_trial', '_kutta_eval',
            'LAYOUT_FIELDS', 'MIXED_CODE', 'NO_INTERVAL', 'NO_ROOT', 'NOT_CONVERGED', 'OK',
-           'OUT_OF_DOMAIN', '_rear_eval', 'rear_step', 'resolve_kutta', '_resolve_kutta',
+           'OUT_OF_DOMAIN', '_rear_eval', 'resolve_kutta', '_resolve_kutta',
            '_secant', 'SINGULAR', 'TRAILING_EDGE_CODE', '_unpack', 'WAGNER_REAR_CODE',
            '_end_bound', '_first_min', 'kutta_run', '_plain_after', '_plain_step_size',
            'rear_run', '_record_sample', '_run_check', 'etd_kutta_step', 'etd_rear_step',
@@ -185,19 +182,15 @@ def warm_up():
                       model.modes.by_mode, x, x, x, model.quad.unit, model.quad.point_weights,
                       (empty, empty, np.zeros(0, dtype=np.int64), empty, np.zeros((4, 0)), 1.0),
                       (np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK), CHEB_Y)
-    # the compiled Kutta-phase step through a short solve, the rear step directly
+    # the steps (etd.py) through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-    from plate_impact_ros.solver.integrator import Stepper
+    from plate_impact_ros.solver.exponential import ExponentialStepper
     problem, settings = ImpactProblem(), SolverSettings(modes=3, t_end=0.002)
     solve(problem, settings)
-    stepper = Stepper(problem, settings, 1e-4)
+    stepper = ExponentialStepper(problem, settings, 1e-4)
     for node in x:
         stepper.wake.append(node, 1.0, 0.0)
-    stepper.call_compiled(rear_step, REAR, 0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0, 1e-4,
-                          REAR_CODE)
     stepper.resolve_kutta(0.02, a, ad, 0.05)              # the driver's single stages
-    # the exponential integrator's steps (etd.py): a short solve, the rear step directly
-    solve(problem, SolverSettings(modes=3, t_end=0.002, integrator='etd4'))
     ev_rear = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
     stepper.call_compiled(etd_rear_step, REAR, 0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0,
                           np.ascontiguousarray(ev_rear.wet_mass), 1e-4, REAR_CODE)
@@ -211,7 +204,5 @@ def warm_up():
     # same element types (numba compiles a new signature for an int in place of a float)
     rules = RUN_RULES + (0.0, 0.0, END_LANDING)
     _end_bound(1e-3, 0.5, 1e-5, END_LANDING)     # Stepper.step_bound's call, from Python
-    stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
-    stepper.exponential = True                  # the same run with the exponential steps
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
     return time.perf_counter() - clock

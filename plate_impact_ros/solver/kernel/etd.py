@@ -271,7 +271,7 @@ def _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass,
 @compiled(nogil=True)
 def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, dt, guess_rate, history, ventilation,
                    keep, tol, wake, blocks, constants, status):
-    """One ETDRK4 step of a Kutta phase; the contract of ``kutta_step`` (Heun's).
+    """One ETDRK4 step of a Kutta phase (``ExponentialStepper.kutta_step``).
 
     Returns ``(regime code, d1, out, a, a', d2)`` of the end's evaluation: the stages'
     regimes agree, or ``MIXED_CODE``; ``WAGNER_REAR_CODE`` when a stage finds no root ahead;

@@ -13,8 +13,8 @@ from plate_impact_ros.solver.kernel.blocks import _compress, _compress_due
 from plate_impact_ros.solver.kernel.cache import compiled
 from plate_impact_ros.solver.kernel.elevation import surface_elevation
 from plate_impact_ros.solver.kernel.etd import etd_kutta_step, etd_rear_step
-from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE, kutta_step, OK,
-                                                  OUT_OF_DOMAIN, rear_step, WAGNER_REAR_CODE)
+from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE, OK,
+                                                  OUT_OF_DOMAIN, WAGNER_REAR_CODE)
 
 
 @compiled()
@@ -177,14 +177,14 @@ def _record_sample(record, index, t_n, d1_n, d2_n, dd1_n, out, a_n, ad_n, regime
 
 @compiled(nogil=True)
 def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, ventilation,
-              tol, leaf_rule, check, exponential, wet, wake, blocks, constants, status,
-              record):
+              tol, leaf_rule, check, wet, wake, blocks, constants, status, record):
     """Consecutive plain steps of a Kutta phase: the loop of ``driver.integrate``, compiled.
 
     A plain step is one in which nothing but the step happens: its step size is the
     ``min(step, start_growth t, 0.1 (d2 - d1)/d2')`` of the driver with no landing within two
     steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
-    the step (``kutta_step``, halved while the regime changes as in ``driver._advance``, the
+    the step (``etd.etd_kutta_step``, ETDRK4 from the wet mass ``wet`` of the state's
+    evaluation, halved while the regime changes as in ``driver._advance``, the
     next step then bounded by the shorter one as by the driver's bracket) stays in
     ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
@@ -210,8 +210,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``rules = (d2 fraction, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
     LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
     stepper's fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as
-    ``_run_check`` takes it; ``exponential``: the steps are ETDRK4's (``etd.etd_kutta_step``,
-    from the wet mass ``wet`` of the state's evaluation) instead of Heun's;
+    ``_run_check`` takes it;
     ``record = (scalars, a, a', a'', regimes, index)`` with the ``samples.SampleRecorder``
     columns. Returns the run's state, the blocks, the bracket, ``(next_check, t and gap
     ahead of the last check, checked)`` and the pending step.
@@ -242,16 +241,10 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
             dt = min(dt, bracket)
         attempted = dt
         while True:                         # driver._advance: halve while the regime changes
-            if exponential:
-                code, d1_n, out, a_n, ad_n, d2_n = etd_kutta_step(
-                    t, a, ad, add, d1, d2, dd2, wet, dt, rate, hist[:k], ventilation,
-                    regime if dt > dt_event else -1, tol,
-                    (x, phi, big_a, count, compress), blocks, constants, status)
-            else:
-                code, d1_n, out, a_n, ad_n, d2_n = kutta_step(
-                    t, a, ad, add, d1, d2, dd2, dt, rate, hist[:k], ventilation,
-                    regime if dt > dt_event else -1, tol,
-                    (x, phi, big_a, count, compress), blocks, constants, status)
+            code, d1_n, out, a_n, ad_n, d2_n = etd_kutta_step(
+                t, a, ad, add, d1, d2, dd2, wet, dt, rate, hist[:k], ventilation,
+                regime if dt > dt_event else -1, tol,
+                (x, phi, big_a, count, compress), blocks, constants, status)
             if status[0] != OK or code == regime or not dt > dt_event:
                 break
             dt *= 0.5
@@ -312,9 +305,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
 
 
 @compiled(nogil=True)
-def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, exponential,
-             wet, wake, blocks, constants, status, record):
-    """Consecutive plain steps of the rear Wagner phase (``kutta_run`` for ``rear_step``).
+def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, wet, wake,
+             blocks, constants, status, record):
+    """Consecutive plain steps of the rear Wagner phase (``kutta_run`` for ``etd_rear_step``).
 
     Plain as in ``kutta_run``, and: ``d1`` stays ahead of the trailing edge and ``d1' =
     K(d1)/S1 <= 0`` (no return to a Kutta phase), ``c1 >= 0`` (no suction episode, eq. 12)
@@ -352,14 +345,9 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
             dt = min(dt, bracket)
         attempted = dt
         while True:                         # driver._advance: halve while the regime changes
-            if exponential:
-                out, a_n, ad_n, d1_n, d2_n = etd_rear_step(
-                    t, a, ad, add, d1, d2, dd1, dd2, wet, dt, kind,
-                    (x, phi, big_a, count, compress), blocks, constants, status)
-            else:
-                out, a_n, ad_n, d1_n, d2_n = rear_step(
-                    t, a, ad, add, d1, d2, dd1, dd2, dt, kind,
-                    (x, phi, big_a, count, compress), blocks, constants, status)
+            out, a_n, ad_n, d1_n, d2_n = etd_rear_step(
+                t, a, ad, add, d1, d2, dd1, dd2, wet, dt, kind,
+                (x, phi, big_a, count, compress), blocks, constants, status)
             if status[0] == OUT_OF_DOMAIN and dt > dt_event:
                 status[0] = OK              # driver._advance: a stage left 0 < d1 < d2
                 dt *= 0.5

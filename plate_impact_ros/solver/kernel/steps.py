@@ -1,10 +1,11 @@
-"""The Heun steps of the Kutta and rear phases and the solves of ``E(d1) = 0`` (eq. 23).
+"""A stage's evaluations and the solves of ``E(d1) = 0`` (eq. 23), for the steps of ``etd.py``.
 
-``kutta_step`` is ``integrator.Stepper.kutta_step`` (with ``_resolve_kutta``,
-``_brillouin_villat_root``, ``_secant``, ``_kutta_eval``) line by line; ``rear_step`` is
-``Stepper.rear_step``; ``resolve_kutta`` a single stage of the driver. The codes of regimes
-and failures that ``Stepper`` turns into its regimes and exceptions, and the layout of the
-packed constants (``_unpack``), are defined here.
+``_kutta_eval`` (a Kutta node at ``d1``) and ``_rear_eval`` (the frozen wake truncated at
+``d1``) evaluate a stage; ``_resolve_kutta`` solves a Kutta stage's regime (the trailing edge,
+or the Brillouin-Villat root by ``_brillouin_villat_root`` and ``_secant``);
+``resolve_kutta`` is a single stage of the driver. The codes of regimes and failures that
+``Stepper`` turns into its regimes and exceptions, and the layout of the packed constants
+(``_unpack``), are defined here.
 """
 
 import math
@@ -17,7 +18,7 @@ from plate_impact_ros.solver.kernel.evaluation import evaluate_compiled, KUTTA_C
 
 
 # regimes of a stage (integrator: TRAILING_EDGE, BRILLOUIN_VILLAT, WAGNER_REAR, 'mixed')
-# and ABANDONED: a stage outside the regime that the step must keep (kutta_step's keep)
+# and ABANDONED: a stage outside the regime that the step must keep (the steps' keep)
 TRAILING_EDGE_CODE, BRILLOUIN_VILLAT_CODE, WAGNER_REAR_CODE, MIXED_CODE = 0, 1, 2, 3
 
 
@@ -325,85 +326,6 @@ def resolve_kutta(t, a, ad, d2, guess, ventilation, low, tol, wake, blocks, cons
 
 
 @compiled()
-def _extrapolate(history, t1):
-    """``Stepper.extrapolate_d1`` (quadratic, last three) and ``_lagrange_extrapolate``.
-
-    Returns ``(predictor d1, corrector guess)``, NaN where the history is too short.
-    """
-    k = history.shape[0]
-    if k < 3:
-        return math.nan, math.nan
-    ta, da = history[k - 3, 0], history[k - 3, 1]
-    tb, db = history[k - 2, 0], history[k - 2, 1]
-    tc, dc = history[k - 1, 0], history[k - 1, 1]
-    quadratic = (da * (t1 - tb) * (t1 - tc) / ((ta - tb) * (ta - tc))
-                 + db * (t1 - ta) * (t1 - tc) / ((tb - ta) * (tb - tc))
-                 + dc * (t1 - ta) * (t1 - tb) / ((tc - ta) * (tc - tb)))
-    if k <= 3:
-        return quadratic, quadratic
-    total = 0.0
-    for i in range(k):
-        weight = 1.0
-        for j in range(k):
-            if j != i:
-                weight *= (t1 - history[j, 0]) / (history[i, 0] - history[j, 0])
-        total += weight * history[i, 1]
-    return quadratic, total
-
-
-@compiled(nogil=True)
-def kutta_step(t, a, ad, add, d1, d2, dd2, dt, guess_rate, history, ventilation, keep, tol,
-               wake, blocks, constants, status):
-    """``Stepper.kutta_step``: one Heun step in a Kutta phase (see the module docstring).
-
-    Returns ``(regime code, d1, out, a, a', d2)`` of the corrector (``out`` the kernel's
-    result array there); ``WAGNER_REAR_CODE`` when a stage finds no Brillouin-Villat root
-    ahead; ``MIXED_CODE`` when predictor and corrector disagree. ``guess_rate`` NaN: none.
-    ``keep`` (a regime code, -1: none): the step is wanted only if it stays in that regime;
-    ``ABANDONED_CODE`` as soon as a stage shows that it does not (``driver._advance``'s
-    attempts longer than the event resolution).
-    """
-    node_tol = constants[-1]
-    x, count = wake[0], wake[3]
-    m = a.size
-    t1 = t + dt
-    a_p = a + dt * ad
-    ad_p = ad + dt * add
-    d2_p = d2 + dt * dd2
-    predicted, guess_c = _extrapolate(history, t1)
-    last = x[count - 1]
-    if last + 1e3 * node_tol < predicted < d2_p:
-        # inside a Brillouin-Villat phase the predictor needs d1 only to O(dt^2): the
-        # extrapolated d1 replaces the root of E = 0 (integrator.Stepper.kutta_step)
-        regime_p = BRILLOUIN_VILLAT_CODE
-        out_p = _kutta_eval(t1, a_p, ad_p, d2_p, predicted, wake, blocks, constants, status)
-        if status[0] != OK:
-            return WAGNER_REAR_CODE, math.nan, out_p, a_p, ad_p, d2_p
-    else:
-        guess = d1 + dt * guess_rate
-        regime_p, d1_p, out_p = _resolve_kutta(t1, a_p, ad_p, d2_p, guess, ventilation, keep,
-                                               wake, blocks, constants, status, tol)
-        if status[0] != OK or regime_p == WAGNER_REAR_CODE:
-            return WAGNER_REAR_CODE, math.nan, np.empty(0), a_p, ad_p, d2_p
-        guess_c = d1_p
-    if keep >= 0 and regime_p != keep:
-        return ABANDONED_CODE, math.nan, np.empty(0), a_p, ad_p, d2_p
-    add_p = out_p[17:17 + m]
-    a_c = a + 0.5 * dt * (ad + ad_p)
-    ad_c = ad + 0.5 * dt * (add + add_p)
-    d2_c = d2 + 0.5 * dt * (dd2 + out_p[1])
-    regime_c, d1_c, out_c = _resolve_kutta(t1, a_c, ad_c, d2_c, guess_c, ventilation, keep,
-                                           wake, blocks, constants, status, tol)
-    if status[0] != OK or regime_c == WAGNER_REAR_CODE:
-        return WAGNER_REAR_CODE, math.nan, np.empty(0), a_c, ad_c, d2_c
-    if regime_c == ABANDONED_CODE:
-        return ABANDONED_CODE, math.nan, np.empty(0), a_c, ad_c, d2_c
-    if regime_c != regime_p:
-        regime_c = MIXED_CODE
-    return regime_c, d1_c, out_c, a_c, ad_c, d2_c
-
-
-@compiled()
 def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
     """``Stepper.rear_eval``: the frozen wake truncated at ``d1``, its end interpolated."""
     x, phi, big_a, count, compress = wake
@@ -427,26 +349,3 @@ def _rear_eval(t, a, ad, d2, d1, kind, wake, blocks, constants, status):
         return np.empty(0)
     return _evaluate_on(t, a, ad, d1, d2, wx, wphi, wa, kind, usable, blocks, constants,
                         status)
-
-
-@compiled(nogil=True)
-def rear_step(t, a, ad, add, d1, d2, dd1, dd2, dt, kind, wake, blocks, constants, status):
-    """``Stepper.rear_step``: one Heun step of the rear Wagner phase (``d1' = K(d1)/S1``).
-
-    Returns ``(out, a, a', d1, d2)`` of the corrector; failures in ``status``.
-    """
-    m = a.size
-    t1 = t + dt
-    a_p = a + dt * ad
-    ad_p = ad + dt * add
-    d2_p = d2 + dt * dd2
-    d1_p = d1 + dt * dd1
-    out_p = _rear_eval(t1, a_p, ad_p, d2_p, d1_p, kind, wake, blocks, constants, status)
-    if status[0] != OK:
-        return out_p, a_p, ad_p, d1_p, d2_p
-    a_c = a + 0.5 * dt * (ad + ad_p)
-    ad_c = ad + 0.5 * dt * (add + out_p[17:17 + m])
-    d2_c = d2 + 0.5 * dt * (dd2 + out_p[1])
-    d1_c = d1 + 0.5 * dt * (dd1 + out_p[0])
-    out_c = _rear_eval(t1, a_c, ad_c, d2_c, d1_c, kind, wake, blocks, constants, status)
-    return out_c, a_c, ad_c, d1_c, d2_c
