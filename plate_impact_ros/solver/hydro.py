@@ -84,10 +84,6 @@ class Evaluation:
         self.rate_free = rate_free
         self.wet_mass = wet_mass      # mass + M_add of eq. (31) (the etd4 integrator's)
 
-    def derivative(self):
-        """Return ``(a', a'', d2', d1')`` for the time stepper."""
-        return self.ad, self.add, self.dd2, self.dd1
-
 
 def _packed_rules(rules):
     """Return the rules as ``(table, operators, counts)`` for the compiled kernel.
