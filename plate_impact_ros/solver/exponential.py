@@ -30,9 +30,9 @@ from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.hydro import KIND_CODES, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.integrator import STEP_CODES, STEP_TOLERANCES, Stepper
 
-# the start and d2 bounds of the step (Heun's method had 0.05 and 0.1): d2 is integrated by
-# RK4 here; the paper's case errs the same at 2.88e-3 (docs/integrator2.md)
-START_GROWTH = 0.3
+# the d2 bound of the step (Heun's method had 0.1; the start's, SolverSettings.start_growth
+# 0.3, had 0.05): d2 is integrated by RK4 here; the paper's case errs the same at 2.88e-3
+# (docs/integrator2.md)
 D2_STEP_FRACTION = 0.4
 LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (step_bound)
 ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (step_bound)
@@ -47,7 +47,6 @@ class ExponentialStepper(Stepper):
 
     def __init__(self, problem, settings, step):
         super().__init__(problem, settings, step)
-        self.start_growth = START_GROWTH
         self.d2_step_fraction = D2_STEP_FRACTION
         # the pressure near the leading edge drives the modes where they are largest
         # (psi_k(1) = +-2): the last steps before that stop carry the peak stress of a

@@ -232,7 +232,7 @@ class SolverSettings:
     chebyshev_nodes: int = 0       # 0: adaptive (HydroModel.rule_for)
     wake_gauss: int = 4            # Gauss points per wake spline segment
     t_start: float = 1e-6          # start of the self-similar state (model.md 3.3)
-    start_growth: float = 0.05     # unused: etd4's geometric start is its own (exponential.py)
+    start_growth: float = 0.3      # geometric start: dt_n <= start_growth * t_n
     stress_stations: int = 401     # stations on [0, 1] for sigma_max
     max_steps: int = 200000
     rear_rule: str = 'creep'       # rear phase with d1' > 0 and no Brillouin-Villat root ahead
