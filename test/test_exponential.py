@@ -30,9 +30,8 @@ from plate_impact_ros.share import package_file
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import check_inputs
 from plate_impact_ros.solver.driver import integrate
-from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.hydro import StateOutOfDomain
-from plate_impact_ros.solver.integrator import END_LANDING, EVENT_REFINEMENT
+from plate_impact_ros.solver.integrator import END_LANDING, EVENT_REFINEMENT, Stepper
 from plate_impact_ros.solver.kernel import phi_table
 from plate_impact_ros.solver.nondim import SolverInputError
 
@@ -191,7 +190,7 @@ def test_etd4_compiled_runs_take_the_same_steps(fields, ventilation):
     step = check_inputs(problem, settings)
     solutions = []
     for plain_run in (True, False):
-        stepper = ExponentialStepper(problem, settings, step)
+        stepper = Stepper(problem, settings, step)
         stepper.plain_run = plain_run
         solutions.append((integrate(stepper, pressure_times=(0.3,)), stepper.run_steps))
     (runs, run_steps), (python, python_steps) = solutions
@@ -223,7 +222,7 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
     settings = SolverSettings(integrator='etd4')
     step = check_inputs(problem, settings)
     rejected = []
-    original = ExponentialStepper.rear_step
+    original = Stepper.rear_step
 
     def rear_step(self, t, ev, dt):
         try:
@@ -234,7 +233,7 @@ def test_a_rear_step_leaving_the_wetted_interval_is_halved():
 
     solutions = []
     for plain_run in (True, False):
-        stepper = ExponentialStepper(problem, settings, step)
+        stepper = Stepper(problem, settings, step)
         stepper.plain_run = plain_run
         if not plain_run:
             stepper.rear_step = rear_step.__get__(stepper)

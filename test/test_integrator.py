@@ -7,8 +7,9 @@ import pytest
 from scipy.integrate import quad
 
 from plate_impact_ros.solver import ImpactProblem, self_similar, solve, SolverSettings
-from plate_impact_ros.solver.driver import integrate, make_stepper
+from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.hydro import HydroModel
+from plate_impact_ros.solver.integrator import Stepper
 
 PHYSICAL_STOPS = ('alpha_negative', 'leading_edge_wetted')
 
@@ -18,7 +19,7 @@ def test_prescribed_constant_velocity_reproduces_self_similar_solution():
     # stepper (wake marching, d2 ODE, pressure) must give d2 = c t and F = (F/t) t.
     problem = ImpactProblem(gravity=0.0)
     settings = SolverSettings(modes=2, ventilation=False, t_end=0.35, dt=2e-3)
-    stepper = make_stepper(problem, settings, settings.dt)
+    stepper = Stepper(problem, settings, settings.dt)
     stepper.model = HydroModel(1e12, problem.theta, 0.0, 2, settings.chebyshev_nodes,
                                settings.wake_gauss)
     solution = integrate(stepper)

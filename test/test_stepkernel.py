@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.solver import checks, free_surface, ImpactProblem, kernel, SolverSettings
-from plate_impact_ros.solver.driver import integrate, make_stepper
-from plate_impact_ros.solver.integrator import NODE_TOL
+from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.integrator import NODE_TOL, Stepper
 from plate_impact_ros.solver.wake import FAR_BLOCK
 
 CASES = {
@@ -46,7 +46,7 @@ OUTPUT_TIMES = {'landings': dict(pressure_times=(0.05, 0.1, 0.2), free_surface_t
 def _run(name, plain_run=True):
     problem, overrides = CASES[name]
     settings = SolverSettings(**overrides)
-    stepper = make_stepper(problem, settings, checks.nominal_step(problem, settings))
+    stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
     assert stepper.plain_run                                # the default
     stepper.plain_run = plain_run
     solution = integrate(stepper, **OUTPUT_TIMES.get(name, {}))
@@ -118,7 +118,7 @@ def test_run_check_is_the_drivers_check(name, monkeypatch):
     # driver interpolates a contact time from it), bit for bit
     problem, overrides = CASES[name]
     settings = SolverSettings(**overrides)
-    stepper = make_stepper(problem, settings, checks.nominal_step(problem, settings))
+    stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))
     stepper.plain_run = False
     seen = []
     drivers_check = free_surface.contact_check

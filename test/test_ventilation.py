@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-from plate_impact_ros.solver.driver import integrate, make_stepper
+from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.integrator import Stepper
 from plate_impact_ros.solver.free_surface import elevation, wake_arrays
 
 
@@ -113,7 +114,7 @@ def test_eq22_gap_asymptotics_at_trailing_edge():
     # and 1.00005)
     problem = ImpactProblem()
     settings = SolverSettings(modes=2, ventilation=False, t_end=0.05, dt=2e-4)
-    stepper = make_stepper(problem, settings, settings.dt)
+    stepper = Stepper(problem, settings, settings.dt)
     sol = integrate(stepper)
     t, a, d1, d2, e = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1], sol.e[-1]
     wx, wphi, wa = wake_arrays(stepper, _last(stepper, sol))
@@ -174,7 +175,7 @@ def test_contact_check_detects_plate_below_free_surface_ahead():
     from plate_impact_ros.solver.free_surface import contact_check
     problem = ImpactProblem()
     settings = SolverSettings(modes=2, t_end=0.2)
-    stepper = make_stepper(problem, settings, 8.8e-4)
+    stepper = Stepper(problem, settings, 8.8e-4)
     sol = integrate(stepper)
     ev = _last(stepper, sol)
     assert contact_check(stepper, ev)[0] == []       # the real state: no contact

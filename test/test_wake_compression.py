@@ -140,9 +140,10 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum():
     # eta behind d1 (principal value, blocks on both sides of the point and blocks too close
     # to it) and ahead of d2, on a ventilated state (M = 4 to t = 0.25, d1 - t ~ 0.19, ~1280
     # nodes in 9 blocks), by the far blocks' moments against every segment summed
-    from plate_impact_ros.solver.driver import integrate, make_stepper
+    from plate_impact_ros.solver.driver import integrate
+    from plate_impact_ros.solver.integrator import Stepper
     from plate_impact_ros.solver.free_surface import elevation, wake_arrays
-    stepper = make_stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
+    stepper = Stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
     sol = integrate(stepper)
     t, a, d1, d2 = sol.t[-1], sol.a[-1], sol.d1[-1], sol.d2[-1]
     ev = stepper.kutta_eval(t, a, sol.a_dot[-1], d2, d1)
@@ -171,8 +172,9 @@ def test_free_surface_with_far_blocks_equals_the_node_by_node_sum():
 def test_blocks_of_the_compiled_runs_are_those_of_the_farblocks():
     # kernel.kutta_run compresses the wake itself and Wake.set_blocks keeps its arrays as
     # block_arrays()'s cache: they must equal the arrays built from the FarBlock objects
-    from plate_impact_ros.solver.driver import integrate, make_stepper
-    stepper = make_stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
+    from plate_impact_ros.solver.driver import integrate
+    from plate_impact_ros.solver.integrator import Stepper
+    stepper = Stepper(ImpactProblem(), SolverSettings(modes=4, t_end=0.25), 2e-4)
     integrate(stepper)
     assert stepper.run_steps > 0 and len(stepper.wake.blocks) >= 4
     kept = stepper.wake.block_arrays()

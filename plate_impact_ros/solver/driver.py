@@ -14,12 +14,11 @@ import time
 import numpy as np
 
 from plate_impact_ros.solver import checks, free_surface
-from plate_impact_ros.solver.exponential import ExponentialStepper
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
-    END_LANDING, BRILLOUIN_VILLAT, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT,
-    TRAILING_EDGE, WAGNER_REAR)
+    END_LANDING, BRILLOUIN_VILLAT, CLOSING_FRACTION, CORRECTOR_POINTS, D2_STEP_FRACTION,
+    EVENT_REFINEMENT, Stepper, TRAILING_EDGE, WAGNER_REAR)
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
                                              StreamError)
@@ -138,13 +137,8 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
                 f'(0, solver.t_end = {settings.t_end}]')
     warnings = (checks.theory_warnings(problem) + checks.support_warnings(problem, settings)
                 + checks.motion_warnings(problem, settings))
-    return integrate(make_stepper(problem, settings, step), pressure_times, warnings,
+    return integrate(Stepper(problem, settings, step), pressure_times, warnings,
                      free_surface_times, on_samples)
-
-
-def make_stepper(problem, settings, step):
-    """Return the stepper of ``settings.integrator`` (etd4's, the only one) at ``step``."""
-    return ExponentialStepper(problem, settings, step)
 
 
 def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
@@ -253,7 +247,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
             closing = (rate if rate is not None else 1.0) - ev.dd2
             if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
                 # a small wetted region that closes: it shrinks by at most the same fraction
-                dt = min(dt, D2_STEP_FRACTION * (ev.d2 - ev.d1) / closing)
+                dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
             pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
             if pole - t < step / EVENT_REFINEMENT:
                 # the pole of d2' is located to the resolution of a regime switch

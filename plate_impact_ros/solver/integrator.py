@@ -4,12 +4,27 @@ State: ``t``, principal coordinates ``a`` and ``a'`` (M each), forward contact p
 separation point ``d1`` and the regime; the wake splines grow by one node per step at the
 separation point (model.md 3.3).
 
-``Stepper`` holds what every step needs: the regimes, the stage evaluations (a Kutta node at
-``d1``, or the frozen wake truncated at ``d1``), the commit of the wake node, the solves of
-``E(d1) = 0`` (``kernel.resolve_kutta``), the calls of the compiled steps and runs and the
-step's bounds. The steps themselves are the exponential integrator's
-(``exponential.ExponentialStepper``, ``kernel/etd.py``, ``docs/integrator2.md``: the modal
-oscillators exactly over a step with the wet mass frozen, ETDRK4 for the rest).
+Scheme (``docs/integrator2.md``: exponential time integration, ETDRK4). The principal
+coordinates obey eq. (31), ``M(t) a'' + K a = g``, with the stiffness ``K = theta Lambda^4``
+(the dry modes' oscillators, stiff: the highest retained mode's period set the step of
+Heun's method, the integrator this one replaced) and the mass ``M = mu G + M_add(d1, d2)``
+(the plate's and the water's). Over a step from ``t_n`` the mass is frozen at ``M_n``; then
+
+    M_n a'' + K a = r,     r = M_n a''(evaluated) + K a  (= g + (M_n - M(t)) a''),
+
+and in the coordinates ``q`` of the generalised eigenproblem ``K V = M_n V Omega^2``,
+``V^T M_n V = I`` (``a = V q``), the oscillators decouple, ``q_j'' + omega_j^2 q_j =
+(V^T r)_j``: a linear part integrated exactly (its phi-functions) and a slowly varying
+forcing ``r`` sampled at the stages of Cox & Matthews' ETDRK4. The contact points ``d2`` (and
+``d1`` in the rear Wagner phase) have no linear part: their components are classical RK4.
+The wake node of every stage is solved at the stage's separation point (a temporary node);
+the node of the step's end is committed by the driver from the final evaluation, which is
+the next step's first stage. The steps are ``kernel.etd_kutta_step`` and
+``kernel.etd_rear_step`` (``kernel/etd.py``, the one source: compiled, or plain Python under
+``NUMBA_DISABLE_JIT=1``); ``Stepper`` hands them the state and holds what every step needs
+(the regimes, the stage evaluations, the commit of the wake node, the solves of ``E(d1) =
+0`` by ``kernel.resolve_kutta``, the compiled runs and the step's bounds); it runs under
+``driver.integrate`` (events, switches and stops).
 
 Regimes (section 3.1 of the paper; ``model.md`` 3.4):
 
@@ -40,7 +55,7 @@ import numpy as np
 
 from plate_impact_ros.solver import free_surface, kernel
 from plate_impact_ros.solver.failures import raise_failure
-from plate_impact_ros.solver.hydro import HydroModel, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
@@ -51,7 +66,12 @@ ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
 EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
 END_LANDING = 64          # an approach to an end (alpha = 0, the edge) lands 1/64 of dt/64 short
-D2_STEP_FRACTION = 0.1    # largest d2 advance per step / (d2 - d1) (the stepper sets its own)
+# the d2 bound of the step (Heun's method had 0.1): d2 is integrated by RK4 here; the
+# paper's case errs the same at 2.88e-3 (docs/integrator2.md)
+D2_STEP_FRACTION = 0.4
+CLOSING_FRACTION = 0.1    # largest shrink of a small closing wetted region per step (driver)
+LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (step_bound)
+ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (step_bound)
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
 CORRECTOR_POINTS = 4      # accepted roots kept for the stages' first guesses
@@ -60,10 +80,10 @@ INTERPOLATE_TOL = 1e-8     # (u2 - u0)(u2 - u1) / u^2 below this: interpolate at
 
 
 class Stepper:
-    """The state of one impact's integration between steps; ``driver.integrate`` runs it.
+    """The state of one impact's integration and its ETDRK4 steps in every regime.
 
-    The steps (``kutta_step``, ``rear_step``) are the subclass's
-    (``exponential.ExponentialStepper``).
+    ``driver.integrate`` calls ``kutta_step`` and ``rear_step``, and its compiled plain runs
+    (``kernel.kutta_run``, ``rear_run``) take the same steps.
     """
 
     def __init__(self, problem, settings, step):
@@ -74,8 +94,11 @@ class Stepper:
         # dt <= start_growth t and d2's advance <= d2_step_fraction (d2 - d1)
         self.start_growth = settings.start_growth
         self.d2_step_fraction = D2_STEP_FRACTION
-        self.leading_edge_fraction = 0.0     # step_bound: none
-        self.alpha_fraction = 0.0            # step_bound: none
+        # the pressure near the leading edge drives the modes where they are largest
+        # (psi_k(1) = +-2): the last steps before that stop carry the peak stress of a
+        # non-ventilated impact (step_bound, docs/integrator2.md)
+        self.leading_edge_fraction = LEADING_EDGE_FRACTION
+        self.alpha_fraction = ALPHA_FRACTION
         self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
                                 settings.chebyshev_nodes, settings.wake_gauss,
                                 problem.supports, problem.carrier_groups, problem.prescribed)
@@ -165,10 +188,36 @@ class Stepper:
         return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind, far)
 
     # --- one step ------------------------------------------------------------------------
-    def call_compiled(self, step, kind, *args):
-        """Call ``kernel.kutta_step`` or ``kernel.rear_step`` with ``args`` and this state.
+    # --- one step ------------------------------------------------------------------------
+    def kutta_step(self, t, ev, dt, guess_rate, keep=None):
+        """ETDRK4 step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``.
 
-        ``_call``, then the Python methods' exception for a failed step.
+        Each stage solves its regime and, in a Brillouin-Villat phase, ``E(d1) = 0`` from a
+        guess: the root of an earlier stage at the same time, else the polynomial through
+        the phase's last accepted roots and this step's (error ``O(h^3)`` and better).
+        ``keep`` (a regime): the step is wanted only if it stays in it; ``(abandoned, None)``
+        as soon as a stage shows that it does not (the driver's attempts longer than the event
+        resolution, which are repeated shorter whatever their regime).
+        """
+        rate = math.nan if guess_rate is None else guess_rate
+        code, d1, out, a, ad, d2 = self.call_compiled(
+            kernel.etd_kutta_step, KUTTA, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2,
+            np.ascontiguousarray(ev.wet_mass), dt, rate, self._history_array(),
+            self.ventilation, -1 if keep is None else STEP_CODES[keep], STEP_TOLERANCES)
+        return self.kutta_result(t, dt, code, d1, out, a, ad, d2)
+
+    def rear_step(self, t, ev, dt):
+        """ETDRK4 step in the rear Wagner phase (``d1`` by RK4 with ``d1' = K(d1)/S1``)."""
+        kind = PINNED if self.pinned else REAR
+        out, a, ad, d1, d2 = self.call_compiled(
+            kernel.etd_rear_step, kind, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
+            np.ascontiguousarray(ev.wet_mass), dt, KIND_CODES[kind])
+        return self.rear_result(t, dt, out, a, ad, d1, d2)
+
+    def call_compiled(self, step, kind, *args):
+        """Call a compiled step (``kernel.etd_kutta_step``, ``etd_rear_step``) with ``args``.
+
+        ``_call``, then the exception of a failed step (``failures.raise_failure``).
         """
         result, status = self._call(step, args)
         raise_failure(status, kind)

@@ -238,7 +238,7 @@ class SolverSettings:
     rear_rule: str = 'creep'       # rear phase with d1' > 0 and no Brillouin-Villat root ahead
     wake_compression: bool = True  # far wake in Chebyshev blocks (wake.py; False: node by node)
     kernel: str = 'auto'           # 'auto' or 'numba': the compiled kernel ('numpy' retired)
-    integrator: str = 'etd4'       # 'etd4' (exponential.py); 'heun' retired
+    integrator: str = 'etd4'       # 'etd4' (integrator.Stepper); 'heun' retired
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""

@@ -184,10 +184,10 @@ def warm_up():
                       (np.zeros((0, 4, FAR_POINTS)), 0, FAR_BLOCK), CHEB_Y)
     # the steps (etd.py) through a short solve, the rear step directly
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
-    from plate_impact_ros.solver.exponential import ExponentialStepper
+    from plate_impact_ros.solver.integrator import Stepper
     problem, settings = ImpactProblem(), SolverSettings(modes=3, t_end=0.002)
     solve(problem, settings)
-    stepper = ExponentialStepper(problem, settings, 1e-4)
+    stepper = Stepper(problem, settings, 1e-4)
     for node in x:
         stepper.wake.append(node, 1.0, 0.0)
     stepper.resolve_kutta(0.02, a, ad, 0.05)              # the driver's single stages

@@ -1,6 +1,6 @@
 """The exponential integrator's steps, ETDRK4 on the modal oscillators (``docs/integrator2.md``).
 
-One source for both paths: these functions are what ``exponential.ExponentialStepper`` runs,
+One source for both paths: these functions are what ``integrator.Stepper`` runs,
 compiled, or as plain Python under ``NUMBA_DISABLE_JIT=1`` (for stepping through them).
 
 Over a step from ``t_n`` the wet mass of eq. (31), ``M_n = mass + M_add`` (the first
@@ -271,7 +271,7 @@ def _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass,
 @compiled(nogil=True)
 def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, dt, guess_rate, history, ventilation,
                    keep, tol, wake, blocks, constants, status):
-    """One ETDRK4 step of a Kutta phase (``ExponentialStepper.kutta_step``).
+    """One ETDRK4 step of a Kutta phase (``Stepper.kutta_step``).
 
     Returns ``(regime code, d1, out, a, a', d2)`` of the end's evaluation: the stages'
     regimes agree, or ``MIXED_CODE``; ``WAGNER_REAR_CODE`` when a stage finds no root ahead;
