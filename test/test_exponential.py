@@ -34,6 +34,7 @@ from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import END_LANDING, EVENT_REFINEMENT, Stepper
 from plate_impact_ros.solver.kernel import phi_table
 from plate_impact_ros.solver.nondim import SolverInputError
+from test_convergence import CONVERGED as PAPER_VENTILATED
 
 
 #: the stop of 5 deg, 30, 9 m/s (M = 10) under Heun's method at its default step
@@ -41,7 +42,7 @@ HEUN_CONTACT_5_30_9 = 0.214183
 
 #: the converged F(0.3) and stop of each case (Heun's method extrapolated, see above)
 CONVERGED = {
-    'paper ventilated': (0.467901671, 0.423886006),
+    'paper ventilated': (PAPER_VENTILATED['force_03'], PAPER_VENTILATED['stop_time']),
     'paper non-ventilated': (0.327609444, 0.445634279),
     'clamped, prescribed': (5.423573292, 0.4151431825),
     'hull panel': (1.380827725, 0.7994630508),
