@@ -188,7 +188,6 @@ class Stepper:
         return self.model.evaluate(t, a, ad, d1, d2, x, phi, big_a, kind, far)
 
     # --- one step ------------------------------------------------------------------------
-    # --- one step ------------------------------------------------------------------------
     def kutta_step(self, t, ev, dt, guess_rate, keep=None):
         """ETDRK4 step in a Kutta phase. Returns ``(regime, ev_new)`` or ``(wagner_rear, None)``.
 

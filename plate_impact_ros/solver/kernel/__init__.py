@@ -1,4 +1,4 @@
-"""The compiled parts of the solver: the right-hand side, the Kutta-phase step, eqs. (13)-(23).
+"""The compiled parts of the solver: the right-hand side, the steps, eqs. (13)-(23) and (30)-(31).
 
 ``evaluate_compiled`` is ``HydroModel.evaluate`` (``hydro.py`` holds the model's constants and
 states the equations) as one loop kernel compiled by numba, the solver's one implementation
