@@ -72,6 +72,34 @@ def test_phi_functions_equal_their_series():
     assert worst < 1e-13, worst
 
 
+def test_the_frozen_mass_is_decomposed_once_per_start():
+    # etd._frozen: the attempts from one start (the halvings at an event) reuse its
+    # decomposition from the memo; a memo holding another start's mass is not used
+    from plate_impact_ros.solver.kernel.etd import _frozen, _oscillators, frozen_memo
+    rng = np.random.default_rng(7)
+    stiffness = np.array([0.0, 0.0, 5.0, 40.0, 300.0, 2000.0])
+    masses = []
+    for _ in range(2):
+        b = rng.standard_normal((6, 6))
+        masses.append(b @ b.T + 6.0 * np.eye(6))
+    memo = frozen_memo(6)
+    first = _frozen(masses[0], stiffness, 0, memo)
+    mass, omega2, vectors, _to_q = first
+    # the generalised eigenproblem K V = M V Omega^2 with V^T M V = I (round-off of 6 x 6)
+    assert np.allclose(vectors.T @ masses[0] @ vectors, np.eye(6), atol=1e-12)
+    assert np.allclose(vectors.T @ np.diag(stiffness) @ vectors, np.diag(omega2), atol=1e-9)
+    # the same code path, copied: equal to the decomposition made afresh, bit for bit
+    for held, fresh in zip(first, _oscillators(masses[0], stiffness, 0)):
+        assert np.array_equal(held, fresh)
+    memo[1 + 36 + 36 + 6] = 123.0              # V[0, 0] as held: the next call returns it
+    assert _frozen(masses[0].copy(), stiffness, 0, memo)[2][0, 0] == 123.0
+    for held, fresh in zip(_frozen(masses[1], stiffness, 0, memo),
+                           _oscillators(masses[1], stiffness, 0)):
+        assert np.array_equal(held, fresh)
+    with pytest.raises(ValueError, match='too small'):
+        _frozen(masses[0], stiffness, 0, frozen_memo(5))
+
+
 def _at(solution, t):
     i = int(np.argmin(np.abs(solution.t - t)))
     assert abs(solution.t[i] - t) < 1e-12        # pressure_times lands a step on t

@@ -114,6 +114,9 @@ class Stepper:
         # compiled (driver.integrate; tests set this False to compare)
         self.plain_run = True
         self.run_steps = 0        # steps taken by kernel.kutta_run and rear_run (tests)
+        # the last start's decomposed wet mass (kernel/etd.py's _frozen), shared by the steps
+        # and the runs: the attempts from one start decompose it once
+        self.memo = kernel.frozen_memo(self.model.modes.count)
 
     # --- evaluations ---------------------------------------------------------------------
     def kutta_eval(self, t, a, ad, d2, d1):
@@ -201,7 +204,7 @@ class Stepper:
         rate = math.nan if guess_rate is None else guess_rate
         code, d1, out, a, ad, d2 = self.call_compiled(
             kernel.etd_kutta_step, KUTTA, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd2,
-            np.ascontiguousarray(ev.wet_mass), dt, rate, self._history_array(),
+            np.ascontiguousarray(ev.wet_mass), self.memo, dt, rate, self._history_array(),
             self.ventilation, -1 if keep is None else STEP_CODES[keep], STEP_TOLERANCES)
         return self.kutta_result(t, dt, code, d1, out, a, ad, d2)
 
@@ -210,7 +213,7 @@ class Stepper:
         kind = PINNED if self.pinned else REAR
         out, a, ad, d1, d2 = self.call_compiled(
             kernel.etd_rear_step, kind, t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
-            np.ascontiguousarray(ev.wet_mass), dt, KIND_CODES[kind])
+            np.ascontiguousarray(ev.wet_mass), self.memo, dt, KIND_CODES[kind])
         return self.rear_result(t, dt, out, a, ad, d1, d2)
 
     def call_compiled(self, step, kind, *args):
@@ -271,7 +274,7 @@ class Stepper:
             kernel.rear_run, (t, ev.a, ev.ad, ev.add, ev.d1, ev.d2, ev.dd1, ev.dd2,
                               math.nan if rate is None else rate, kernel.REAR_CODE, limits,
                               rules, self._check_args(),
-                              np.ascontiguousarray(ev.wet_mass)), recorder)
+                              np.ascontiguousarray(ev.wet_mass), self.memo), recorder)
         if done:
             self.history = []
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, REAR)
@@ -313,7 +316,7 @@ class Stepper:
                                math.nan if rate is None else rate, self._history_array(),
                                limits, rules, self.ventilation, STEP_TOLERANCES,
                                LEAF_RULE + (self.wake.leaf_nu,), self._check_args(),
-                               np.ascontiguousarray(ev.wet_mass)), recorder)
+                               np.ascontiguousarray(ev.wet_mass), self.memo), recorder)
         if done:
             self.history = [tuple(row) for row in history.tolist()]
             ev = self.model.evaluation_from(last, t, a, ad, d1, d2, KUTTA)

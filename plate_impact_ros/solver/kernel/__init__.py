@@ -112,7 +112,8 @@ from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
 from plate_impact_ros.solver.kernel.runs import (_end_bound, _first_min, kutta_run,
                                                  _plain_after, _plain_step_size, rear_run,
                                                  _record_sample, _run_check)
-from plate_impact_ros.solver.kernel.etd import etd_kutta_step, etd_rear_step, phi_table
+from plate_impact_ros.solver.kernel.etd import (etd_kutta_step, etd_rear_step, frozen_memo,
+                                                phi_table)
 
 __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_gauss_point',
            'KUTTA_CODE', '_mass_system', '_modes', '_near_wake', 'PINNED_CODE', 'REAR_CODE',
@@ -127,7 +128,7 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            '_secant', 'SINGULAR', 'TRAILING_EDGE_CODE', '_unpack', 'WAGNER_REAR_CODE',
            '_end_bound', '_first_min', 'kutta_run', '_plain_after', '_plain_step_size',
            'rear_run', '_record_sample', '_run_check', 'etd_kutta_step', 'etd_rear_step',
-           'phi_table']
+           'frozen_memo', 'phi_table']
 
 _MODULES = (cache, evaluation, elevation, blocks, stress, steps, runs, etd)
 
@@ -193,7 +194,7 @@ def warm_up():
     stepper.resolve_kutta(0.02, a, ad, 0.05)              # the driver's single stages
     ev_rear = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
     stepper.call_compiled(etd_rear_step, REAR, 0.02, a, ad, ad, 0.015, 0.05, 0.1, 1.0,
-                          np.ascontiguousarray(ev_rear.wet_mass), 1e-4, REAR_CODE)
+                          np.ascontiguousarray(ev_rear.wet_mass), stepper.memo, 1e-4, REAR_CODE)
     # the compiled loop of the rear phase: one step, returned pending (steps_left = 1)
     from plate_impact_ros.solver.driver import RUN_RULES
     from plate_impact_ros.solver.integrator import END_LANDING

@@ -68,8 +68,8 @@ def phi_table(x):
 
 
 @compiled()
-def _oscillators(wet, stiffness, first, h):
-    """Return ``(M_n, omega^2, V, V^T M_n, g(omega h/2), g(omega h))`` of the solved rows.
+def _oscillators(wet, stiffness, first):
+    """Return ``(M_n, omega^2, V, V^T M_n)`` of the solved rows: the frozen mass decomposed.
 
     ``M_n = wet[first:, first:] = R R^T`` (Cholesky); ``C = R^-1 K R^-T`` is symmetric and
     ``C = Y Omega^2 Y^T`` (``eigh``), so ``V = R^-T Y`` has ``V^T M_n V = I`` and ``V^T K V =
@@ -92,15 +92,61 @@ def _oscillators(wet, stiffness, first, h):
             c[i, j] = total
             c[j, i] = total
     omega2, y = np.linalg.eigh(c)
-    omega = np.empty(n)
     for j in range(n):
         if omega2[j] < 0.0:
             omega2[j] = 0.0
-        omega[j] = math.sqrt(omega2[j])
     vectors = inverse.T @ y
     to_q = y.T @ lower.T
-    return (mass, omega2, vectors, to_q, phi_table(omega * (0.5 * h)),
-            phi_table(omega * h))
+    return mass, omega2, vectors, to_q
+
+
+def frozen_memo(modes):
+    """Return the memo of ``_frozen`` for ``modes`` coordinates (zero: it holds nothing)."""
+    return np.zeros(1 + 4 * modes * modes + modes)
+
+
+@compiled()
+def _frozen(wet, stiffness, first, memo):
+    """Return ``_oscillators(wet, ...)``, kept in ``memo`` for the next step from the same start.
+
+    A step's decomposition depends on its start's wet mass only, not on its length: the
+    attempts from one start (the halvings that locate an event, an abandoned attempt and its
+    repeat) decompose it once. ``memo`` (``frozen_memo``): ``[held, wet (M x M), M_n (n x
+    n), omega^2 (n), V (n x n), V^T M_n (n x n)]``; it is used when ``wet`` equals the held
+    one element for element, so the values are those of ``_oscillators`` (the same
+    function of the same numbers).
+    """
+    m = stiffness.size
+    n = m - first
+    at_mass = 1 + m * m
+    at_omega2 = at_mass + n * n
+    at_vectors = at_omega2 + n
+    at_to_q = at_vectors + n * n
+    end = at_to_q + n * n
+    if memo.size < end:
+        raise ValueError('the memo of the frozen mass is too small for its coordinates')
+    held = memo[0] == 1.0
+    for i in range(m):
+        if not held:
+            break
+        for j in range(m):
+            if memo[1 + i * m + j] != wet[i, j]:
+                held = False
+                break
+    if not held:
+        mass, omega2, vectors, to_q = _oscillators(wet, stiffness, first)
+        for i in range(m):
+            for j in range(m):
+                memo[1 + i * m + j] = wet[i, j]
+        for i in range(n):
+            memo[at_omega2 + i] = omega2[i]
+            for j in range(n):
+                memo[at_mass + i * n + j] = mass[i, j]
+                memo[at_vectors + i * n + j] = vectors[i, j]
+                memo[at_to_q + i * n + j] = to_q[i, j]
+        memo[0] = 1.0
+    return (memo[at_mass:at_omega2].reshape((n, n)), memo[at_omega2:at_vectors],
+            memo[at_vectors:at_to_q].reshape((n, n)), memo[at_to_q:end].reshape((n, n)))
 
 
 @compiled()
@@ -203,19 +249,25 @@ def _guess(tc, history, roots_t, roots_d, count, d1, t, guess_rate):
 
 
 @compiled()
-def _begin(a, ad, add, contact, contact_rate, wet, h, constants):
+def _begin(a, ad, add, contact, contact_rate, wet, memo, h, constants):
     """Return a step's frozen oscillators and its RK4 part at the step's start.
 
     ``(stiffness, first, mass, omega2, vectors, half, full, q, p, forcings, stage_a, y,
-    rate, total)``: ``_oscillators``' decomposition, the oscillators' ``(q, q')``, the
+    rate, total)``: ``_oscillators``' decomposition (``_frozen``: once per start) with the
+    phi-functions of ``omega h / 2`` and ``omega h``, the oscillators' ``(q, q')``, the
     forcings' rows (``N_n`` set), stage a's ``(q, q')`` (set by ``_stage_done``), and the
     components without a linear part, ``y = (a, a', contact)`` (``contact``: ``d2``, and
     ``d1`` in the rear phase), with their rate and RK4 sum.
     """
     first = int(constants[3])
     stiffness = _unpack(constants[0], constants[1], constants[2], 0.0)[8]
-    mass, omega2, vectors, to_q, half, full = _oscillators(wet, stiffness, first, h)
+    mass, omega2, vectors, to_q = _frozen(wet, stiffness, first, memo)
     n = omega2.size
+    omega = np.empty(n)
+    for j in range(n):
+        omega[j] = math.sqrt(omega2[j])
+    half = phi_table(omega * (0.5 * h))
+    full = phi_table(omega * h)
     forcings = np.zeros((4, n))
     forcings[0] = _forcing(mass, vectors, stiffness, first, a, add)
     y = np.concatenate((a, ad, contact))
@@ -269,18 +321,19 @@ def _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass,
 
 
 @compiled(nogil=True)
-def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, dt, guess_rate, history, ventilation,
-                   keep, tol, wake, blocks, constants, status):
+def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, memo, dt, guess_rate, history,
+                   ventilation, keep, tol, wake, blocks, constants, status):
     """One ETDRK4 step of a Kutta phase (``Stepper.kutta_step``).
 
     Returns ``(regime code, d1, out, a, a', d2)`` of the end's evaluation: the stages'
     regimes agree, or ``MIXED_CODE``; ``WAGNER_REAR_CODE`` when a stage finds no root ahead;
     ``ABANDONED_CODE`` when ``keep`` (a regime code, -1 none) is left. ``wet``: the wet mass
-    of the evaluation at ``t``.
+    of the evaluation at ``t``; ``memo``: ``_frozen``'s.
     """
     h = dt
     (stiffness, first, mass, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
-     total) = _begin(a, ad, add, np.array([d2]), np.array([dd2]), wet, h, constants)
+     total) = _begin(a, ad, add, np.array([d2]), np.array([dd2]), wet, memo, h,
+                     constants)
     empty = np.empty(0)
     roots_t = np.empty(4)
     roots_d = np.empty(4)
@@ -323,15 +376,16 @@ def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, dt, guess_rate, history, ven
 
 
 @compiled(nogil=True)
-def etd_rear_step(t, a, ad, add, d1, d2, dd1, dd2, wet, dt, kind, wake, blocks, constants,
-                  status):
+def etd_rear_step(t, a, ad, add, d1, d2, dd1, dd2, wet, memo, dt, kind, wake, blocks,
+                  constants, status):
     """One ETDRK4 step of the rear Wagner phase (``d1`` by RK4 with ``d1' = K(d1)/S1``).
 
     Returns ``(out, a, a', d1, d2)`` of the end's evaluation; failures in ``status``.
     """
     h = dt
     (stiffness, first, mass, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
-     total) = _begin(a, ad, add, np.array([d2, d1]), np.array([dd2, dd1]), wet, h, constants)
+     total) = _begin(a, ad, add, np.array([d2, d1]), np.array([dd2, dd1]), wet, memo, h,
+                     constants)
     a_s, ad_s, d2_s, d1_s = a, ad, d2, d1
     out = np.empty(0)
     for stage in range(4):

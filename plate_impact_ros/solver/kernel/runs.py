@@ -177,14 +177,14 @@ def _record_sample(record, index, t_n, d1_n, d2_n, dd1_n, out, a_n, ad_n, regime
 
 @compiled(nogil=True)
 def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, ventilation,
-              tol, leaf_rule, check, wet, wake, blocks, constants, status, record):
+              tol, leaf_rule, check, wet, memo, wake, blocks, constants, status, record):
     """Consecutive plain steps of a Kutta phase: the loop of ``driver.integrate``, compiled.
 
     A plain step is one in which nothing but the step happens: its step size is the
     ``min(step, start_growth t, 0.1 (d2 - d1)/d2')`` of the driver with no landing within two
     steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
     the step (``etd.etd_kutta_step``, ETDRK4 from the wet mass ``wet`` of the state's
-    evaluation, halved while the regime changes as in ``driver._advance``, the
+    evaluation, decomposed once per start in ``memo``, ``etd._frozen``; halved while the regime changes as in ``driver._advance``, the
     next step then bounded by the shorter one as by the driver's bracket) stays in
     ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
@@ -242,7 +242,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         attempted = dt
         while True:                         # driver._advance: halve while the regime changes
             code, d1_n, out, a_n, ad_n, d2_n = etd_kutta_step(
-                t, a, ad, add, d1, d2, dd2, wet, dt, rate, hist[:k], ventilation,
+                t, a, ad, add, d1, d2, dd2, wet, memo, dt, rate, hist[:k], ventilation,
                 regime if dt > dt_event else -1, tol,
                 (x, phi, big_a, count, compress), blocks, constants, status)
             if status[0] != OK or code == regime or not dt > dt_event:
@@ -305,8 +305,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
 
 
 @compiled(nogil=True)
-def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, wet, wake,
-             blocks, constants, status, record):
+def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, wet, memo,
+             wake, blocks, constants, status, record):
     """Consecutive plain steps of the rear Wagner phase (``kutta_run`` for ``etd_rear_step``).
 
     Plain as in ``kutta_run``, and: ``d1`` stays ahead of the trailing edge and ``d1' =
@@ -346,7 +346,7 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
         attempted = dt
         while True:                         # driver._advance: halve while the regime changes
             out, a_n, ad_n, d1_n, d2_n = etd_rear_step(
-                t, a, ad, add, d1, d2, dd1, dd2, wet, dt, kind,
+                t, a, ad, add, d1, d2, dd1, dd2, wet, memo, dt, kind,
                 (x, phi, big_a, count, compress), blocks, constants, status)
             if status[0] == OUT_OF_DOMAIN and dt > dt_event:
                 status[0] = OK              # driver._advance: a stage left 0 < d1 < d2
