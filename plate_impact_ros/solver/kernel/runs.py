@@ -184,8 +184,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``min(step, start_growth t, 0.1 (d2 - d1)/d2')`` of the driver with no landing within two
     steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
     the step (``etd.etd_kutta_step``, ETDRK4 from the wet mass ``wet`` of the state's
-    evaluation, decomposed once per start in ``memo``, ``etd._frozen``; halved while the regime changes as in ``driver._advance``, the
-    next step then bounded by the shorter one as by the driver's bracket) stays in
+    evaluation, decomposed once per start in ``memo``, ``etd._frozen``; halved while the
+    regime changes as in ``driver._advance``, the next step then bounded by the shorter one
+    as by the driver's bracket) stays in
     ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
     ``t_end``, the step limit) and is not followed by a landing. For
