@@ -21,6 +21,7 @@ prints the samples' shares by kernel function and by library::
 
 import argparse
 import collections
+import importlib
 import os
 import re
 import shutil
@@ -146,7 +147,6 @@ def main(argv=None):
     import numba
     from plate_impact_ros.solver import ImpactProblem, kernel, solve, SolverSettings
     from plate_impact_ros.solver.kernel import cache as kernel_cache
-    import importlib
     kernel.warm_up()
     problem, settings = ImpactProblem(), SolverSettings(modes=args.modes)
     solve(problem, settings)
