@@ -84,15 +84,15 @@ def test_the_frozen_mass_is_decomposed_once_per_start():
         masses.append(b @ b.T + 6.0 * np.eye(6))
     memo = frozen_memo(6)
     first = _frozen(masses[0], stiffness, 0, memo)
-    mass, omega2, vectors, _to_q = first
+    omega2, vectors, _to_q = first
     # the generalised eigenproblem K V = M V Omega^2 with V^T M V = I (round-off of 6 x 6)
     assert np.allclose(vectors.T @ masses[0] @ vectors, np.eye(6), atol=1e-12)
     assert np.allclose(vectors.T @ np.diag(stiffness) @ vectors, np.diag(omega2), atol=1e-9)
     # the same code path, copied: equal to the decomposition made afresh, bit for bit
     for held, fresh in zip(first, _oscillators(masses[0], stiffness, 0)):
         assert np.array_equal(held, fresh)
-    memo[1 + 36 + 36 + 6] = 123.0              # V[0, 0] as held: the next call returns it
-    assert _frozen(masses[0].copy(), stiffness, 0, memo)[2][0, 0] == 123.0
+    memo[1 + 36 + 6] = 123.0                   # V[0, 0] as held: the next call returns it
+    assert _frozen(masses[0].copy(), stiffness, 0, memo)[1][0, 0] == 123.0
     for held, fresh in zip(_frozen(masses[1], stiffness, 0, memo),
                            _oscillators(masses[1], stiffness, 0)):
         assert np.array_equal(held, fresh)

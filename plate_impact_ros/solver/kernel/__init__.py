@@ -60,7 +60,7 @@ moments and the wake compression: ``block_leaf``, ``block_merge``, ``_compress``
 ``_rear_eval``, ``resolve_kutta``, the codes and ``LAYOUT_FIELDS``), ``runs`` (the driver's
 plain steps: ``kutta_run``, ``rear_run``, ``_run_check``), ``etd`` (the exponential
 integrator's steps, ``docs/integrator2.md``: ``etd_kutta_step``, ``etd_rear_step``,
-``phi_table``) and ``cache`` (``compiled``).
+``phi_table``, ``frozen_memo``) and ``cache`` (``compiled``).
 
 The disk cache (``cache.py``) is safe for the split: numba's ``cache=True`` stamps a
 function's machine code with the hash of the file that defines it, not of the files of the

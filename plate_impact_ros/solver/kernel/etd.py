@@ -69,7 +69,7 @@ def phi_table(x):
 
 @compiled()
 def _oscillators(wet, stiffness, first):
-    """Return ``(M_n, omega^2, V, V^T M_n)`` of the solved rows: the frozen mass decomposed.
+    """Return ``(omega^2, V, V^T M_n)`` of the solved rows: the frozen mass decomposed.
 
     ``M_n = wet[first:, first:] = R R^T`` (Cholesky); ``C = R^-1 K R^-T`` is symmetric and
     ``C = Y Omega^2 Y^T`` (``eigh``), so ``V = R^-T Y`` has ``V^T M_n V = I`` and ``V^T K V =
@@ -97,12 +97,12 @@ def _oscillators(wet, stiffness, first):
             omega2[j] = 0.0
     vectors = inverse.T @ y
     to_q = y.T @ lower.T
-    return mass, omega2, vectors, to_q
+    return omega2, vectors, to_q
 
 
 def frozen_memo(modes):
     """Return the memo of ``_frozen`` for ``modes`` coordinates (zero: it holds nothing)."""
-    return np.zeros(1 + 4 * modes * modes + modes)
+    return np.zeros(1 + 3 * modes * modes + modes)
 
 
 @compiled()
@@ -111,15 +111,14 @@ def _frozen(wet, stiffness, first, memo):
 
     A step's decomposition depends on its start's wet mass only, not on its length: the
     attempts from one start (the halvings that locate an event, an abandoned attempt and its
-    repeat) decompose it once. ``memo`` (``frozen_memo``): ``[held, wet (M x M), M_n (n x
-    n), omega^2 (n), V (n x n), V^T M_n (n x n)]``; it is used when ``wet`` equals the held
-    one element for element, so the values are those of ``_oscillators`` (the same
-    function of the same numbers).
+    repeat) decompose it once. ``memo`` (``frozen_memo``): ``[held, wet (M x M), omega^2
+    (n), V (n x n), V^T M_n (n x n)]``; it is used when ``wet`` equals the held one element
+    for element, so the values are those of ``_oscillators`` (the same function of the same
+    numbers).
     """
     m = stiffness.size
     n = m - first
-    at_mass = 1 + m * m
-    at_omega2 = at_mass + n * n
+    at_omega2 = 1 + m * m
     at_vectors = at_omega2 + n
     at_to_q = at_vectors + n * n
     end = at_to_q + n * n
@@ -134,30 +133,32 @@ def _frozen(wet, stiffness, first, memo):
                 held = False
                 break
     if not held:
-        mass, omega2, vectors, to_q = _oscillators(wet, stiffness, first)
+        omega2, vectors, to_q = _oscillators(wet, stiffness, first)
         for i in range(m):
             for j in range(m):
                 memo[1 + i * m + j] = wet[i, j]
         for i in range(n):
             memo[at_omega2 + i] = omega2[i]
             for j in range(n):
-                memo[at_mass + i * n + j] = mass[i, j]
                 memo[at_vectors + i * n + j] = vectors[i, j]
                 memo[at_to_q + i * n + j] = to_q[i, j]
         memo[0] = 1.0
-    return (memo[at_mass:at_omega2].reshape((n, n)), memo[at_omega2:at_vectors],
-            memo[at_vectors:at_to_q].reshape((n, n)), memo[at_to_q:end].reshape((n, n)))
+    return (memo[at_omega2:at_vectors], memo[at_vectors:at_to_q].reshape((n, n)),
+            memo[at_to_q:end].reshape((n, n)))
 
 
 @compiled()
-def _forcing(mass, vectors, stiffness, first, a, add):
-    """Return ``V^T r``, ``r = M_n a'' + K a`` on the solved rows (the stage's forcing)."""
-    n = mass.shape[0]
+def _forcing(wet, vectors, stiffness, first, a, add):
+    """Return ``V^T r``, ``r = M_n a'' + K a`` on the solved rows (the stage's forcing).
+
+    ``M_n`` is the block of ``wet`` from coordinate ``first`` on (the start's wet mass).
+    """
+    n = vectors.shape[0]
     h = np.empty(n)
     for i in range(n):
         total = stiffness[first + i] * a[first + i]
         for j in range(n):
-            total += mass[i, j] * add[first + j]
+            total += wet[first + i, first + j] * add[first + j]
         h[i] = total
     return vectors.T @ h
 
@@ -252,8 +253,8 @@ def _guess(tc, history, roots_t, roots_d, count, d1, t, guess_rate):
 def _begin(a, ad, add, contact, contact_rate, wet, memo, h, constants):
     """Return a step's frozen oscillators and its RK4 part at the step's start.
 
-    ``(stiffness, first, mass, omega2, vectors, half, full, q, p, forcings, stage_a, y,
-    rate, total)``: ``_oscillators``' decomposition (``_frozen``: once per start) with the
+    ``(stiffness, first, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
+    total)``: ``_oscillators``' decomposition (``_frozen``: once per start) with the
     phi-functions of ``omega h / 2`` and ``omega h``, the oscillators' ``(q, q')``, the
     forcings' rows (``N_n`` set), stage a's ``(q, q')`` (set by ``_stage_done``), and the
     components without a linear part, ``y = (a, a', contact)`` (``contact``: ``d2``, and
@@ -261,7 +262,7 @@ def _begin(a, ad, add, contact, contact_rate, wet, memo, h, constants):
     """
     first = int(constants[3])
     stiffness = _unpack(constants[0], constants[1], constants[2], 0.0)[8]
-    mass, omega2, vectors, to_q = _frozen(wet, stiffness, first, memo)
+    omega2, vectors, to_q = _frozen(wet, stiffness, first, memo)
     n = omega2.size
     omega = np.empty(n)
     for j in range(n):
@@ -269,10 +270,10 @@ def _begin(a, ad, add, contact, contact_rate, wet, memo, h, constants):
     half = phi_table(omega * (0.5 * h))
     full = phi_table(omega * h)
     forcings = np.zeros((4, n))
-    forcings[0] = _forcing(mass, vectors, stiffness, first, a, add)
+    forcings[0] = _forcing(wet, vectors, stiffness, first, a, add)
     y = np.concatenate((a, ad, contact))
     rate = np.concatenate((ad, add, contact_rate))
-    return (stiffness, first, mass, omega2, vectors, half, full, to_q @ a[first:],
+    return (stiffness, first, omega2, vectors, half, full, to_q @ a[first:],
             to_q @ ad[first:], forcings, np.zeros((2, n)), y, rate, rate.copy())
 
 
@@ -295,7 +296,7 @@ def _stage_state(stage, h, y, rate, total, q, p, omega2, half, full, forcings, s
 
 
 @compiled()
-def _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass, vectors,
+def _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, wet, vectors,
                 stiffness, first):
     """Record a stage's evaluation ``out``; return its derivative of the RK4 part.
 
@@ -304,7 +305,7 @@ def _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass,
     """
     m = a_s.size
     add_s = out[17:17 + m]
-    forcings[stage + 1] = _forcing(mass, vectors, stiffness, first, a_s, add_s)
+    forcings[stage + 1] = _forcing(wet, vectors, stiffness, first, a_s, add_s)
     if stage == STAGE_A:
         stage_a[0] = q_s
         stage_a[1] = p_s
@@ -331,7 +332,7 @@ def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, memo, dt, guess_rate, histor
     of the evaluation at ``t``; ``memo``: ``_frozen``'s.
     """
     h = dt
-    (stiffness, first, mass, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
+    (stiffness, first, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
      total) = _begin(a, ad, add, np.array([d2]), np.array([dd2]), wet, memo, h,
                      constants)
     empty = np.empty(0)
@@ -370,7 +371,7 @@ def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, memo, dt, guess_rate, histor
             count = kept + 1
         if stage == STAGE_END:
             return (MIXED_CODE if mixed else code), d1_s, out, a_s, ad_s, d2_s
-        rate = _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass,
+        rate = _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, wet,
                            vectors, stiffness, first)
     return WAGNER_REAR_CODE, math.nan, empty, a_s, ad_s, d2_s     # not reached
 
@@ -383,7 +384,7 @@ def etd_rear_step(t, a, ad, add, d1, d2, dd1, dd2, wet, memo, dt, kind, wake, bl
     Returns ``(out, a, a', d1, d2)`` of the end's evaluation; failures in ``status``.
     """
     h = dt
-    (stiffness, first, mass, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
+    (stiffness, first, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
      total) = _begin(a, ad, add, np.array([d2, d1]), np.array([dd2, dd1]), wet, memo, h,
                      constants)
     a_s, ad_s, d2_s, d1_s = a, ad, d2, d1
@@ -397,6 +398,6 @@ def etd_rear_step(t, a, ad, add, d1, d2, dd1, dd2, wet, memo, dt, kind, wake, bl
         out = _rear_eval(tc, a_s, ad_s, d2_s, d1_s, kind, wake, blocks, constants, status)
         if status[0] != OK or stage == STAGE_END:
             return out, a_s, ad_s, d1_s, d2_s
-        rate = _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, mass,
+        rate = _stage_done(stage, out, a_s, ad_s, q_s, p_s, total, forcings, stage_a, wet,
                            vectors, stiffness, first)
     return out, a_s, ad_s, d1_s, d2_s
