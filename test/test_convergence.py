@@ -152,6 +152,9 @@ def test_cli_convergence_table_and_bad_setting():
     grid = [sys.executable, '-m', 'plate_impact_ros', 'bench', '--grid', '--ladder', '7']
     refused = subprocess.run(grid, capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and '--ladder must be in [0, 6]' in refused.stderr
+    refused = subprocess.run(grid[:-2] + ['--perturb', '17'], capture_output=True, text=True,
+                             timeout=60)
+    assert refused.returncode == 2 and '--perturb must be in [0, 16]' in refused.stderr
 
 
 #: the converged solution of the paper's case (M = 10 ventilated): Heun's method extrapolated
@@ -243,3 +246,38 @@ def test_grid_case_runs_three_solves():
     assert case.fold_count == (0, 0) and case.peak_force_away == case.peak_force
     assert laddered.half_step == case.half_step == laddered.ladder[0][:2]
     assert len(laddered.ladder) == 2 and laddered.settled and laddered.matches_finest
+
+
+def test_perturbed_grid_counts():
+    def case(v, resolved_switches, stress):
+        return impact_grid.GridCase(8.0, 15.0, v, stop=('alpha_negative',) * 2,
+                                    stop_time=(0.4, 0.4), switches=resolved_switches,
+                                    peak_force=(100.0, 100.0), peak_stress=stress,
+                                    steps=(1, 1))
+    base = [case(3.0, (4, 4), (1e8, 1e8)), case(9.0, (6, 6), (2e8, 2e8))]
+    grids = [(1e-15, [case(3.0, (4, 4), (1e8, 1e8)), case(9.0, (6, 7), (2e8, 2.0004e8))]),
+             (-1e-15, [case(3.0, (4, 4), (1.00001e8, 1e8)), case(9.0, (6, 6), (2e8, 2e8))])]
+    result = impact_grid.PerturbedGrids(base, grids)
+    assert result.resolved_counts() == [1, 2]
+    assert result.failures() == {(8.0, 15.0, 9.0): 1}
+    changes = result.stress_changes()
+    assert changes[(8.0, 15.0, 3.0)] == pytest.approx(1e-5, rel=1e-6)
+    assert changes[(8.0, 15.0, 9.0)] == pytest.approx(2e-4, rel=1e-6)
+    text = impact_grid.perturbed_table(result)
+    assert '| 8 | 15 | 9 | yes | 1 of 2 | 2.0e-04 |' in text
+    assert 'resolved 1, 2 of 2; all 2 resolved in 1 of 2 perturbed grids' in text
+    assert len(impact_grid.PERTURBATIONS) == 16 and 1e-15 in impact_grid.PERTURBATIONS
+
+
+def test_perturbed_grid_changes_the_inputs():
+    # 11 deg, 30, 3 m/s (plate_exit, no rear chatter) is well conditioned: the vertical speed
+    # changed by 1e-10 moves its peak stress by about that much (measured 7.9e-11 over the
+    # grid's 16 perturbations), not by zero (the change reached the solve) and far less than
+    # the grid's 5e-4
+    result = impact_grid.run_perturbed(cases=[(11.0, 30.0, 3.0)], count=2,
+                                       perturbations=(1e-10, -1e-10))
+    assert [r for r, _cases in result.grids] == [1e-10, -1e-10]
+    assert result.resolved_counts() == [1, 1] and result.base[0].resolved
+    assert all(cases[0].vertical_speed == 3.0 for _r, cases in result.grids)
+    change = result.stress_changes()[(11.0, 30.0, 3.0)]
+    assert 0.0 < change < 1e-8

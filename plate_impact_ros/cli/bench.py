@@ -18,7 +18,8 @@ orders and the reference with its uncertainty; the case by ``--modes`` and
 by ``--order``. ``--grid`` prints the 12-impact grid of ``docs/validation.md`` with the same
 ``--set`` overrides (``plate_impact_ros.perf.impact_grid``): which cases are resolved; with
 ``--ladder n`` also each case at 1/2 ... 1/2^n of its step: whether its regime sequence has
-settled and whether the nominal run ends as the finest.
+settled and whether the nominal run ends as the finest; with ``--perturb n`` also the grid
+run ``n`` times with its inputs changed in their last bits: how often each case is resolved.
 """
 
 import sys
@@ -62,6 +63,10 @@ def register(subparsers):
                        help='--grid: also each case at 1/2 ... 1/2^LADDER of its step, '
                             'whether its regime sequence settled (default 0: the half step '
                             'only; at most 6)')
+    bench.add_argument('--perturb', type=int, default=0,
+                       help='--grid: also the grid with its vertical speeds scaled by 1 + r, '
+                            'r = +-1e-15 ... +-1e-10, PERTURB times (at most 16): how the '
+                            'verdicts spread under round-off (default 0)')
     bench.add_argument('--levels', type=int, default=6,
                        help='--convergence: runs, the step halved each time from the default '
                             '(default 6, at least 3)')
@@ -147,12 +152,23 @@ def run_grid(args):
     if not 0 <= args.ladder <= 6:
         print('plate-impact: error: --ladder must be in [0, 6]', file=sys.stderr)
         return 2
+    if not 0 <= args.perturb <= len(impact_grid.PERTURBATIONS):
+        print(f'plate-impact: error: --perturb must be in [0, '
+              f'{len(impact_grid.PERTURBATIONS)}]', file=sys.stderr)
+        return 2
     cases = impact_grid.run_grid(overrides, ladder=args.ladder, progress=lambda c: print(
         f'{c.angle_deg:g} deg, {c.horizontal_speed:g}, {c.vertical_speed:g} m/s: '
         f'{"resolved" if c.resolved else "not resolved"}', file=sys.stderr, flush=True))
     print('## The 12-impact grid (M = 10 ventilated' + ''.join(
         f', {item}' for item in args.set) + ')\n')
     print(impact_grid.grid_table(cases))
+    if args.perturb:
+        result = impact_grid.run_perturbed(
+            overrides, args.perturb, base=cases, progress=lambda r, run: print(
+                f'r = {r:g}: resolved {sum(c.resolved for c in run)} of {len(run)}',
+                file=sys.stderr, flush=True))
+        print('\n## The grid with perturbed inputs\n')
+        print(impact_grid.perturbed_table(result))
     return 0
 
 

@@ -33,12 +33,19 @@ its step instead (the first is the half step), to ask what the converged run is:
   force diverges at a ``free_surface_contact`` stop and is a fold spike in some rear phases,
   ``docs/rear_fold.md``, so the stress is the load compared).
 
+``perturbed = n`` (``bench --grid --perturb n``) runs the grid again ``n`` times with the
+vertical speed scaled by ``1 + r``, ``r`` = +-1e-15 ... +-1e-10 (``PERTURBATIONS``): inputs
+that differ in their last bits. A verdict that is a property of the method holds in every
+perturbed grid; ``perturbed_table`` counts the resolved cases of each, how often each case is
+not resolved and each case's largest change of the peak stress (``docs/validation.md``).
+
 ``run_grid(overrides)`` runs the grid with settings overrides (the method under test, e.g. a
 future ``solver.integrator``; field names or ``solver.NAME``), the adaptive run as given, its
 companion with ``chebyshev_nodes = 64`` and (``half_step``) the adaptive run at half the
 step. Nothing here prints.
 """
 
+import collections
 from dataclasses import dataclass
 import itertools
 
@@ -53,6 +60,9 @@ VERTICAL_SPEEDS = (3.0, 9.0)
 GRID_SETTINGS = {'modes': 10, 'ventilation': True}
 FIXED_NODES = 64
 LOAD_TOLERANCE = 5e-4
+#: relative changes of the vertical speed of the perturbed grids (``run_perturbed``)
+PERTURBATIONS = tuple(sign * size for size in (1e-15, 2e-15, 5e-15, 1e-14, 1e-13, 1e-12,
+                                               1e-11, 1e-10) for sign in (1.0, -1.0))
 
 
 def grid_cases():
@@ -142,14 +152,16 @@ class GridCase:
 
 
 def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_step=False,
-             ladder=0):
+             ladder=0, speed_scale=1.0):
     """Run one impact of the grid with both quadratures; return its ``GridCase``.
 
     ``half_step``: also the adaptive run at half the nominal step (a fixed ``dt``);
-    ``ladder = n``: the adaptive run at 1/2 ... 1/2^n of it (the first is the half step).
+    ``ladder = n``: the adaptive run at 1/2 ... 1/2^n of it (the first is the half step);
+    ``speed_scale``: the vertical speed solved is ``vertical_speed * speed_scale`` (the case
+    keeps the nominal value).
     """
     problem = ImpactProblem(angle_deg=angle_deg, horizontal_speed=horizontal_speed,
-                            vertical_speed=vertical_speed)
+                            vertical_speed=vertical_speed * speed_scale)
     base = dict(GRID_SETTINGS, **normalise_overrides(overrides))
     settings = SolverSettings(**base)
     solutions = [solve(problem, settings),
@@ -188,6 +200,79 @@ def run_grid(overrides=None, progress=None, half_step=True, ladder=0):
         if progress is not None:
             progress(item)
     return out
+
+
+@dataclass
+class PerturbedGrids:
+    """The grid and its runs with perturbed inputs (``run_perturbed``)."""
+
+    base: list             # GridCase of each case, unperturbed
+    grids: list            # (r, [GridCase]) of each perturbation, the cases in base's order
+
+    def resolved_counts(self):
+        """Return the number of resolved cases of each perturbed grid."""
+        return [sum(c.resolved for c in cases) for _r, cases in self.grids]
+
+    def failures(self):
+        """Return ``Counter({(eps, U, V): grids in which the case is not resolved})``."""
+        return collections.Counter(_key(c) for _r, cases in self.grids for c in cases
+                                   if not c.resolved)
+
+    def stress_changes(self):
+        """Return ``{(eps, U, V): largest relative change of a peak stress}`` (both runs)."""
+        out = {_key(c): 0.0 for c in self.base}
+        for _r, cases in self.grids:
+            for base, case in zip(self.base, cases):
+                for k in (0, 1):
+                    change = abs(relative_error(case.peak_stress[k], base.peak_stress[k]))
+                    out[_key(base)] = max(out[_key(base)], change)
+        return out
+
+
+def _key(case):
+    return (case.angle_deg, case.horizontal_speed, case.vertical_speed)
+
+
+def run_perturbed(overrides=None, count=len(PERTURBATIONS), progress=None, cases=None,
+                  perturbations=PERTURBATIONS, base=None):
+    """Run the grid (or ``cases``) once as given and ``count`` times with perturbed inputs.
+
+    The ``count`` first of ``perturbations`` scale each case's vertical speed by ``1 + r``
+    (``run_case``'s ``speed_scale``); ``base``: the unperturbed cases if run already (their
+    half step and ladder are not compared). ``progress`` gets ``(r, cases)``
+    after each grid. Returns ``PerturbedGrids``.
+    """
+    cases = grid_cases() if cases is None else list(cases)
+    if base is None:
+        base = [run_case(*case, overrides=overrides) for case in cases]
+    grids = []
+    for r in perturbations[:count]:
+        run = [run_case(*case, overrides=overrides, speed_scale=1.0 + r) for case in cases]
+        grids.append((r, run))
+        if progress is not None:
+            progress(r, run)
+    return PerturbedGrids(base, grids)
+
+
+def perturbed_table(result):
+    """Markdown summary of ``PerturbedGrids``: the verdict's spread under round-off."""
+    count = len(result.base)
+    resolved = result.resolved_counts()
+    whole = sum(n == count for n in resolved)
+    failures = result.failures()
+    changes = result.stress_changes()
+    header = ['eps deg', 'U m/s', 'V m/s', 'resolved unperturbed', 'grids not resolved',
+              'largest change of the peak stress']
+    rows = [[f'{c.angle_deg:g}', f'{c.horizontal_speed:g}', f'{c.vertical_speed:g}',
+             yes_no(c.resolved), f'{failures.get(_key(c), 0)} of {len(resolved)}',
+             _fmt(changes[_key(c)], '.1e')] for c in result.base]
+    return '\n'.join([
+        table(header, rows), '',
+        'the vertical speed scaled by 1 + r, r = '
+        + ', '.join(f'{r:g}' for r, _cases in result.grids) + ': resolved '
+        + ', '.join(str(n) for n in resolved) + f' of {count}; all {count} resolved in '
+        f'{whole} of {len(resolved)} perturbed grids (unperturbed: '
+        f'{sum(c.resolved for c in result.base)} of {count})'])
 
 
 def grid_table(cases):
