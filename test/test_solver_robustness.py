@@ -47,6 +47,34 @@ def test_wagner_turning_point_is_located_not_stepped_over():
     design = np.vstack([np.ones(8), np.sqrt(sol.stop_time - sol.t[tail])]).T
     d2_star = np.linalg.lstsq(design, sol.d2[tail], rcond=None)[0][0]
     assert 0.97 < d2_star - sol.stop_time < 1.0 and sol.alpha[-1] > 0.0
+    # a finer event location (SolverSettings.event_refinement) locates the pole finer
+    finer = solve(_turning_point_case(), SolverSettings(modes=3, event_refinement=1024))
+    assert finer.stop_reason == 'free_surface_contact'
+    assert finer.t[-1] < finer.stop_time < finer.t[-1] + finer.step_nominal / 1024
+    assert abs(finer.stop_time - sol.stop_time) < resolution
+
+
+#: 8 deg, 15, 9 m/s of the 12-impact grid (a free-surface contact stop): its peak stress from
+#: the run at h/16 with the switches located to h/4096 (2026-12-24; the run at h/8 agrees to
+#: 3.7e-7; docs/validation.md, the grid)
+CONTACT_8_15_9_PEAK_STRESS = 278.9022104e6
+
+
+def test_finer_event_location_resolves_a_contact_impact():
+    problem = ImpactProblem(angle_deg=8.0, horizontal_speed=15.0, vertical_speed=9.0)
+    default = solve(problem, SolverSettings())
+    finer = solve(problem, SolverSettings(event_refinement=512))
+    assert default.stop_reason == finer.stop_reason == 'free_surface_contact'
+    # its switches located to h/512 instead of h/64: the peak stress within 0.05 % (issue
+    # 21's accuracy goal) of the reference (measured 1.2e-4; at h/64 2.0e-3), for the
+    # halvings' extra evaluations (measured 2588 against 2241)
+    error = finer.peak_stress()[0] / CONTACT_8_15_9_PEAK_STRESS - 1.0
+    assert abs(error) < 5e-4, error
+    assert finer.evaluations > default.evaluations
+    with pytest.raises(checks.SolverInputError, match=r'event_refinement = 1: .*\[2, 65536\]'):
+        SolverSettings(event_refinement=1)
+    with pytest.raises(checks.SolverInputError, match='event_refinement = 64.0'):
+        SolverSettings(event_refinement=64.0)
 
 
 def test_turning_point_stop_time_converges_with_the_step():

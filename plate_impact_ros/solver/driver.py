@@ -36,8 +36,8 @@ D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is th
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
-# (the first, the d2 fraction, is the stepper's; its leading-edge and alpha fractions and
-# END_LANDING follow)
+# (the first, the d2 fraction, and the fifth, the event refinement, are the stepper's; its
+# leading-edge and alpha fractions and END_LANDING follow)
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
 
@@ -213,7 +213,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                                    settings.t_end, settings.max_steps - steps,
                                    targets[0] if targets[:-1] else math.nan,
                                    math.nan if bracket is None else bracket])
-                rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:]
+                rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
+                         + (stepper.event_refinement,) + RUN_RULES[5:]
                          + (stepper.leading_edge_fraction, stepper.alpha_fraction,
                             END_LANDING))
                 if regime == WAGNER_REAR:
@@ -249,7 +250,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 # a small wetted region that closes: it shrinks by at most the same fraction
                 dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
             pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
-            if pole - t < step / EVENT_REFINEMENT:
+            if pole - t < step / stepper.event_refinement:
                 # the pole of d2' is located to the resolution of a regime switch
                 stop_reason, stop_time = 'free_surface_contact', pole
                 message = _turning_point_message(ev, t, pole)
@@ -318,7 +319,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 recorder.pop()
                 break
             shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-            if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * step / EVENT_REFINEMENT):
+            if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * step / stepper.event_refinement):
                 # closing within the event resolution (Delta d2 <= 0.1 (d2 - d1) refines the
                 # steps on the way); a small wetted length that closes later, e.g. a tiny
                 # early wetted region, is followed further
@@ -425,7 +426,7 @@ def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
     (after its halvings) or ``kernel.rear_run``.
     Returns ``(ev_new, regime_new, dt_used)``.
     """
-    dt_event = step / EVENT_REFINEMENT
+    dt_event = step / stepper.event_refinement
     while True:
         if regime == WAGNER_REAR:
             if first is None:

@@ -38,7 +38,8 @@ Regimes (section 3.1 of the paper; ``model.md`` 3.4):
 Step size: ``dt = min(dt_nominal, start_growth * t, ...)`` (geometric start from the self-similar
 state at ``t_start``), landing exactly on requested snapshot times and on ``t_end``. A step in
 which the regime changes is repeated with half the step until the step is below
-``dt_nominal / EVENT_REFINEMENT``, which locates the switch time to that accuracy; after an
+``dt_nominal / event_refinement`` (``SolverSettings``, default ``EVENT_REFINEMENT``), which
+locates the switch time to that accuracy; after an
 accepted shorter step the driver bounds the next step by it (bisection on the bracket).
 
 Stops (in ``driver``): ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches
@@ -56,6 +57,7 @@ import numpy as np
 from plate_impact_ros.solver import free_surface, kernel
 from plate_impact_ros.solver.failures import raise_failure
 from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.nondim import SolverSettings
 from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
@@ -64,7 +66,7 @@ WAGNER_REAR = 'wagner_rear'
 ABANDONED = 'abandoned'   # a step attempt that left the regime it had to keep (its keep)
 
 NODE_TOL = 1e-13          # two wake nodes closer than this are the same node
-EVENT_REFINEMENT = 64     # a regime switch is located to dt_nominal / EVENT_REFINEMENT
+EVENT_REFINEMENT = SolverSettings.event_refinement   # the default location: dt_nominal / 64
 END_LANDING = 64          # an approach to an end (alpha = 0, the edge) lands 1/64 of dt/64 short
 # the d2 bound of the step (Heun's method had 0.1): d2 is integrated by RK4 here; the
 # paper's case errs the same at 2.88e-3 (docs/integrator2.md)
@@ -99,6 +101,8 @@ class Stepper:
         # non-ventilated impact (step_bound, docs/integrator2.md)
         self.leading_edge_fraction = LEADING_EDGE_FRACTION
         self.alpha_fraction = ALPHA_FRACTION
+        # a regime switch and a turning point are located to step_nominal / event_refinement
+        self.event_refinement = int(settings.event_refinement)
         self.model = HydroModel(problem.mu, problem.theta, problem.kappa, settings.modes,
                                 settings.chebyshev_nodes, settings.wake_gauss,
                                 problem.supports, problem.carrier_groups, problem.prescribed)
@@ -347,7 +351,7 @@ class Stepper:
         zero (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
         """
         bound = math.inf
-        floor = self.step_nominal / EVENT_REFINEMENT
+        floor = self.step_nominal / self.event_refinement
         closing = ev.dd2 - 1.0
         if self.leading_edge_fraction > 0.0 and closing > 0.0:
             bound = kernel._end_bound((t + 1.0 - ev.d2) / closing, self.leading_edge_fraction,

@@ -239,6 +239,9 @@ class SolverSettings:
     wake_compression: bool = True  # far wake in Chebyshev blocks (wake.py; False: node by node)
     kernel: str = 'auto'           # 'auto' or 'numba': the compiled kernel ('numpy' retired)
     integrator: str = 'etd4'       # 'etd4' (integrator.Stepper); 'heun' retired
+    # a regime switch and a Wagner turning point are located to dt_nominal / event_refinement
+    # (the step halved while the regime changes; docs/validation.md, the grid)
+    event_refinement: int = 64
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""
