@@ -51,6 +51,7 @@ COLUMN_TYPES = {
     # provenance: the code and the solver settings that computed the row
     'package_version': str, 'git_commit': str, 'kernel': str, 't_end': float,
     'dt_max': float, 'steps_per_period': float, 'dt': float, 'chebyshev_nodes': int,
+    'event_refinement': int,
 }
 COLUMNS = tuple(COLUMN_TYPES)
 
@@ -68,7 +69,8 @@ COLUMN_OF = {'impact.angle_deg': 'angle_deg',
              'solver.ventilation': 'ventilation', 'plate.supports': 'supports',
              'impact.motion': 'motion', 'solver.t_end': 't_end', 'solver.dt_max': 'dt_max',
              'solver.steps_per_period': 'steps_per_period', 'solver.dt': 'dt',
-             'solver.chebyshev_nodes': 'chebyshev_nodes'}
+             'solver.chebyshev_nodes': 'chebyshev_nodes',
+             'solver.event_refinement': 'event_refinement'}
 
 #: most impacts in one task: at 6-50 ms an impact, 0.3-2.5 s of work against the few ms a
 #: task costs the scheduler (docs/performance.md), and what a crash can lose per worker
@@ -211,6 +213,7 @@ def solution_row(solution):
         'steps_per_period': settings.steps_per_period,
         'dt': settings.dt,
         'chebyshev_nodes': settings.chebyshev_nodes,
+        'event_refinement': int(settings.event_refinement),
     }
 
 
@@ -229,7 +232,8 @@ def failure_row(values, reason, message):
                 'stop_reason': reason, 'message': message, **provenance(),
                 't_end': values['solver.t_end'], 'dt_max': values['solver.dt_max'],
                 'steps_per_period': values['solver.steps_per_period'],
-                'dt': values['solver.dt'], 'chebyshev_nodes': values['solver.chebyshev_nodes']})
+                'dt': values['solver.dt'], 'chebyshev_nodes': values['solver.chebyshev_nodes'],
+                'event_refinement': values['solver.event_refinement']})
     return row
 
 

@@ -169,6 +169,11 @@ SOLVER = (
                   'Chebyshev nodes on the wetted interval (hydrodynamic quadrature); 0 = '
                   'adaptive: 8 to 96 nodes by the wetted length and the highest mode; '
                   'otherwise at least 8'),
+    ParameterSpec('solver.event_refinement', int, 64, 2, 65536, '',
+                  'regime switches and Wagner turning points are located to the time step '
+                  'over this (the step halved while the regime changes); 512 resolves the '
+                  'loads of impacts that end at a free-surface contact, for 5-15 % more '
+                  'evaluations (docs/validation.md, the 12-impact grid)'),
 )
 
 IMPACT_PARAMETERS = {spec.name: spec for spec in PHYSICAL + SOLVER}

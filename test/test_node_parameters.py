@@ -77,6 +77,18 @@ def test_the_retired_integrator_is_refused_with_its_reason(harness):
     assert h.node.get_parameter('solver.integrator').value == 'etd4'
 
 
+def test_the_event_refinement_is_a_node_parameter(harness):
+    # solver.event_refinement (docs/validation.md, the grid): set over ROS, and a value out of
+    # its range refused with the range (the declared descriptor's), the old value kept
+    h = harness()
+    assert h.node.get_parameter('solver.event_refinement').value == 64
+    result = h.node.set_parameters([Parameter('solver.event_refinement', value=512)])[0]
+    assert result.successful and h.node.get_parameter('solver.event_refinement').value == 512
+    result = h.node.set_parameters([Parameter('solver.event_refinement', value=1)])[0]
+    assert not result.successful and 'Min: 2, Max: 65536' in result.reason
+    assert h.node.get_parameter('solver.event_refinement').value == 512
+
+
 def test_integers_are_taken_where_floats_are_declared(harness):
     # plate.length: 3 in a file, or an integer in a live set, is 3.0 m
     import rclpy

@@ -11,8 +11,6 @@ number ``U / sqrt(g L)`` (gravity is neglected in the hydrodynamics), a large an
 
 import math
 
-import numpy as np
-
 from plate_impact_ros import parameters
 from plate_impact_ros.solver import kernel
 from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, SolverInputError
@@ -22,9 +20,6 @@ from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, Solver
 # resolved (its stages sample it at h/2 and h), and the explicitly treated change of the wet
 # mass is stable only for omega h <~ 5 outside narrow bands (docs/integrator2.md section 3).
 MIN_STEPS_PER_PERIOD = 10.0
-
-# Finest event location (SolverSettings.event_refinement): 2^16 halvings of the nominal step
-MAX_EVENT_REFINEMENT = 65536
 
 # Warning thresholds (heuristic limits of the linearised theory of the paper).
 CHI_RANGE = (0.1, 10.0)       # chi = V / (eps U) is assumed O(1)
@@ -83,12 +78,6 @@ def check_settings(settings):
     if settings.rear_rule not in ('creep', 'pin'):
         raise SolverInputError(
             f"rear_rule = {settings.rear_rule!r}: valid values are 'creep' and 'pin'")
-    refinement = settings.event_refinement
-    if (isinstance(refinement, bool) or not isinstance(refinement, (int, np.integer))
-            or not 2 <= refinement <= MAX_EVENT_REFINEMENT):
-        raise SolverInputError(
-            f'event_refinement = {refinement!r}: valid values are the integers in [2, '
-            f'{MAX_EVENT_REFINEMENT}] (a switch is located to the nominal step over it)')
     if not 0.0 < settings.start_growth <= 0.5:
         raise SolverInputError(
             f'start_growth = {settings.start_growth}: valid range is (0, 0.5]')

@@ -33,6 +33,7 @@ SETTINGS_NAMES = {
     'dt': 'solver.dt',
     'chebyshev_nodes': 'solver.chebyshev_nodes',
     'integrator': 'solver.integrator',
+    'event_refinement': 'solver.event_refinement',
 }
 
 PROBLEM_NAMES = {
@@ -257,8 +258,9 @@ class SolverSettings:
                 kwargs[field] = values[name]
         if 'modes' in kwargs:
             kwargs['modes'] = int(kwargs['modes'])
-        if 'chebyshev_nodes' in kwargs:
-            kwargs['chebyshev_nodes'] = int(kwargs['chebyshev_nodes'])
+        for name in ('chebyshev_nodes', 'event_refinement'):
+            if name in kwargs:
+                kwargs[name] = int(kwargs[name])
         if 'ventilation' in kwargs:
             kwargs['ventilation'] = bool(kwargs['ventilation'])
         return cls(**kwargs)
