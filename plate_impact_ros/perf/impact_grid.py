@@ -33,11 +33,12 @@ its step instead (the first is the half step), to ask what the converged run is:
   force diverges at a ``free_surface_contact`` stop and is a fold spike in some rear phases,
   ``docs/rear_fold.md``, so the stress is the load compared).
 
-``perturbed = n`` (``bench --grid --perturb n``) runs the grid again ``n`` times with the
-vertical speed scaled by ``1 + r``, ``r`` = +-1e-15 ... +-1e-10 (``PERTURBATIONS``): inputs
-that differ in their last bits. A verdict that is a property of the method holds in every
-perturbed grid; ``perturbed_table`` counts the resolved cases of each, how often each case is
-not resolved and each case's largest change of the peak stress (``docs/validation.md``).
+``run_perturbed(overrides, n)`` (``bench --grid --perturb n``) runs the grid again ``n``
+times with the vertical speed scaled by ``1 + r``, ``r`` = +-1e-15 ... +-1e-10
+(``PERTURBATIONS``): inputs that differ in their last bits. A verdict that is a property of
+the method holds in every perturbed grid; ``perturbed_table`` counts the resolved cases of
+each, how often each case is not resolved and each case's largest change of the peak stress
+(``docs/validation.md``).
 
 ``run_grid(overrides)`` runs the grid with settings overrides (the method under test, e.g. a
 future ``solver.integrator``; field names or ``solver.NAME``), the adaptive run as given, its
