@@ -213,7 +213,7 @@ def solution_row(solution):
         'steps_per_period': settings.steps_per_period,
         'dt': settings.dt,
         'chebyshev_nodes': settings.chebyshev_nodes,
-        'event_refinement': int(settings.event_refinement),
+        'event_refinement': settings.event_refinement,
     }
 
 

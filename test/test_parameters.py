@@ -19,6 +19,17 @@ def test_steel_plate_file_matches_paper_case():
     assert values['solver.ventilation'] is True
 
 
+def test_the_dataclasses_defaults_are_the_parameters_defaults():
+    # ImpactProblem and SolverSettings repeat the table's defaults as their field defaults:
+    # a run without parameters and a node with none set solve the same impact
+    from plate_impact_ros.solver.nondim import (ImpactProblem, PROBLEM_NAMES, SETTINGS_NAMES,
+                                                SolverSettings)
+    for instance, names in ((ImpactProblem(), PROBLEM_NAMES), (SolverSettings(), SETTINGS_NAMES)):
+        for field, name in names.items():
+            if name in P.IMPACT_PARAMETERS:
+                assert getattr(instance, field) == P.IMPACT_PARAMETERS[name].default, name
+
+
 @pytest.mark.parametrize('name, value', [
     ('plate.length', '-1'), ('plate.thickness', '0'), ('impact.vertical_speed', '0'),
     ('solver.modes', '1'), ('impact.angle_deg', '45'), ('water.density', 'nan'),

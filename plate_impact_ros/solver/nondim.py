@@ -256,9 +256,7 @@ class SolverSettings:
         for field, name in SETTINGS_NAMES.items():
             if name in values:
                 kwargs[field] = values[name]
-        if 'modes' in kwargs:
-            kwargs['modes'] = int(kwargs['modes'])
-        for name in ('chebyshev_nodes', 'event_refinement'):
+        for name in ('modes', 'chebyshev_nodes', 'event_refinement'):
             if name in kwargs:
                 kwargs[name] = int(kwargs[name])
         if 'ventilation' in kwargs:

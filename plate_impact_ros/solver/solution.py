@@ -335,7 +335,7 @@ class Solution:
             'solver.steps_per_period': self.settings.steps_per_period,
             'solver.dt': self.settings.dt,
             'solver.chebyshev_nodes': self.settings.chebyshev_nodes,
-            'solver.event_refinement': int(self.settings.event_refinement),
+            'solver.event_refinement': self.settings.event_refinement,
         })
         return out
 
