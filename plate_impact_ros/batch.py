@@ -72,7 +72,7 @@ COLUMN_OF = {'impact.angle_deg': 'angle_deg',
              'solver.chebyshev_nodes': 'chebyshev_nodes',
              'solver.event_refinement': 'event_refinement'}
 
-#: most impacts in one task: at 6-50 ms an impact, 0.3-2.5 s of work against the few ms a
+#: most impacts in one task: at 15-60 ms an impact, 0.75-3 s of work against the few ms a
 #: task costs the scheduler (docs/performance.md), and what a crash can lose per worker
 MAX_GROUP = 50
 #: fewest tasks per worker, so that the last groups do not leave workers idle

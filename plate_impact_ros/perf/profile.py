@@ -1,8 +1,9 @@
 """cProfile of one ``solve`` call: the functions where the time goes, as text.
 
 cProfile adds a fixed cost to every Python call, so it overstates the many short calls of the
-step logic against the compiled kernel (one entry, ``evaluate_compiled``); a sampling
-profiler (py-spy) gave the shares in ``docs/performance.md``.
+step logic against the compiled runs; the shares by compiled function come from a sampling
+profiler (``perf`` with ``perf.jit_map``: ``docs/performance.md``, "Where the time goes now",
+and ``docs/integrator2.md`` section 5).
 """
 
 import cProfile

@@ -153,8 +153,8 @@ def warm_up():
 
     numba compiles on the first call in a process unless its on-disk cache (``__pycache__``
     beside these modules, or the user cache directory) holds the machine code: 20-170 s on
-    the 2-core machine of ``docs/performance.md`` when cold (by its load), 0.3-0.5 s from the
-    cache. ``make env``, the slamming node's solver thread and the sweep call this once, so
+    the 2-core machine of ``docs/performance.md`` when cold (by its load), about 0.2 s from
+    the cache. ``make env``, the slamming node's solver thread and the sweep call this once, so
     that no impact pays it.
     Returns 0.0 without numba.
     """
