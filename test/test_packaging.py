@@ -1,6 +1,7 @@
 """The package builds as an ordinary ament_python package, and package.xml tells the truth."""
 
 import ast
+import os
 from pathlib import Path
 import shutil
 import subprocess
@@ -57,9 +58,18 @@ def test_package_xml_version_matches_setup_and_module():
     assert f"version='{__version__}'" in (ROOT / 'setup.py').read_text()
 
 
-@pytest.mark.skipif(shutil.which('colcon', path=str(Path(sys.executable).parent)) is None,
-                    reason='colcon is not installed in this environment')
-def test_colcon_build_installs_share_files_and_executables(tmp_path):
+COLCON = Path(sys.executable).parent / 'colcon'
+needs_colcon = pytest.mark.skipif(shutil.which('colcon', path=str(COLCON.parent)) is None,
+                                  reason='colcon is not installed in this environment')
+KERNEL = Path('plate_impact_ros') / 'solver' / 'kernel'
+#: what the installed copy prints after its first solve: its kernel, how many compiled
+FIRST_SOLVE = ('from plate_impact_ros.solver import ImpactProblem, kernel, solve, '
+               'SolverSettings; solution = solve(ImpactProblem(), SolverSettings()); '
+               'print(kernel.__file__, kernel.compiled_in_process(), solution.stop_reason)')
+
+
+def _workspace(tmp_path, warm_cache):
+    """Return a workspace of the tracked files in ``src``, with the kernels' cache if warm."""
     tracked = subprocess.run(['git', 'ls-files'], cwd=ROOT, capture_output=True, text=True,
                              check=True).stdout.split()
     source = tmp_path / 'src' / 'plate_impact_ros'
@@ -68,11 +78,41 @@ def test_colcon_build_installs_share_files_and_executables(tmp_path):
         if (ROOT / relative).is_file():
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(ROOT / relative, target)
-    colcon = str(Path(sys.executable).parent / 'colcon')
-    build = subprocess.run([colcon, 'build', '--packages-select', 'plate_impact_ros'],
-                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    if warm_cache:        # a source tree whose kernels have run (the test session's warm-up)
+        (source / KERNEL / '__pycache__').mkdir()
+        for entry in (ROOT / KERNEL / '__pycache__').glob('*.nb[ic]'):
+            shutil.copy2(entry, source / KERNEL / '__pycache__' / entry.name)
+    return tmp_path
+
+
+def _colcon_build(workspace, *options, **env):
+    build = subprocess.run(
+        [str(COLCON), 'build', '--packages-select', 'plate_impact_ros', '--event-handlers',
+         'console_direct+', *options], cwd=workspace, capture_output=True, text=True,
+        timeout=900, env=dict(os.environ, **env))
     assert build.returncode == 0, build.stdout + build.stderr
-    install = tmp_path / 'install' / 'plate_impact_ros'
+    return build.stdout + build.stderr
+
+
+def _first_solve(workspace):
+    """Return ``(kernel file, kernels compiled, stop reason)`` of the installed copy's solve."""
+    run = subprocess.run(['bash', '-c', f'. install/setup.sh && cd / && {sys.executable} -c '
+                          f'"{FIRST_SOLVE}"'], cwd=workspace, capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    kernel_file, compiled, stop = run.stdout.split()[-3:]
+    return kernel_file, int(compiled), stop
+
+
+@needs_colcon
+def test_colcon_build_installs_share_files_and_executables(tmp_path):
+    workspace = _workspace(tmp_path, warm_cache=True)
+    # the kernels' compilation left to the first run, then the build that prepares them
+    log = _colcon_build(workspace, PLATE_IMPACT_BUILD_KERNELS='0')
+    assert 'the solver kernels compile at the first run' in log
+    install = workspace / 'install' / 'plate_impact_ros'
+    site = next(install.glob('lib/python3*/site-packages'))
+    assert not list((site / KERNEL).glob('__pycache__/*.nbi'))
     share = install / 'share' / 'plate_impact_ros'
     assert (share / 'package.xml').is_file()
     assert (share / 'config' / 'steel_plate.yaml').is_file()
@@ -83,5 +123,40 @@ def test_colcon_build_installs_share_files_and_executables(tmp_path):
     # The installed command runs from the workspace overlay (what `ros2 run` executes).
     run = subprocess.run(
         ['bash', '-c', '. install/setup.sh && install/plate_impact_ros/lib/plate_impact_ros/'
-         'plate-impact --version'], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+         'plate-impact --version'], cwd=workspace, capture_output=True, text=True, timeout=60)
     assert run.returncode == 0 and '0.1.0' in run.stdout, run.stdout + run.stderr
+    # the default build: the source tree's cache of the same kernel sources is taken into
+    # the install space, so that the installed copy's first solve compiles nothing (issue 21)
+    log = _colcon_build(workspace)
+    assert 'plate_impact_ros: solver kernels ready in' in log, log
+    kernel_file, compiled, stop = _first_solve(workspace)
+    assert kernel_file.startswith(str(site)), kernel_file
+    assert compiled == 0
+    assert stop == 'alpha_negative'
+
+
+@needs_colcon
+def test_colcon_symlink_install_prepares_the_kernels_beside_the_sources(tmp_path):
+    # `--symlink-install` runs `setup.py develop`: the installed package is the source tree
+    # (through the build space's links), whose kernels the build loads or compiles
+    workspace = _workspace(tmp_path, warm_cache=True)
+    log = _colcon_build(workspace, '--symlink-install')
+    ready = [line for line in log.splitlines() if 'solver kernels ready in' in line]
+    assert ready and '(0 compiled)' in ready[0], log
+    kernel_file, compiled, stop = _first_solve(workspace)
+    assert Path(kernel_file).resolve().is_relative_to(workspace / 'src'), kernel_file
+    assert compiled == 0 and stop == 'alpha_negative'
+
+
+@pytest.mark.slow
+@needs_colcon
+def test_colcon_build_compiles_the_kernels_of_a_fresh_source_tree(tmp_path):
+    # no cache anywhere near the sources (a fresh clone): the build compiles the installed
+    # copy's kernels (1.5-3 minutes on a 2-core machine), and its first solve compiles none
+    workspace = _workspace(tmp_path, warm_cache=False)
+    log = _colcon_build(workspace, NUMBA_CACHE_DIR='')
+    ready = [line for line in log.splitlines() if 'solver kernels ready in' in line]
+    assert ready and ' 0 compiled' not in ready[0], log
+    kernel_file, compiled, stop = _first_solve(workspace)
+    assert '/install/' in kernel_file and compiled == 0, (kernel_file, compiled)
+    assert stop == 'alpha_negative'
