@@ -200,6 +200,14 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         last_check = (t, smallest.get('ahead', math.inf))
         return None
 
+    def final_until():
+        """Return the time up to which the samples are final: the last check passed.
+
+        A contact found at a check is located between it and the check before, and the
+        samples after the contact are dropped; those before the last check passed stay.
+        """
+        return -math.inf if last_check is None else last_check[0]
+
     try:
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
@@ -225,12 +233,12 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         t, ev, regime, rate, limits, recorder, rules)
                 if done:
                     steps += done
-                    stream.push()                 # the run's samples are final
                     t = ev.t
                     previous_dd2, dt_previous = dd2_run, dt_run
                     next_check = ran[0]           # the run's checks without a violation
                     if not math.isnan(ran[1]):
                         last_check = (ran[1], ran[2])
+                    stream.push(until=final_until())     # the run's samples up to its check
                     if ran[3]:    # its last step's check found one: made again here
                         stop = contact(ev, t)
                         if stop is not None:
@@ -358,7 +366,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 break
             if steps >= settings.max_steps:
                 raise NumericalFailure(f'step limit {settings.max_steps} reached at t = {t:.6g}')
-            stream.push(STREAM_STEPS)     # a step no stop dropped is final
+            stream.push(STREAM_STEPS, final_until())   # up to the last check: final
     except StreamError as failure:
         stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
     except NumericalFailure as failure:
@@ -375,6 +383,13 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                    f'{_state(t, ev, regime)}: {failure}')
     for item in violations:
         item.pop('open', None)
+    if math.isfinite(stop_time):
+        # the solution ends at its stop: a free-surface contact found at a check lies between
+        # two checks, and the samples, switches and outputs after it are not the model's
+        recorder.truncate(stop_time)
+        stepper.switches[:] = [item for item in stepper.switches if item['t'] <= stop_time]
+        snapshots = [item for item in snapshots if item['t'] <= stop_time]
+        surfaces = [item for item in surfaces if item['t'] <= stop_time]
     try:
         stream.push()
     except StreamError as failure:

@@ -62,6 +62,14 @@ class SampleRecorder:
         """Drop the last sample (a stop that does not keep its step)."""
         self.count -= 1
 
+    def count_until(self, until):
+        """Return how many samples lie at ``t <= until`` (the samples are in time order)."""
+        return int(np.searchsorted(self.scalars[:self.count, 0], until, side='right'))
+
+    def truncate(self, stop_time):
+        """Drop the samples after ``stop_time`` (a stop located between earlier samples)."""
+        self.count = self.count_until(stop_time)
+
     def buffers(self):
         """Return the arrays and the count, as ``kernel.kutta_run`` takes them.
 
@@ -91,23 +99,37 @@ class SampleStream:
     def __init__(self, on_samples, model, groups, recorder):
         self.on_samples, self.model, self.groups = on_samples, model, groups
         self.recorder, self.sent = recorder, 0
+        self.failed = False       # on_samples raised: it is not called again
 
     def room(self):
-        """Return how many samples a compiled run may add before the next block is due."""
-        return STREAM_STEPS - (self.recorder.count - self.sent)
+        """Return how many samples a compiled run may add before the next block is due.
 
-    def push(self, least=1):
-        """Pass the samples not yet passed if there are at least ``least`` of them."""
-        count = self.recorder.count
-        if self.on_samples is None or count - self.sent < least:
+        At least ``STREAM_STEPS // 8``: samples held back since the last free-surface check
+        (``push``'s ``until``) become final only when a run reaches the next one.
+        """
+        return max(STREAM_STEPS - (self.recorder.count - self.sent), STREAM_STEPS // 8)
+
+    def push(self, least=1, until=math.inf):
+        """Pass the samples not yet passed if there are at least ``least`` of them.
+
+        ``until``: only the samples at ``t <= until`` (the last free-surface check passed: a
+        contact found at the next one is located between the two, and the samples after it
+        are dropped, ``SampleRecorder.truncate``).
+        """
+        count = self.recorder.count if until == math.inf else self.recorder.count_until(until)
+        if self.on_samples is None or self.failed or count - self.sent < least:
             return
-        block = SampleBlock(self.model, self.groups, self.recorder.rows(self.sent, count),
-                            self.sent)
-        self.sent = count
-        try:
-            self.on_samples(block)
-        except Exception as error:  # noqa: B902 - reported as the solve's failure
-            raise StreamError(f'on_samples raised {type(error).__name__}: {error}') from error
+        while self.sent < count:                 # blocks of at most STREAM_STEPS samples
+            end = min(count, self.sent + STREAM_STEPS)
+            block = SampleBlock(self.model, self.groups, self.recorder.rows(self.sent, end),
+                                self.sent)
+            self.sent = end
+            try:
+                self.on_samples(block)
+            except Exception as error:  # noqa: B902 - reported as the solve's failure
+                self.failed = True
+                raise StreamError(
+                    f'on_samples raised {type(error).__name__}: {error}') from error
 
 
 class StreamError(RuntimeError):
