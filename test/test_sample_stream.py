@@ -5,8 +5,6 @@ handed out (the blocks put together are the ``Solution``'s series), and the solu
 as without the callback.
 """
 
-import re
-
 import numpy as np
 import pytest
 
@@ -16,7 +14,7 @@ from plate_impact_ros.solver.samples import STREAM_STEPS
 #: the cases: the paper's ventilated plate (its Brillouin-Villat and rear phases, stop at
 #: alpha < 0, which drops the last sample), the non-ventilated one, a held plate (prescribed
 #: motion, clamped), a pinned plate on a carrier (free motion) and a free-surface contact
-#: ahead of the wetted region (found at a check 0.007 after it: the samples between go)
+#: ahead of the wetted region (found 0.007 after it, at a check: located by a second run)
 CONTACT = (ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0),
            SolverSettings(modes=6))
 CASES = {
@@ -110,18 +108,16 @@ def test_a_failing_callback_ends_the_solve_and_is_named():
     assert len(calls) == 3
 
 
-def test_a_contact_found_at_a_check_ends_the_samples_and_the_stream_at_the_contact():
-    # the free surface is checked every CHECK_INTERVAL; the contact ahead of d2 is found at
-    # the first check after it and located between that check and the one before. The steps
-    # taken after the contact (7 here) are outside the model: the solution ends at the
-    # contact, and none of them is streamed
+def test_a_contact_ahead_ends_the_samples_and_the_stream_at_the_contact():
+    # the contact ahead of d2 is found at a check and located between it and the check
+    # before (solve's second run, checked at every step from there: docs/validation.md);
+    # the solution ends at the contact, and no sample after it is streamed, although the
+    # first run had stepped 0.007 past it
     blocks = []
     solution = solve(*CONTACT, on_samples=blocks.append)
     assert solution.stop_reason == 'free_surface_contact', solution.message
-    checked = float(re.search(r'checked at t = ([0-9.]+)', solution.message).group(1))
-    assert checked > solution.stop_time + 0.005
     assert solution.t[-1] <= solution.stop_time
-    assert solution.stop_time - solution.t[-1] < 2.0 * solution.step_nominal
     assert all(switch['t'] <= solution.stop_time for switch in solution.switches)
     streamed = np.concatenate([block.t for block in blocks])
     assert np.array_equal(streamed, solution.t)
+    assert [block.start for block in blocks] == sorted({block.start for block in blocks})

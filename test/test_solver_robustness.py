@@ -12,13 +12,15 @@ event resolution instead of extrapolated from a wetted length of 1e-3.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 from plate_impact_ros.solver import checks, driver, ImpactProblem, SolverSettings, solve
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
-from plate_impact_ros.solver.integrator import EVENT_REFINEMENT
+from plate_impact_ros.solver.driver import integrate
+from plate_impact_ros.solver.integrator import EVENT_REFINEMENT, Stepper
 
 
 def _turning_point_case():
@@ -298,3 +300,31 @@ def test_a_rear_point_with_suction_returns_to_the_kutta_phase_as_finer_steps_do(
     assert not suction
     # the issue's 0.05 % (measured 3.6e-6; 4.1e-3 before)
     assert sol.peak('sigma_max')[0] == pytest.approx(finer.peak('sigma_max')[0], rel=5e-4)
+
+
+def test_a_contact_between_two_checks_is_located_to_a_step():
+    # the free surface is checked every CHECK_INTERVAL = 0.01: 5 deg, 30, 9 m/s meets the dry
+    # plate ahead of d2 0.007 before the check that finds it, and that run interpolates the
+    # contact between its last two checks (0.21424, where checks every 0.001 put it at
+    # 0.21681). solve runs the impact again, checked at every step from the last check the
+    # first run passed: the same steps as a run checked at every step from the start
+    # (measured equal to the last bit; allowed 1e-12, round-off), the contact found within a
+    # step of the check that finds it, at the cost of a second solve
+    problem = ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0)
+    settings = SolverSettings()
+    step = checks.check_inputs(problem, settings)
+    first = integrate(Stepper(problem, settings, step))
+    found = float(re.search(r'checked at t = ([0-9.]+)', first.message).group(1))
+    assert first.stop_reason == 'free_surface_contact' and first.contact_after < found - 0.005
+    solution = solve(problem, settings)
+    reference = integrate(Stepper(problem, settings, step), dense_after=settings.t_start)
+    assert solution.stop_reason == reference.stop_reason == 'free_surface_contact'
+    assert abs(solution.stop_time - reference.stop_time) <= 1e-12
+    assert solution.stop_time > first.stop_time + 1e-3
+    checked = float(re.search(r'checked at t = ([0-9.]+)', solution.message).group(1))
+    assert abs(checked - solution.stop_time) <= solution.step_nominal
+    assert len(solution) == len(reference)
+    assert np.max(np.abs(solution.sigma_max - reference.sigma_max)) <= 1e-12 * np.max(
+        reference.sigma_max)
+    # the cost: both runs' evaluations (the checks evaluate no right-hand side)
+    assert solution.evaluations == first.evaluations + reference.evaluations

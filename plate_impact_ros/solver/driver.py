@@ -137,21 +137,37 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
                 f'(0, solver.t_end = {settings.t_end}]')
     warnings = (checks.theory_warnings(problem) + checks.support_warnings(problem, settings)
                 + checks.motion_warnings(problem, settings))
-    return integrate(Stepper(problem, settings, step), pressure_times, warnings,
-                     free_surface_times, on_samples)
+    solution = integrate(Stepper(problem, settings, step), pressure_times, warnings,
+                         free_surface_times, on_samples)
+    if solution.contact_after is None:
+        return solution
+    # a contact ahead of d2 between two free-surface checks: the same solve again, checked at
+    # every step from the last check it passed, locates it to a step (the same steps before)
+    again = integrate(Stepper(problem, settings, step), pressure_times, warnings,
+                      free_surface_times, on_samples, dense_after=solution.contact_after,
+                      streamed=solution.streamed)
+    again.evaluations += solution.evaluations
+    again.wall_time += solution.wall_time
+    return again
 
 
 def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
-              on_samples=None):
+              on_samples=None, dense_after=math.inf, streamed=0):
     """Run a prepared ``Stepper`` from the self-similar start; return the ``Solution``.
 
     ``solve`` is the public entry; tests use this directly with a modified stepper (for
-    instance a prescribed, very heavy plate).
+    instance a prescribed, very heavy plate). The free surface is checked every
+    ``CHECK_INTERVAL`` and from ``dense_after`` at every step (no compiled runs then);
+    ``streamed``: the samples an earlier run of the same solve has passed to ``on_samples``.
+    The solution's ``contact_after`` is the last check passed before a contact ahead of d2
+    found at a later check, or at the stop's state, with ``dense_after`` infinite (``solve``
+    runs it again from there), else None.
     """
     problem, settings, step = stepper.problem, stepper.settings, stepper.step_nominal
     clock = time.perf_counter()
     recorder = SampleRecorder(settings.modes)
     stream = SampleStream(on_samples, stepper.model, problem.groups(), recorder)
+    stream.sent = streamed
     snapshots = []
     pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
     surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
@@ -161,6 +177,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     next_check = CHECK_INTERVAL
     last_check = None         # (t, smallest gap ahead of d2) at the previous check
     stop_reason, message, stop_time = None, '', math.nan
+    checked_contact = False   # the stop is a contact ahead found at a check
     try:
         t, ev, _similar = start_state(stepper)
         check_evaluation(ev)
@@ -183,17 +200,18 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         finds a violation to this one.
         """
         nonlocal next_check, last_check
-        next_check = t + CHECK_INTERVAL
+        next_check = t + (0.0 if t >= dense_after else CHECK_INTERVAL)
         found, smallest = free_surface.contact_check(stepper, ev)
         violations.extend(found)
         ahead = [item for item in found if item['where'] == 'ahead']
         if ahead:             # eq. (11) violations behind d1 are reported, not stopped on
             first = ahead[0]
             # contact time: the smallest gap ahead interpolated to zero since the previous
-            # check
+            # check (at it if its gap was already at or below zero, within the tolerance)
             stop_time = t
-            if last_check is not None and last_check[1] > 0.0:
-                stop_time = _interpolate(last_check[0], last_check[1], t, first['gap'])
+            if last_check is not None:
+                stop_time = (_interpolate(last_check[0], last_check[1], t, first['gap'])
+                             if last_check[1] > 0.0 else last_check[0])
             return stop_time, (f'free surface touches the dry plate ahead of the wetted part '
                                f'at t = {stop_time:.5f} (checked at t = {t:.5f}: x = '
                                f'{first["x"]:.4f}, gap {first["gap"]:.2e})')
@@ -212,13 +230,14 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         while True:
             target = next(v for v in targets if v > t + LANDING_TOL)
             first = None
-            if run and not stepper.pinned and not (violations and violations[-1].get('open')):
+            if (run and not stepper.pinned and not (violations and violations[-1].get('open'))
+                    and t < dense_after - LANDING_TOL):
                 # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
                 # step that is not plain comes back unapplied and is carried out below
                 if on_samples is not None:
                     recorder.run_room = stream.room()     # a block at most STREAM_STEPS
                 limits = np.array([step, stepper.start_growth, target, next_check,
-                                   settings.t_end, settings.max_steps - steps,
+                                   min(settings.t_end, dense_after), settings.max_steps - steps,
                                    targets[0] if targets[:-1] else math.nan,
                                    math.nan if bracket is None else bracket])
                 rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
@@ -244,6 +263,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         if stop is not None:
                             stop_reason = 'free_surface_contact'
                             stop_time, message = stop
+                            checked_contact = True
                             break
                         continue
                     if first is None:
@@ -359,6 +379,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 if stop is not None:
                     stop_reason = 'free_surface_contact'
                     stop_time, message = stop
+                    checked_contact = True
                     break
             if t >= settings.t_end - LANDING_TOL:
                 stop_reason, stop_time = 't_end', t
@@ -383,6 +404,13 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                    f'{_state(t, ev, regime)}: {failure}')
     for item in violations:
         item.pop('open', None)
+    contact_after = None
+    if dense_after == math.inf and (checked_contact or (
+            stop_reason in ('alpha_negative', 'plate_exit', 't_end')
+            and _contact_ahead(stepper, ev))):
+        # between the last check passed and this one (or the stop): located by solve's run
+        # with dense checks from there; this run's samples after that check are not handed out
+        contact_after = settings.t_start if last_check is None else last_check[0]
     if math.isfinite(stop_time):
         # the solution ends at its stop: a free-surface contact found at a check lies between
         # two checks, and the samples, switches and outputs after it are not the model's
@@ -391,20 +419,37 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         snapshots = [item for item in snapshots if item['t'] <= stop_time]
         surfaces = [item for item in surfaces if item['t'] <= stop_time]
     try:
-        stream.push()
+        if contact_after is None:
+            stream.push()
     except StreamError as failure:
         if stop_reason != 'numerical_failure':
             stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
     extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
               'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
               'step_nominal': step, 'switches': stepper.switches,
-              'free_surface': surfaces, 'violations': violations}
+              'free_surface': surfaces, 'violations': violations,
+              'contact_after': contact_after, 'streamed': stream.sent}
     samples = recorder.arrays()
     extras.update(_ventilation_outputs(samples, stepper.switches))
     solution = Solution(problem, settings, stepper.model, samples, stop_reason, message,
                         stop_time, warnings, snapshots, extras)
     solution.warnings.extend(checks.result_warnings(solution))
     return solution
+
+
+def _contact_ahead(stepper, ev):
+    """Return True if the free surface meets the dry plate ahead of ``d2`` at ``ev``.
+
+    The check of a run's last state after a stop at ``alpha < 0``, the plate's exit or
+    ``t_end``: a contact between the last check and the stop shows there. (Not after a Wagner
+    turning point, whose pole is located on its own continuous function and where the gap
+    ahead closes with it, nor at the leading edge, where no dry plate is left ahead.)
+    """
+    try:
+        found, _smallest = free_surface.contact_check(stepper, ev)
+    except (FloatingPointError, ValueError, ZeroDivisionError):
+        return False
+    return any(item['where'] == 'ahead' for item in found)
 
 
 def _turning_point_message(ev, t, stop_time):
