@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from plate_impact_ros.solver import checks, free_surface
+from plate_impact_ros.solver import checks, free_surface, records
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
@@ -26,7 +26,6 @@ from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.solution import Solution
 from plate_impact_ros.solver.wake import FAR_BLOCK
 
-SNAPSHOT_POINTS = 101
 CHECK_INTERVAL = free_surface.CHECK_INTERVAL   # time between checks of eq. (11), dry plate
 EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the plate exits
 D2_RATE_LARGE = 20.0      # d2' above this and then non-finite/negative: Wagner turning point
@@ -40,43 +39,6 @@ LANDING_TOL = 1e-12
 # leading-edge and alpha fractions and END_LANDING follow)
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
-
-
-def _snapshot(model, ev):
-    y = np.cos(np.pi * (np.arange(SNAPSHOT_POINTS)[::-1] + 0.5) / SNAPSHOT_POINTS)
-    x = 0.5 * (ev.d1 + ev.d2) + 0.5 * (ev.d2 - ev.d1) * y
-    return {'t': ev.t, 'x': x, 's': x - ev.t, 'p': model.pressure(ev, x), 'd1': ev.d1,
-            'd2': ev.d2}
-
-
-def _record_suction(violations, ev):
-    """Record a negative rear singular pressure (eq. 12 violated) as one episode.
-
-    Consecutive steps extend the episode (``t_end``) and keep its worst ``value`` (the
-    coefficient ``d1' K(d1) / (pi delta)``) and ``relative`` (to the forward coefficient).
-    """
-    relative = ev.c1 / ev.c2 if ev.c2 else math.nan
-    last = violations[-1] if violations else None
-    if last and last['where'] == 'separation_pressure' and last.get('open'):
-        last['t_end'] = ev.t
-        if ev.c1 < last['value']:
-            last.update(value=float(ev.c1), relative=float(relative), x=float(ev.d1))
-        return
-    violations.append({'t': ev.t, 't_end': ev.t, 'x': float(ev.d1), 'value': float(ev.c1),
-                       'relative': float(relative), 'where': 'separation_pressure',
-                       'open': True})
-
-
-def _record_pinned(violations, ev):
-    """Record a pinned rear phase (rule 'pin') as one episode with its worst eq. (17) residual."""
-    last = violations[-1] if violations else None
-    residual = abs(float(ev.residual17))
-    if last and last['where'] == 'rear_pinned' and last.get('open'):
-        last['t_end'] = ev.t
-        last['value'] = max(last['value'], residual)
-        return
-    violations.append({'t': ev.t, 't_end': ev.t, 'x': float(ev.d1), 'value': residual,
-                       'where': 'rear_pinned', 'open': True})
 
 
 def _interpolate(t0, f0, t1, f1):
@@ -98,14 +60,13 @@ def _pole_time(t0, rate0, t1, rate1):
     return _interpolate(t0, rate0 ** -2, t1, rate1 ** -2)
 
 
-def _state(t, ev, regime):
-    """Describe the last accepted state for a failure message."""
-    return (f't = {t:.6g}, regime {regime}, d1 = {ev.d1:.6g}, d2 = {ev.d2:.6g}, '
-            f'd2 - d1 = {ev.d2 - ev.d1:.3g}, d2\' = {ev.dd2:.4g}')
-
-
 def solve(problem, settings, pressure_times=(), free_surface_times=(), on_samples=None):
     """Solve one impact (eqs. 30-31 with 17-19, 21, 23); return a ``Solution``.
+
+    The solution ends at its stop. A free-surface contact ahead of d2, which the checks every
+    ``CHECK_INTERVAL`` find after it, is located by a second run of the same impact checked
+    at every step from the last check passed (``integrate``'s ``dense_after``); the
+    solution's ``evaluations`` and ``wall_time`` count both runs.
 
     Parameters
     ----------
@@ -120,7 +81,8 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
         Nondimensional times at which the free-surface elevation is output on a grid.
     on_samples : callable, optional
         Called with each ``SampleBlock`` of accepted samples while the solve runs: every
-        sample once, in time order, as soon as it is final, in blocks of at most
+        sample once, in time order, as soon as it is final (a free-surface check after it
+        passed), in blocks of at most
         ``STREAM_STEPS`` samples, the last one before ``solve`` returns. The solution is the
         same with or without it (the compiled runs return to the loop more often). An
         exception it raises ends the solve as a ``numerical_failure`` naming it.
@@ -281,7 +243,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
             if pole - t < step / stepper.event_refinement:
                 # the pole of d2' is located to the resolution of a regime switch
                 stop_reason, stop_time = 'free_surface_contact', pole
-                message = _turning_point_message(ev, t, pole)
+                message = records.turning_point_message(ev, t, pole)
                 break
             if pole - t < D2_POLE_RATIO * dt:
                 # resolve the approach to the turning point instead of stepping over it
@@ -313,7 +275,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 stop_time = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
                 if not t <= stop_time <= t + dt:
                     stop_time = t + dt if ev_new.d2 <= ev.d2 else t
-                message = _turning_point_message(ev, t, stop_time)
+                message = records.turning_point_message(ev, t, stop_time)
                 break
             check_evaluation(ev_new)
             previous_dd2, dt_previous = ev.dd2, dt
@@ -329,7 +291,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 stepper.pinned = False
                 ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
             if stepper.pinned and regime_new == WAGNER_REAR:
-                _record_pinned(violations, ev_new)
+                records.record_pinned(violations, ev_new)
             if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
                 stepper.commit_kutta(ev_new)
                 rate = (ev_new.d1 - ev.d1) / dt
@@ -365,12 +327,12 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 break
             if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
                 if targets[0] in pressure_set:
-                    snapshots.append(_snapshot(stepper.model, ev))
+                    snapshots.append(records.snapshot(stepper.model, ev))
                 if targets[0] in surface_set:
                     surfaces.append(free_surface.profile(stepper, ev))
                 targets.pop(0)
             if regime == WAGNER_REAR and ev.c1 < 0.0:
-                _record_suction(violations, ev)                          # eq. (12)
+                records.record_suction(violations, ev)                  # eq. (12)
             if violations and violations[-1].get('open') and not (
                     regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
                 violations[-1]['open'] = False
@@ -392,22 +354,22 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
     except NumericalFailure as failure:
         stop_reason, stop_time = 'numerical_failure', t
-        message = f'{failure} (step from {_state(t, ev, regime)})'
+        message = f'{failure} (step from {records.state_text(t, ev, regime)})'
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
             ValueError) as failure:
         stop_reason, stop_time = 'numerical_failure', t
-        message = (f'{type(failure).__name__} in the step from {_state(t, ev, regime)}: '
-                   f'{failure}')
+        message = (f'{type(failure).__name__} in the step from '
+                   f'{records.state_text(t, ev, regime)}: {failure}')
     except Exception as failure:  # noqa: B902 - contract: solve never raises once started
         stop_reason, stop_time = 'numerical_failure', t
         message = (f'internal error ({type(failure).__name__}) in the step from '
-                   f'{_state(t, ev, regime)}: {failure}')
+                   f'{records.state_text(t, ev, regime)}: {failure}')
     for item in violations:
         item.pop('open', None)
     contact_after = None
     if dense_after == math.inf and (checked_contact or (
             stop_reason in ('alpha_negative', 'plate_exit', 't_end')
-            and _contact_ahead(stepper, ev))):
+            and records.contact_ahead(stepper, ev))):
         # between the last check passed and this one (or the stop): located by solve's run
         # with dense checks from there; this run's samples after that check are not handed out
         contact_after = settings.t_start if last_check is None else last_check[0]
@@ -430,53 +392,11 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
               'free_surface': surfaces, 'violations': violations,
               'contact_after': contact_after, 'streamed': stream.sent}
     samples = recorder.arrays()
-    extras.update(_ventilation_outputs(samples, stepper.switches))
+    extras.update(records.ventilation_outputs(samples, stepper.switches))
     solution = Solution(problem, settings, stepper.model, samples, stop_reason, message,
                         stop_time, warnings, snapshots, extras)
     solution.warnings.extend(checks.result_warnings(solution))
     return solution
-
-
-def _contact_ahead(stepper, ev):
-    """Return True if the free surface meets the dry plate ahead of ``d2`` at ``ev``.
-
-    The check of a run's last state after a stop at ``alpha < 0``, the plate's exit or
-    ``t_end``: a contact between the last check and the stop shows there. (Not after a Wagner
-    turning point, whose pole is located on its own continuous function and where the gap
-    ahead closes with it, nor at the leading edge, where no dry plate is left ahead.)
-    """
-    try:
-        found, _smallest = free_surface.contact_check(stepper, ev)
-    except (FloatingPointError, ValueError, ZeroDivisionError):
-        return False
-    return any(item['where'] == 'ahead' for item in found)
-
-
-def _turning_point_message(ev, t, stop_time):
-    """Message of a ``free_surface_contact`` stop at a Wagner turning point."""
-    return (f'forward contact point velocity diverges (d2\' = {ev.dd2:.3g} at t = {t:.6g}, '
-            f'd2 = {ev.d2:.5f}, c2 = {ev.d2 - t:.4f}, wetted length {ev.d2 - ev.d1:.4f}, dry '
-            f'length ahead {1.0 - (ev.d2 - t):.4f}): the '
-            f'free surface meets the dry plate ahead of d2 at t = {stop_time:.5f} (1/d2\'^2 '
-            f'extrapolated to 0)')
-
-
-def _ventilation_outputs(samples, switches):
-    """Return ``t0_separation`` and ``wetted_length_max``.
-
-    ``t0_separation`` is the last departure from the trailing edge (the paper's t0), NaN if
-    the separation point never left it for good.
-    """
-    regimes = samples['regime']
-    t0 = math.nan
-    departures = [s['t'] for s in switches if s['from'] == TRAILING_EDGE]
-    if departures and regimes and regimes[-1] != TRAILING_EDGE:
-        returns = [s['t'] for s in switches if s['to'] == TRAILING_EDGE]
-        if not returns or departures[-1] > returns[-1]:
-            t0 = float(departures[-1])
-    wetted = samples['d2'] - samples['d1']
-    return {'t0_separation': t0,
-            'wetted_length_max': float(wetted.max()) if wetted.size else math.nan}
 
 
 def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
