@@ -328,3 +328,25 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
         reference.sigma_max)
     # the cost: both runs' evaluations (the checks evaluate no right-hand side)
     assert solution.evaluations == first.evaluations + reference.evaluations
+
+
+@pytest.mark.parametrize('problem, first_stop', [
+    # the contact at the first check, with no check passed before it: located from the start
+    (ImpactProblem(angle_deg=3.0, horizontal_speed=5.0, vertical_speed=20.0),
+     'free_surface_contact'),
+    # a stop at alpha < 0 whose last state kept shows a contact that no check found
+    (ImpactProblem(angle_deg=1.0, horizontal_speed=40.0, vertical_speed=1.0), 'alpha_negative'),
+])
+def test_a_contact_no_check_located_is_located_by_the_second_run(problem, first_stop):
+    # measured: the first 0.010203 -> 0.010090, the second alpha < 0 at 0.4587 -> a contact
+    # at 0.4538; each equal to the run checked at every step from the start (1e-12, as above)
+    settings = SolverSettings(modes=6)
+    step = checks.check_inputs(problem, settings)
+    first = integrate(Stepper(problem, settings, step))
+    assert first.stop_reason == first_stop and first.contact_after is not None
+    solution = solve(problem, settings)
+    reference = integrate(Stepper(problem, settings, step), dense_after=settings.t_start)
+    assert solution.stop_reason == reference.stop_reason == 'free_surface_contact'
+    assert abs(solution.stop_time - reference.stop_time) <= 1e-12
+    assert solution.stop_time < first.stop_time - 1e-4
+    assert solution.t[-1] <= solution.stop_time

@@ -136,7 +136,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     targets = sorted(pressure_set | surface_set)
     targets.append(settings.t_end)
     surfaces, violations = [], []
-    next_check = CHECK_INTERVAL
+    next_check = min(CHECK_INTERVAL, dense_after)
     last_check = None         # (t, smallest gap ahead of d2) at the previous check
     stop_reason, message, stop_time = None, '', math.nan
     checked_contact = False   # the stop is a contact ahead found at a check
@@ -148,6 +148,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         'numerical_failure', str(failure), settings.t_start, warnings, [])
     regime = TRAILING_EDGE
     recorder.add(ev, regime)
+    previous = ev             # the state before the last accepted step's
     rate = None
     steps = 0
     previous_dd2, dt_previous = ev.dd2, settings.t_start
@@ -367,13 +368,22 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     for item in violations:
         item.pop('open', None)
     contact_after = None
+    # the last state kept (alpha < 0 drops the step past it) of a stop that no check found
+    kept = previous if stop_reason == 'alpha_negative' else ev
     if dense_after == math.inf and (checked_contact or (
             stop_reason in ('alpha_negative', 'plate_exit', 't_end')
-            and records.contact_ahead(stepper, ev))):
+            and records.contact_ahead(stepper, kept))):
         # between the last check passed and this one (or the stop): located by solve's run
         # with dense checks from there; this run's samples after that check are not handed out
         contact_after = settings.t_start if last_check is None else last_check[0]
-    if math.isfinite(stop_time):
+    elif (dense_after < math.inf and stop_reason in ('plate_exit', 't_end')
+          and last_check is not None and last_check[0] < t):
+        # checked at every step, but these stops come before the check of their own step
+        stop = contact(ev, t)
+        if stop is not None:
+            stop_reason = 'free_surface_contact'
+            stop_time, message = stop
+    if stop_reason == 'free_surface_contact':
         # the solution ends at its stop: a free-surface contact found at a check lies between
         # two checks, and the samples, switches and outputs after it are not the model's
         recorder.truncate(stop_time)
