@@ -350,3 +350,21 @@ def test_a_contact_no_check_located_is_located_by_the_second_run(problem, first_
     assert abs(solution.stop_time - reference.stop_time) <= 1e-12
     assert solution.stop_time < first.stop_time - 1e-4
     assert solution.t[-1] <= solution.stop_time
+
+
+def test_a_failure_at_the_end_of_a_compiled_run_keeps_the_runs_steps():
+    # 8 deg, 30, 2 m/s at a fixed dt = 0.004: the pending step of the last compiled run leaves
+    # 0 < d1 < d2. The run's accepted steps stay and the stop is the last of them, as in the
+    # driver's Python loop (measured: 237 samples, 0.667558 both; before, the compiled path
+    # stopped at the run's start, 0.651558)
+    problem = ImpactProblem(angle_deg=8.0, horizontal_speed=30.0, vertical_speed=2.0)
+    settings = SolverSettings(dt=0.004)
+    compiled = solve(problem, settings)
+    stepper = Stepper(problem, settings, checks.check_inputs(problem, settings))
+    stepper.plain_run = False
+    python = integrate(stepper)
+    assert compiled.stop_reason == python.stop_reason == 'numerical_failure'
+    assert 'accepted steps to t = ' in compiled.message
+    assert len(compiled) == len(python)
+    assert compiled.stop_time == compiled.t[-1]
+    assert abs(compiled.stop_time - python.stop_time) <= 1e-12

@@ -367,6 +367,11 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                    f'{records.state_text(t, ev, regime)}: {failure}')
     for item in violations:
         item.pop('open', None)
+    last = recorder.scalars[recorder.count - 1, 0]
+    if stop_reason == 'numerical_failure' and last > t:
+        # a compiled run that failed after accepting steps: they are kept, the stop is the last
+        stop_time = last
+        message += f' (the run from there accepted steps to t = {last:.6g})'
     contact_after = None
     # the last state kept (alpha < 0 drops the step past it) of a stop that no check found
     kept = previous if stop_reason == 'alpha_negative' else ev
