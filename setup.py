@@ -38,22 +38,21 @@ def build_kernels(lib_dir):
     if os.environ.get(BUILD_KERNELS, '1') == '0':
         print(f'plate_impact_ros: {BUILD_KERNELS}=0, the solver kernels compile at the first run')
         return
+    lib_dir = os.path.abspath(lib_dir)
     installed = os.path.join(lib_dir, KERNEL)
     if not os.path.isdir(installed):
         return
     warm = os.path.join(HERE, KERNEL, '__pycache__')
-    if os.path.isdir(warm) and os.path.realpath(warm) != os.path.realpath(
-            os.path.join(installed, '__pycache__')):
-        target = os.path.join(installed, '__pycache__')
+    target = os.path.join(installed, '__pycache__')
+    if os.path.isdir(warm) and os.path.realpath(warm) != os.path.realpath(target):
         os.makedirs(target, exist_ok=True)
         for name in os.listdir(warm):
             if name.endswith(('.nbi', '.nbc')):
                 shutil.copy2(os.path.join(warm, name), os.path.join(target, name))
     env = dict(os.environ)
     env['PYTHONPATH'] = os.pathsep.join(
-        [os.path.abspath(lib_dir)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    result = subprocess.run([sys.executable, '-c', _WARM_UP, os.path.abspath(lib_dir)],
-                            env=env, cwd=os.path.abspath(lib_dir))
+        [lib_dir] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    result = subprocess.run([sys.executable, '-c', _WARM_UP, lib_dir], env=env, cwd=lib_dir)
     if result.returncode != 0:
         print(f'plate_impact_ros: the solver kernels were not compiled at the install (exit '
               f'code {result.returncode}); they compile at the first run', file=sys.stderr)

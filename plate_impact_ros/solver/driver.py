@@ -128,8 +128,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     problem, settings, step = stepper.problem, stepper.settings, stepper.step_nominal
     clock = time.perf_counter()
     recorder = SampleRecorder(settings.modes)
-    stream = SampleStream(on_samples, stepper.model, problem.groups(), recorder)
-    stream.sent = streamed
+    stream = SampleStream(on_samples, stepper.model, problem.groups(), recorder, streamed)
     snapshots = []
     pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
     surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
@@ -381,9 +380,9 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         # between the last check passed and this one (or the stop): located by solve's run
         # with dense checks from there; this run's samples after that check are not handed out
         contact_after = settings.t_start if last_check is None else last_check[0]
-    elif (dense_after < math.inf and stop_reason in ('plate_exit', 't_end')
-          and last_check is not None and last_check[0] < t):
-        # checked at every step, but these stops come before the check of their own step
+    elif (dense_after < math.inf and stop_reason == 'plate_exit' and last_check is not None
+          and last_check[0] < t):
+        # checked at every step, but the plate's exit comes before the check of its own step
         stop = contact(ev, t)
         if stop is not None:
             stop_reason = 'free_surface_contact'

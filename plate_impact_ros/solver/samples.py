@@ -96,9 +96,10 @@ class SampleRecorder:
 class SampleStream:
     """Hands the recorder's final samples to ``on_samples`` in blocks (``solve``)."""
 
-    def __init__(self, on_samples, model, groups, recorder):
+    def __init__(self, on_samples, model, groups, recorder, sent=0):
+        """Hand ``recorder``'s samples from ``sent`` on (those before: an earlier run's)."""
         self.on_samples, self.model, self.groups = on_samples, model, groups
-        self.recorder, self.sent = recorder, 0
+        self.recorder, self.sent = recorder, sent
         self.failed = False       # on_samples raised: it is not called again
 
     def room(self):
@@ -116,7 +117,7 @@ class SampleStream:
         contact found at the next one is located between the two, and the samples after it
         are dropped, ``SampleRecorder.truncate``).
         """
-        count = self.recorder.count if until == math.inf else self.recorder.count_until(until)
+        count = self.recorder.count_until(until)
         if self.on_samples is None or self.failed or count - self.sent < least:
             return
         while self.sent < count:                 # blocks of at most STREAM_STEPS samples
