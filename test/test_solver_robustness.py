@@ -253,22 +253,38 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
 def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
     # eps = 11 deg, U = 15, V = 9 m/s of the 12-impact grid (M = 10, 64 Chebyshev nodes): in
     # its rear phases d1' = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and
-    # the force sampled next to such a fold is as large as the sample lies close: 1.53 MN/m
-    # at d1' = -558 (the adaptive quadrature's run has no sample there; Heun's method, retired,
-    # had 9.5 MN/m at d1' = 2804), against 0.36 MN/m for the others. The warning says so and
-    # gives the peak of the samples away from the folds, computed here independently
-    sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0, vertical_speed=9.0),
-                SolverSettings(modes=10, chebyshev_nodes=64))
-    force = np.abs(sol.force_per_span)
-    i = int(np.argmax(force))
-    assert sol.regime[i] == 'wagner_rear' and abs(sol.dd1[i]) > checks.REAR_RATE_FOLD
-    away = [f for f, r, rate in zip(force, sol.regime, sol.dd1)
-            if not (r == 'wagner_rear' and abs(rate) > 20.0)]
-    notes = [w for w in sol.warnings if 'fold of eq. (17)' in w]
-    assert len(notes) == 1
-    assert f'{force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
-    assert f'the peak force of the others is {max(away) / 1e3:.4g} kN/m' in notes[0]
-    assert max(away) < 0.5 * force[i]
+    # the force sampled next to such a fold is as large as the sample lies close (1.53 MN/m
+    # at d1' = -558 on the developers' machine, against 0.36 MN/m for the others). How close
+    # a sample lies is decided by round-off: with the vertical speed scaled by 1 +- 1e-15,
+    # 1 +- 2e-15 the peak force is a fold sample in 4 of 5 runs (0.37 to 3.6 MN/m) and not in
+    # the fifth, and compiled for another CPU (NUMBA_CPU_NAME=generic) in none. What holds in
+    # every run, and is checked in each: it has fold samples, the peak of the others is the
+    # same load (362.0 kN/m, 1e-6), and the warning names a fold sample exactly when it is
+    # the peak, with the peak of the others computed here independently
+    aways = []
+    named = 0
+    for r in (0.0, 1e-15, -1e-15, 2e-15, -2e-15):
+        sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0,
+                                  vertical_speed=9.0 * (1.0 + r)),
+                    SolverSettings(modes=10, chebyshev_nodes=64))
+        force = np.abs(sol.force_per_span)
+        fold = np.array([reg == 'wagner_rear' and abs(rate) > checks.REAR_RATE_FOLD
+                         for reg, rate in zip(sol.regime, sol.dd1)])
+        assert fold.any() and np.array_equal(fold, checks.fold_samples(sol))
+        away = force[~fold].max()
+        aways.append(away)
+        notes = [w for w in sol.warnings if 'fold of eq. (17)' in w]
+        i = int(np.argmax(force))
+        if fold[i]:
+            named += 1
+            assert len(notes) == 1
+            assert f'{force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
+            assert f'{int(fold.sum())} samples have' in notes[0]
+            assert f'the peak force of the others is {away / 1e3:.4g} kN/m' in notes[0]
+        else:
+            assert notes == [] and force[i] == away
+    assert max(aways) / min(aways) - 1.0 < 1e-6 and 3.5e5 < aways[0] < 3.7e5
+    print(f'fold sample named as the peak in {named} of 5 runs')
     # the paper's case has no such sample: no warning
     paper = solve(ImpactProblem(), SolverSettings(modes=10, t_end=0.3))
     assert not [w for w in paper.warnings if 'fold' in w]
