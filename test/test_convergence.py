@@ -248,6 +248,34 @@ def test_grid_case_runs_three_solves():
     assert len(laddered.ladder) == 2 and laddered.settled and laddered.matches_finest
 
 
+def test_regimes_at_the_step_drop_the_phases_shorter_than_two_steps():
+    te, bv, rear = 'trailing_edge', 'brillouin_villat', 'wagner_rear'
+    phases = ((te, 0.0, 0.1), (bv, 0.1, 0.2), (rear, 0.2, 0.2015), (bv, 0.2015, 0.3),
+              (rear, 0.3, 0.35))
+    assert impact_grid.regimes_at_step(phases, 0.002) == (te, bv, rear)
+    assert impact_grid.regimes_at_step(phases, 0.001) == (te, bv, rear, bv, rear)
+
+    def case(switches, rear_end):
+        # the second run has a rear episode of 1.5e-3 (below two steps of 1e-3) or of 3e-3
+        short = ((te, 0.0, 0.1), (bv, 0.1, 0.2))
+        other = short + ((rear, 0.2, rear_end), (bv, rear_end, 0.3))
+        return impact_grid.GridCase(8.0, 15.0, 3.0, stop=('alpha_negative',) * 2,
+                                    stop_time=(0.3, 0.3), switches=switches,
+                                    peak_force=(100.0, 100.0), peak_stress=(1e8, 1e8),
+                                    steps=(1, 1), phases=(short + ((bv, 0.2, 0.3),), other),
+                                    step=1e-3)
+    grazing = case((1, 3), 0.2015)
+    assert not grazing.resolved and grazing.episodes_agree and grazing.resolved_at_step
+    resolved = case((1, 3), 0.203)
+    assert not resolved.episodes_agree and not resolved.resolved_at_step
+    # the loads still count, and two runs that fail alike are no answer
+    moved = impact_grid.GridCase(**dict(vars(grazing), peak_stress=(1e8, 1.0006e8)))
+    assert moved.episodes_agree and not moved.resolved_at_step
+    failed = impact_grid.GridCase(**dict(vars(grazing), stop=('numerical_failure',) * 2))
+    assert failed.episodes_agree and not failed.resolved_at_step
+    assert _case(('alpha_negative',) * 2, (4, 4)).resolved_at_step is None
+
+
 def test_perturbed_grid_counts():
     def case(v, resolved_switches, stress):
         return impact_grid.GridCase(8.0, 15.0, v, stop=('alpha_negative',) * 2,
@@ -264,8 +292,9 @@ def test_perturbed_grid_counts():
     assert changes[(8.0, 15.0, 3.0)] == pytest.approx(1e-5, rel=1e-6)
     assert changes[(8.0, 15.0, 9.0)] == pytest.approx(2e-4, rel=1e-6)
     text = impact_grid.perturbed_table(result)
-    assert '| 8 | 15 | 9 | yes | 1 of 2 | 2.0e-04 |' in text
-    assert 'resolved 1, 2 of 2; all 2 resolved in 1 of 2 perturbed grids' in text
+    # no phases recorded: no verdict at the step ('-', counted as not resolved)
+    assert '| 8 | 15 | 9 | yes | 1 of 2 | - | 2 of 2 | 2.0e-04 |' in text
+    assert 'resolved 1, 2 of 2; all 2 in 1 of 2 perturbed grids (unperturbed: 2 of 2)' in text
     assert len(impact_grid.PERTURBATIONS) == 16 and 1e-15 in impact_grid.PERTURBATIONS
 
 

@@ -19,6 +19,12 @@ are compared too (the doc discusses the cases whose loads differ). Here, per cas
   that turning point, where the force diverges too, ``docs/rear_fold.md``; the value the
   solution's warning gives); ``peak_force`` keeps the peak of all samples;
 * ``resolved``: all three;
+* ``episodes_agree``: the two runs' regime sequences are the same once the episodes shorter
+  than ``EPISODE_STEPS`` nominal steps are dropped (``regimes_at_step``), and
+  ``resolved_at_step`` is ``resolved`` with that instead of the equal switch counts. A
+  phase that lasts less than two steps is one whose existence the step cannot resolve: it
+  begins and ends within the stages of one or two steps, where the sign of a residual at a
+  stage decides it (``docs/validation.md``, the grid under round-off);
 * ``step_agree`` (only with ``half_step``): the adaptive run at half the nominal step ends
   with the same stop reason and switch count: the doc's criterion applied to the step
   instead of the quadrature (issue 21 asks for the converged run's regime sequence).
@@ -61,6 +67,8 @@ VERTICAL_SPEEDS = (3.0, 9.0)
 GRID_SETTINGS = {'modes': 10, 'ventilation': True}
 FIXED_NODES = 64
 LOAD_TOLERANCE = 5e-4
+#: a regime phase shorter than this many nominal steps is below the step's resolution
+EPISODE_STEPS = 2
 #: relative changes of the vertical speed of the perturbed grids (``run_perturbed``)
 PERTURBATIONS = tuple(sign * size for size in (1e-15, 2e-15, 5e-15, 1e-14, 1e-13, 1e-12,
                                                1e-11, 1e-10) for sign in (1.0, -1.0))
@@ -88,11 +96,29 @@ class GridCase:
     fold_count: tuple = (0, 0)      # samples at rear folds (checks.fold_samples)
     half_step: tuple = None   # (stop reason, switch count) of the adaptive run at h/2
     ladder: tuple = None      # ((stop reason, switch count, peak stress Pa), ...) at h/2^k
+    phases: tuple = None      # (adaptive, 64 nodes) ``regime_phases``
+    step: float = None        # the nominal step (``checks.nominal_step``)
 
     @property
     def agree(self):
         """The doc's criterion: same stop reason and switch count with both quadratures."""
         return self.stop[0] == self.stop[1] and self.switches[0] == self.switches[1]
+
+    @property
+    def episodes_agree(self):
+        """The regime sequences agree but for phases shorter than ``EPISODE_STEPS`` steps."""
+        if self.phases is None:
+            return None
+        shortest = EPISODE_STEPS * self.step
+        return (self.stop[0] == self.stop[1] and regimes_at_step(self.phases[0], shortest)
+                == regimes_at_step(self.phases[1], shortest))
+
+    @property
+    def resolved_at_step(self):
+        """``episodes_agree``, ``physical`` and ``loads_agree`` (``None``: no phases)."""
+        if self.phases is None:
+            return None
+        return bool(self.episodes_agree and self.physical and self.loads_agree)
 
     @property
     def physical(self):
@@ -152,6 +178,30 @@ class GridCase:
         return relative_error(self.peak_stress[1], self.peak_stress[0])
 
 
+def regime_phases(solution):
+    """Return ``((regime, t_start, t_end), ...)`` of a solution from its switches."""
+    phases = []
+    regime, start = 'trailing_edge', float(solution.t[0])
+    for switch in solution.switches:
+        phases.append((regime, start, float(switch['t'])))
+        regime, start = switch['to'], float(switch['t'])
+    phases.append((regime, start, float(solution.stop_time)))
+    return tuple(phases)
+
+
+def regimes_at_step(phases, shortest):
+    """Return the sequence of regimes of the phases lasting at least ``shortest``.
+
+    The shorter phases are dropped and equal neighbours merged: the regime sequence at the
+    resolution of the step.
+    """
+    out = []
+    for regime, start, end in phases:
+        if end - start >= shortest and (not out or out[-1] != regime):
+            out.append(regime)
+    return tuple(out)
+
+
 def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_step=False,
              ladder=0, speed_scale=1.0):
     """Run one impact of the grid with both quadratures; return its ``GridCase``.
@@ -189,7 +239,8 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
                     peak_force_away=pair(peak_force_away),
                     fold_count=pair(lambda s: int(fold_samples(s).sum())),
                     peak_stress=pair(lambda s: s.peak('sigma_max')[0]),
-                    steps=pair(lambda s: s.steps), half_step=half, ladder=rungs)
+                    steps=pair(lambda s: s.steps), half_step=half, ladder=rungs,
+                    phases=pair(regime_phases), step=nominal_step(problem, settings))
 
 
 def run_grid(overrides=None, progress=None, half_step=True, ladder=0):
@@ -210,14 +261,14 @@ class PerturbedGrids:
     base: list             # GridCase of each case, unperturbed
     grids: list            # (r, [GridCase]) of each perturbation, the cases in base's order
 
-    def resolved_counts(self):
-        """Return the number of resolved cases of each perturbed grid."""
-        return [sum(c.resolved for c in cases) for _r, cases in self.grids]
+    def resolved_counts(self, verdict='resolved'):
+        """Return the number of cases of each perturbed grid with ``verdict`` true."""
+        return [sum(bool(getattr(c, verdict)) for c in cases) for _r, cases in self.grids]
 
-    def failures(self):
-        """Return ``Counter({(eps, U, V): grids in which the case is not resolved})``."""
+    def failures(self, verdict='resolved'):
+        """Return ``Counter({(eps, U, V): grids in which the case's verdict is false})``."""
         return collections.Counter(_key(c) for _r, cases in self.grids for c in cases
-                                   if not c.resolved)
+                                   if not getattr(c, verdict))
 
     def stress_changes(self):
         """Return ``{(eps, U, V): largest relative change of a peak stress}`` (both runs)."""
@@ -256,24 +307,33 @@ def run_perturbed(overrides=None, count=len(PERTURBATIONS), progress=None, cases
 
 
 def perturbed_table(result):
-    """Markdown summary of ``PerturbedGrids``: the verdict's spread under round-off."""
+    """Markdown summary of ``PerturbedGrids``: the verdicts' spread under round-off."""
     count = len(result.base)
     resolved = result.resolved_counts()
-    whole = sum(n == count for n in resolved)
+    at_step = result.resolved_counts('resolved_at_step')
     failures = result.failures()
+    failures_at_step = result.failures('resolved_at_step')
     changes = result.stress_changes()
     header = ['eps deg', 'U m/s', 'V m/s', 'resolved unperturbed', 'grids not resolved',
+              'resolved at the step unperturbed', 'grids not resolved at the step',
               'largest change of the peak stress']
+    grids = len(resolved)
     rows = [[f'{c.angle_deg:g}', f'{c.horizontal_speed:g}', f'{c.vertical_speed:g}',
-             yes_no(c.resolved), f'{failures.get(_key(c), 0)} of {len(resolved)}',
+             yes_no(c.resolved), f'{failures.get(_key(c), 0)} of {grids}',
+             yes_no(c.resolved_at_step), f'{failures_at_step.get(_key(c), 0)} of {grids}',
              _fmt(changes[_key(c)], '.1e')] for c in result.base]
+
+    def summary(name, counts, verdict):
+        return (f'{name} ' + ', '.join(str(n) for n in counts) + f' of {count}; all {count} '
+                f'in {sum(n == count for n in counts)} of {grids} perturbed grids '
+                f'(unperturbed: {sum(bool(getattr(c, verdict)) for c in result.base)} of {count})')
     return '\n'.join([
         table(header, rows), '',
         'the vertical speed scaled by 1 + r, r = '
-        + ', '.join(f'{r:g}' for r, _cases in result.grids) + ': resolved '
-        + ', '.join(str(n) for n in resolved) + f' of {count}; all {count} resolved in '
-        f'{whole} of {len(resolved)} perturbed grids (unperturbed: '
-        f'{sum(c.resolved for c in result.base)} of {count})'])
+        + ', '.join(f'{r:g}' for r, _cases in result.grids) + ': '
+        + summary('resolved', resolved, 'resolved') + '; '
+        + summary(f'resolved at the step (phases shorter than {EPISODE_STEPS} steps dropped)',
+                  at_step, 'resolved_at_step')])
 
 
 def grid_table(cases):
@@ -281,7 +341,8 @@ def grid_table(cases):
     header = ['eps deg', 'U m/s', 'V m/s', 'stop (adaptive / 64 nodes)', 'stop time',
               'switches', 'peak force kN/m', 'away from folds (fold samples)', 'rel. dev.',
               'peak stress MPa', 'rel. dev.',
-              'agree', 'physical', 'loads agree', 'resolved', 'half step (stop, switches)']
+              'agree', 'physical', 'loads agree', 'resolved', 'resolved at the step',
+              'half step (stop, switches)']
     rows = []
     for c in cases:
         stop = c.stop[0] if c.stop[0] == c.stop[1] else f'{c.stop[0]} / {c.stop[1]}'
@@ -294,7 +355,7 @@ def grid_table(cases):
                      f'{c.fold_count[1]})', _fmt(c.force_deviation, '.1e'),
                      _fmt(c.peak_stress[0] / 1e6, '.2f'), _fmt(c.stress_deviation, '.1e'),
                      yes_no(c.agree), yes_no(c.physical), yes_no(c.loads_agree),
-                     yes_no(c.resolved),
+                     yes_no(c.resolved), yes_no(c.resolved_at_step),
                      '-' if c.half_step is None else
                      f'{yes_no(c.step_agree)} ({c.half_step[0]}, {c.half_step[1]})'])
     lines = [table(header, rows)]
@@ -302,7 +363,9 @@ def grid_table(cases):
     lines.append('')
     lines.append(f'resolved {sum(c.resolved for c in cases)} of {count}; the doc\'s criterion '
                  f'(same stop and switch count with both quadratures) '
-                 f'{sum(c.agree for c in cases)} of {count}')
+                 f'{sum(c.agree for c in cases)} of {count}; resolved at the step (the '
+                 f'sequences without their phases shorter than {EPISODE_STEPS} steps) '
+                 f'{sum(bool(c.resolved_at_step) for c in cases)} of {count}')
     if all(c.half_step is not None for c in cases):
         lines.append(f'resolved and the same stop and switch count at half the step: '
                      f'{sum(c.resolved and c.step_agree for c in cases)} of {count}')
