@@ -38,8 +38,20 @@ print(json.dumps({'file': kernel.__file__, 'value': value,
 """
 
 
+def _environment():
+    """The session's environment without numba's settings but its compilation target.
+
+    ``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` choose the code the session's cache holds
+    (a cache shared across machines is often built for ``NUMBA_CPU_NAME=generic``): a child
+    without them compiles for the host instead of loading that cache.
+    """
+    target = ('NUMBA_CPU_NAME', 'NUMBA_CPU_FEATURES')
+    return {key: value for key, value in os.environ.items()
+            if not key.startswith('NUMBA_') or key in target}
+
+
 def _probe(copy):
-    env = {key: value for key, value in os.environ.items() if not key.startswith('NUMBA_')}
+    env = _environment()
     env['PYTHONPATH'] = str(copy)
     env['PYTHONDONTWRITEBYTECODE'] = '1'
     result = subprocess.run([sys.executable, '-c', PROBE], cwd=copy, env=env,
@@ -120,7 +132,7 @@ print(json.dumps({'loaded': loaded, 'library': type(library).__name__,
 def test_a_kernel_loaded_from_the_cache_links_into_a_new_compilation():
     # the loader parses a cached kernel's bitcode only when a compilation in the process
     # links it: a function compiled after the load calls the loaded kernel and gets its values
-    env = {key: value for key, value in os.environ.items() if not key.startswith('NUMBA_')}
+    env = _environment()
     env['PYTHONPATH'] = str(ROOT)
     result = subprocess.run([sys.executable, '-c', LINK], cwd=ROOT, env=env,
                             capture_output=True, text=True, timeout=600)
