@@ -39,7 +39,7 @@ print(json.dumps({'file': kernel.__file__, 'value': value,
 
 
 def _environment():
-    """The session's environment without numba's settings but its compilation target.
+    """Return the session's environment without numba's settings but its compilation target.
 
     ``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` choose the code the session's cache holds
     (a cache shared across machines is often built for ``NUMBA_CPU_NAME=generic``): a child
