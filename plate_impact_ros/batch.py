@@ -51,7 +51,7 @@ COLUMN_TYPES = {
     # provenance: the code and the solver settings that computed the row
     'package_version': str, 'git_commit': str, 'kernel': str, 't_end': float,
     'dt_max': float, 'steps_per_period': float, 'dt': float, 'chebyshev_nodes': int,
-    'event_refinement': int,
+    'event_refinement': int, 'dt_max_trailing_edge': float,
 }
 COLUMNS = tuple(COLUMN_TYPES)
 
@@ -70,7 +70,8 @@ COLUMN_OF = {'impact.angle_deg': 'angle_deg',
              'impact.motion': 'motion', 'solver.t_end': 't_end', 'solver.dt_max': 'dt_max',
              'solver.steps_per_period': 'steps_per_period', 'solver.dt': 'dt',
              'solver.chebyshev_nodes': 'chebyshev_nodes',
-             'solver.event_refinement': 'event_refinement'}
+             'solver.event_refinement': 'event_refinement',
+             'solver.dt_max_trailing_edge': 'dt_max_trailing_edge'}
 
 #: most impacts in one task: at 15-60 ms an impact, 0.75-3 s of work against the few ms a
 #: task costs the scheduler (docs/performance.md), and what a crash can lose per worker
@@ -214,6 +215,7 @@ def solution_row(solution):
         'dt': settings.dt,
         'chebyshev_nodes': settings.chebyshev_nodes,
         'event_refinement': settings.event_refinement,
+        'dt_max_trailing_edge': settings.dt_max_trailing_edge,
     }
 
 
@@ -233,7 +235,8 @@ def failure_row(values, reason, message):
                 't_end': values['solver.t_end'], 'dt_max': values['solver.dt_max'],
                 'steps_per_period': values['solver.steps_per_period'],
                 'dt': values['solver.dt'], 'chebyshev_nodes': values['solver.chebyshev_nodes'],
-                'event_refinement': values['solver.event_refinement']})
+                'event_refinement': values['solver.event_refinement'],
+                'dt_max_trailing_edge': values['solver.dt_max_trailing_edge']})
     return row
 
 

@@ -151,6 +151,12 @@ SOLVER = (
                   'nondimensional end time if no physical stop comes first'),
     ParameterSpec('solver.dt_max', float, 8.8e-4, 1e-6, 1e-2, 'L/U',
                   'largest nondimensional time step'),
+    ParameterSpec('solver.dt_max_trailing_edge', float, 0.0, 0.0, 1e-2, 'L/U',
+                  'largest nondimensional time step until the first regime switch, while '
+                  'the flow leaves the plate at its trailing edge (0 = dt_max throughout): '
+                  'there the step resolves the modes and the wake, not the events; 0.0029 '
+                  'halves the cost of an impact without early detachment '
+                  '(docs/integrator2.md, the step)'),
     ParameterSpec('solver.steps_per_period', float, 40.0, 10.0, 1000.0, '',
                   'time steps per resolved dry period: the first elastic one, T_2'),
     ParameterSpec('solver.dt', float, 0.0, 0.0, 1e-2, 'L/U',

@@ -89,6 +89,19 @@ def test_the_event_refinement_is_a_node_parameter(harness):
     assert h.node.get_parameter('solver.event_refinement').value == 512
 
 
+def test_the_longer_step_until_the_first_switch_is_a_node_parameter(harness):
+    # solver.dt_max_trailing_edge (docs/integrator2.md, the step): 0 (off) by default, set
+    # over ROS, a negative value refused with the range, the old value kept
+    h = harness()
+    assert h.node.get_parameter('solver.dt_max_trailing_edge').value == 0.0
+    result = h.node.set_parameters([Parameter('solver.dt_max_trailing_edge', value=0.0029)])[0]
+    assert result.successful
+    assert h.node.get_parameter('solver.dt_max_trailing_edge').value == 0.0029
+    result = h.node.set_parameters([Parameter('solver.dt_max_trailing_edge', value=-1.0)])[0]
+    assert not result.successful and 'Min: 0.0, Max: 0.01' in result.reason
+    assert h.node.get_parameter('solver.dt_max_trailing_edge').value == 0.0029
+
+
 def test_integers_are_taken_where_floats_are_declared(harness):
     # plate.length: 3 in a file, or an integer in a live set, is 3.0 m
     import rclpy

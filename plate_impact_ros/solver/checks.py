@@ -128,6 +128,21 @@ def nominal_step(problem, settings):
     return step
 
 
+def trailing_edge_step(problem, settings, step):
+    """Return the largest step until the first regime switch (``Stepper.step_cap``).
+
+    Until then the flow leaves the plate at its trailing edge and nothing but the modes and
+    the wake asks for resolution: ``min(dt_max_trailing_edge, period / steps_per_period)``
+    (:func:`resolved_period`), never below the nominal ``step``. ``step`` itself with a
+    fixed ``dt`` or ``dt_max_trailing_edge = 0``. The events' resolution stays ``step /
+    event_refinement``.
+    """
+    if settings.dt > 0.0 or not settings.dt_max_trailing_edge > 0.0:
+        return step
+    period = resolved_period(problem, settings)[1]
+    return max(step, min(settings.dt_max_trailing_edge, period / settings.steps_per_period))
+
+
 def check_inputs(problem, settings):
     """Raise ``SolverInputError`` for anything ``solve`` cannot start from; return the step.
 

@@ -201,7 +201,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 limits = np.array([step, stepper.start_growth, target, next_check,
                                    min(settings.t_end, dense_after), settings.max_steps - steps,
                                    targets[0] if targets[:-1] else math.nan,
-                                   math.nan if bracket is None else bracket])
+                                   math.nan if bracket is None else bracket,
+                                   stepper.step_cap(regime)])
                 rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
                          + (stepper.event_refinement,) + RUN_RULES[5:]
                          + (stepper.leading_edge_fraction, stepper.alpha_fraction,
@@ -232,7 +233,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         continue      # stopped before a step: run again or step below
             # the forward contact point moves at most a fraction of the wetted length
             # (the stepper's start and d2 rules, the runs' too)
-            dt = min(step, stepper.start_growth * t,
+            dt = min(stepper.step_cap(regime), stepper.start_growth * t,
                      stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
                      stepper.step_bound(t, ev))
             closing = (rate if rate is not None else 1.0) - ev.dd2

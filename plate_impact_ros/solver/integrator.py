@@ -55,6 +55,7 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import free_surface, kernel
+from plate_impact_ros.solver.checks import trailing_edge_step
 from plate_impact_ros.solver.failures import raise_failure
 from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.nondim import SolverSettings
@@ -92,6 +93,8 @@ class Stepper:
         self.problem = problem
         self.settings = settings
         self.step_nominal = step
+        # the largest step until the first regime switch (step_cap)
+        self.step_trailing_edge = trailing_edge_step(problem, settings, step)
         # the step's bounds besides step_nominal (driver.integrate): the geometric start
         # dt <= start_growth t and d2's advance <= d2_step_fraction (d2 - d1)
         self.start_growth = settings.start_growth
@@ -336,6 +339,17 @@ class Stepper:
         return (self.model.check_weights, free_surface.BEHIND, free_surface.AHEAD,
                 free_surface.CHECK_TOLERANCE, free_surface.CHECK_INTERVAL, CHEB_Y,
                 self.wake.leaf_nu)
+
+    def step_cap(self, regime):
+        """Return the largest step: ``step_trailing_edge`` before the first switch.
+
+        Until the first regime switch the flow leaves the plate at its trailing edge
+        (``checks.trailing_edge_step``); from it on, the nominal step, which the episodes of
+        early detachment and their events need (``docs/validation.md``, the grid).
+        """
+        if regime == TRAILING_EDGE and not self.switches:
+            return self.step_trailing_edge
+        return self.step_nominal
 
     def step_bound(self, t, ev):
         """Return the bound of a step approaching the end at the leading edge or alpha = 0.

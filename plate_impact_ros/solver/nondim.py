@@ -29,6 +29,7 @@ SETTINGS_NAMES = {
     'ventilation': 'solver.ventilation',
     't_end': 'solver.t_end',
     'dt_max': 'solver.dt_max',
+    'dt_max_trailing_edge': 'solver.dt_max_trailing_edge',
     'steps_per_period': 'solver.steps_per_period',
     'dt': 'solver.dt',
     'chebyshev_nodes': 'solver.chebyshev_nodes',
@@ -228,6 +229,8 @@ class SolverSettings:
     ventilation: bool = True
     t_end: float = 1.0
     dt_max: float = 8.8e-4
+    # the largest step until the first regime switch (0: dt_max; checks.trailing_edge_step)
+    dt_max_trailing_edge: float = 0.0
     steps_per_period: float = 40.0
     dt: float = 0.0
     chebyshev_nodes: int = 0       # 0: adaptive (HydroModel.rule_for)

@@ -336,6 +336,7 @@ class Solution:
             'solver.dt': self.settings.dt,
             'solver.chebyshev_nodes': self.settings.chebyshev_nodes,
             'solver.event_refinement': self.settings.event_refinement,
+            'solver.dt_max_trailing_edge': self.settings.dt_max_trailing_edge,
         })
         return out
 

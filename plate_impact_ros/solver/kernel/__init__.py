@@ -200,7 +200,7 @@ def warm_up():
     from plate_impact_ros.solver.integrator import END_LANDING
     from plate_impact_ros.solver.samples import SampleRecorder
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
-    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan])
+    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan, 1e-4])
     # the leading-edge and alpha fractions (none) and END_LANDING: the driver's tuple, the
     # same element types (numba compiles a new signature for an int in place of a float)
     rules = RUN_RULES + (0.0, 0.0, END_LANDING)

@@ -44,7 +44,7 @@ def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
     """
     step, growth, target = limits[0], limits[1], limits[2]
     fraction, exit_length, rate_large, min_step = rules[0], rules[1], rules[2], rules[3]
-    dt = min(step, growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
+    dt = min(limits[8], growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
     if rules[8] > 0.0 and dd2 > 1.0:        # Stepper.step_bound: the approach to the edge
         dt = min(dt, _end_bound((t + 1.0 - d2) / (dd2 - 1.0), rules[8], step / rules[4],
                                 rules[10]))
@@ -207,7 +207,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     the buffers are full.
 
     ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target,
-    bracket]``,
+    bracket, the regime's largest step]`` (``step`` the nominal one, which sets the events'
+    resolution ``step / EVENT_REFINEMENT``; ``Stepper.step_cap``),
     ``rules = (d2 fraction, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
     LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
     stepper's fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as
