@@ -32,7 +32,7 @@ from plate_impact_ros import batch, parameters
 from plate_impact_ros.perf.convergence import relative_error as _relative
 from plate_impact_ros.perf.markdown import fmt as _fmt, table as _table
 from plate_impact_ros.solver import ImpactProblem, kernel, solve, SolverSettings
-from plate_impact_ros.solver.nondim import PROBLEM_NAMES
+from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES
 
 SETTINGS_FIELDS = {'solver.modes': 'modes', 'solver.ventilation': 'ventilation',
                    'solver.t_end': 't_end', 'solver.dt_max': 'dt_max',
@@ -81,7 +81,9 @@ def fixed_cases(quick=False, repeat=None):
 
     The paper's free plate, the same plate held by a hull (``docs/supported_plate.md``:
     prescribed motion with free, clamped and pinned ends, clamped in free motion with a
-    carrier 100 times its mass) and the bottom panel of ``config/hull_panel.yaml``.
+    carrier 100 times its mass) and the bottom panel of ``config/hull_panel.yaml``, at the
+    package's defaults and with its file's solver settings; the non-ventilated plate also with
+    ``solver.dt_max_trailing_edge`` (``docs/integrator2.md``, the step until the first switch).
     """
     runs = repeat or (3 if quick else 5)
     short = {'t_end': 0.05} if quick else {}
@@ -93,6 +95,8 @@ def fixed_cases(quick=False, repeat=None):
         Case('rigid M=2 vent', dict(short, modes=2, ventilation=True), runs),
         Case('elastic M=10 non-vent', dict(short, modes=10, ventilation=False), runs),
         Case('elastic M=10 vent', dict(short, modes=10, ventilation=True), runs),
+        Case('elastic M=10 non-vent, dt_max_te 0.0029',
+             dict(short, modes=10, ventilation=False, dt_max_trailing_edge=0.0029), runs),
         Case('elastic M=20 vent', dict({'t_end': 0.02} if quick else {}, modes=20,
                                        ventilation=True), 1 if not quick else runs),
         Case('free ends M=10 prescribed', dict(short, modes=10), runs, problem=prescribed),
@@ -102,6 +106,9 @@ def fixed_cases(quick=False, repeat=None):
              problem=dict(prescribed, supports='pinned')),
         Case('clamped M=10 carrier x100', dict(short, modes=10), runs, problem=carrier),
         Case('hull panel M=10', dict({'t_end': 0.1} if quick else {}, modes=10), runs,
+             problem=hull_panel()),
+        Case('hull panel, its file', dict(hull_panel_settings(), **({'t_end': 0.1} if quick
+                                                                    else {})), runs,
              problem=hull_panel()),
     ]
 
@@ -115,6 +122,19 @@ def hull_panel():
         if name in parameters.IMPACT_PARAMETERS and not name.startswith('solver.')})
     problem = ImpactProblem.from_parameters(values)
     return {name: getattr(problem, name) for name in PROBLEM_NAMES}
+
+
+def hull_panel_settings():
+    """Return the ``SolverSettings`` fields of ``config/hull_panel.yaml`` (its solver block).
+
+    The file's ``solver.dt_max`` (``T_2/40`` of the panel) is the step the users' node takes
+    for it; the case ``hull panel M=10`` solves the same problem at the package's defaults.
+    """
+    from plate_impact_ros.share import package_file
+    values = parameters.resolve(parameters.read_parameters_file(
+        package_file('config/hull_panel.yaml')))
+    settings = SolverSettings.from_parameters(values)
+    return {name: getattr(settings, name) for name in SETTINGS_NAMES}
 
 
 def _settings(overrides):
