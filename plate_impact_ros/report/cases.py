@@ -158,12 +158,14 @@ def half_step(case):
     """Return ``case`` with half its time step (``<name>_half``, no snapshots).
 
     The solver's step is ``dt`` if set, else ``min(dt_max, T_(M-1) / steps_per_period)``
-    (``solver.checks.nominal_step``): halving ``dt`` and ``dt_max`` and doubling
-    ``steps_per_period`` halves it in every case.
+    (``solver.checks.nominal_step``): halving ``dt``, ``dt_max`` and
+    ``dt_max_trailing_edge`` (the step until the first switch, ``checks.trailing_edge_step``)
+    and doubling ``steps_per_period`` halves it in every case.
     """
     values = case.values()
     overrides = dict(case.overrides)
     overrides.update({'solver.dt': values['solver.dt'] / 2.0,
                       'solver.dt_max': values['solver.dt_max'] / 2.0,
+                      'solver.dt_max_trailing_edge': values['solver.dt_max_trailing_edge'] / 2.0,
                       'solver.steps_per_period': values['solver.steps_per_period'] * 2.0})
     return Case(case.name + '_half', case.label + ', half step', overrides, twin_of=case.name)
