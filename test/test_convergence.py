@@ -254,6 +254,13 @@ def test_regimes_at_the_step_drop_the_phases_shorter_than_two_steps():
               (rear, 0.3, 0.35))
     assert impact_grid.regimes_at_step(phases, 0.002) == (te, bv, rear)
     assert impact_grid.regimes_at_step(phases, 0.001) == (te, bv, rear, bv, rear)
+    # a phase of exactly two steps, its length a difference of switch times a few ulps
+    # short of 2 h (measured -1.6e-17 on the grid), is kept; a shorter first phase goes
+    h = 8.8e-4
+    exact = ((te, 0.0, 0.1), (bv, 0.1, 0.1 + 2 * h), (rear, 0.1 + 2 * h, 0.3))
+    assert exact[1][2] - exact[1][1] < 2 * h
+    assert impact_grid.regimes_at_step(exact, 2 * h) == (te, bv, rear)
+    assert impact_grid.regimes_at_step(((te, 0.0, h), (bv, h, 0.3)), 2 * h) == (bv,)
 
     def case(switches, rear_end):
         # the second run has a rear episode of 1.5e-3 (below two steps of 1e-3) or of 3e-3

@@ -69,6 +69,9 @@ FIXED_NODES = 64
 LOAD_TOLERANCE = 5e-4
 #: a regime phase shorter than this many nominal steps is below the step's resolution
 EPISODE_STEPS = 2
+#: relative slack of that comparison: a phase of exactly two steps, whose length is the
+#: difference of two switch times, comes out up to a few ulps short and is kept
+EPISODE_SLACK = 1e-9
 #: relative changes of the vertical speed of the perturbed grids (``run_perturbed``)
 PERTURBATIONS = tuple(sign * size for size in (1e-15, 2e-15, 5e-15, 1e-14, 1e-13, 1e-12,
                                                1e-11, 1e-10) for sign in (1.0, -1.0))
@@ -193,11 +196,11 @@ def regimes_at_step(phases, shortest):
     """Return the sequence of regimes of the phases lasting at least ``shortest``.
 
     The shorter phases are dropped and equal neighbours merged: the regime sequence at the
-    resolution of the step.
+    resolution of the step. A phase within ``EPISODE_SLACK`` of ``shortest`` is kept.
     """
     out = []
     for regime, start, end in phases:
-        if end - start >= shortest and (not out or out[-1] != regime):
+        if end - start >= shortest * (1.0 - EPISODE_SLACK) and (not out or out[-1] != regime):
             out.append(regime)
     return tuple(out)
 
