@@ -153,7 +153,8 @@ SOLVER = (
                   'largest nondimensional time step'),
     ParameterSpec('solver.dt_max_trailing_edge', float, 0.0, 0.0, 1e-2, 'L/U',
                   'largest nondimensional time step until the first regime switch, while '
-                  'the flow leaves the plate at its trailing edge (0 = dt_max throughout): '
+                  'the flow leaves the plate at its trailing edge (0: the nominal step '
+                  'throughout): '
                   'there the step resolves the modes and the wake, not the events; 0.0029 '
                   'halves the cost of an impact without early detachment '
                   '(docs/integrator2.md, the step)'),

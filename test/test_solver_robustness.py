@@ -255,15 +255,21 @@ def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
     # its rear phases d1' = K/S1 grows without bound where S1 -> 0 (docs/rear_fold.md), and
     # the force sampled next to such a fold is as large as the sample lies close (1.53 MN/m
     # at d1' = -558 on the developers' machine, against 0.36 MN/m for the others). How close
-    # a sample lies is decided by round-off: with the vertical speed scaled by 1 +- 1e-15,
-    # 1 +- 2e-15 the peak force is a fold sample in 4 of 5 runs (0.37 to 3.6 MN/m) and not in
-    # the fifth, and compiled for another CPU (NUMBA_CPU_NAME=generic) in none. What holds in
-    # every run, and is checked in each: it has fold samples, the peak of the others is the
-    # same load (362.0 kN/m, 1e-6), and the warning names a fold sample exactly when it is
-    # the peak, with the peak of the others computed here independently
+    # a sample lies is decided by round-off: of the runs with the vertical speed scaled by 1,
+    # 1 +- 1e-15 and 1 +- 2e-15, the peak force is a fold sample in 4 (0.37 to 3.6 MN/m) on
+    # the developers' machine and in 1 compiled for another CPU (NUMBA_CPU_NAME=generic; the
+    # unperturbed run there has none). What holds in every run, and is checked in each: it
+    # has fold samples, the peak of the others is the same load (362.0 kN/m, 1e-6), and the
+    # warning names a fold sample exactly when it is the peak, with the peak of the others
+    # computed here independently. At least five runs, and more (up to twelve) until both
+    # branches of the warning have been checked
     aways = []
-    named = 0
-    for r in (0.0, 1e-15, -1e-15, 2e-15, -2e-15):
+    branches = set()
+    scales = (0.0, 1e-15, -1e-15, 2e-15, -2e-15, 5e-15, -5e-15, 1e-14, -1e-14, 1e-13, -1e-13,
+              1e-12)
+    for r in scales:
+        if len(aways) >= 5 and branches == {True, False}:
+            break
         sol = solve(ImpactProblem(angle_deg=11.0, horizontal_speed=15.0,
                                   vertical_speed=9.0 * (1.0 + r)),
                     SolverSettings(modes=10, chebyshev_nodes=64))
@@ -275,16 +281,17 @@ def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
         aways.append(away)
         notes = [w for w in sol.warnings if 'fold of eq. (17)' in w]
         i = int(np.argmax(force))
+        branches.add(bool(fold[i]))
         if fold[i]:
-            named += 1
             assert len(notes) == 1
             assert f'{force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
             assert f'{int(fold.sum())} samples have' in notes[0]
             assert f'the peak force of the others is {away / 1e3:.4g} kN/m' in notes[0]
         else:
             assert notes == [] and force[i] == away
+    assert len(aways) >= 5
     assert max(aways) / min(aways) - 1.0 < 1e-6 and 3.5e5 < aways[0] < 3.7e5
-    print(f'fold sample named as the peak in {named} of 5 runs')
+    print(f'branches checked: {sorted(branches)} in {len(aways)} runs')
     # the paper's case has no such sample: no warning
     paper = solve(ImpactProblem(), SolverSettings(modes=10, t_end=0.3))
     assert not [w for w in paper.warnings if 'fold' in w]

@@ -12,6 +12,7 @@ import pytest
 
 from plate_impact_ros.perf.bench import hull_panel
 from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.integrator import Stepper
 from test_convergence import CONVERGED as PAPER_VENTILATED
 from test_exponential import CONVERGED
@@ -76,6 +77,31 @@ def test_the_nominal_step_resumes_at_the_first_switch():
     assert abs(_f03(sol) / PAPER_VENTILATED['force_03'] - 1.0) < GOAL
     assert abs(sol.t0_separation / PAPER_VENTILATED['t0'] - 1.0) < GOAL
     assert abs(sol.stop_time / PAPER_VENTILATED['stop_time'] - 1.0) < GOAL
+
+
+@pytest.mark.parametrize('problem, settings', [
+    (ImpactProblem(), {}),
+    (ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0), {}),
+    (ImpactProblem(), {'ventilation': False}),
+])
+def test_the_compiled_runs_take_the_longer_step_as_the_python_loop(problem, settings):
+    # the compiled runs (limits[8]) and the driver's Python loop (Stepper.step_cap) take the
+    # same steps: the same sample times, stop and regimes, the stop time within 1e-12
+    # (measured equal), with an output time landed on; the runs take most of the steps
+    settings = SolverSettings(**dict(settings, dt_max_trailing_edge=LONG))
+    step = checks.check_inputs(problem, settings)
+    solutions, run_steps = [], []
+    for plain_run in (True, False):
+        stepper = Stepper(problem, settings, step)
+        stepper.plain_run = plain_run
+        solutions.append(integrate(stepper, pressure_times=(0.3,)))
+        run_steps.append(stepper.run_steps)
+    runs, python = solutions
+    assert runs.stop_reason == python.stop_reason
+    assert len(runs.t) == len(python.t) and list(runs.regime) == list(python.regime)
+    np.testing.assert_allclose(runs.t, python.t, rtol=1e-12, atol=0.0)
+    assert runs.stop_time == pytest.approx(python.stop_time, rel=1e-12)
+    assert run_steps[1] == 0 and run_steps[0] > 0.8 * (len(runs.t) - 1)
 
 
 def test_the_longer_step_is_off_by_default_and_with_a_fixed_step():
