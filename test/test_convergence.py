@@ -246,6 +246,14 @@ def test_grid_case_runs_three_solves():
     assert case.fold_count == (0, 0) and case.peak_force_away == case.peak_force
     assert laddered.half_step == case.half_step == laddered.ladder[0][:2]
     assert len(laddered.ladder) == 2 and laddered.settled and laddered.matches_finest
+    # its phases from the solve's switches: contiguous from the start to the stop, one more
+    # than the switches, each the regime a switch went to; resolved at the step too
+    for phases, switches, stop in zip(case.phases, case.switches, case.stop_time):
+        assert len(phases) == switches + 1 and phases[0][0] == 'trailing_edge'
+        assert phases[0][1] == pytest.approx(1e-6) and phases[-1][2] == stop
+        assert all(a[2] == b[1] and a[0] != b[0] for a, b in zip(phases, phases[1:]))
+    assert case.episodes_agree and case.resolved_at_step
+    assert case.step == pytest.approx(8.8e-4, rel=1e-12)
 
 
 def test_regimes_at_the_step_drop_the_phases_shorter_than_two_steps():
