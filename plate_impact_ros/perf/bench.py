@@ -87,6 +87,7 @@ def fixed_cases(quick=False, repeat=None):
     """
     runs = repeat or (3 if quick else 5)
     short = {'t_end': 0.05} if quick else {}
+    panel = hull_panel()
     prescribed = {'motion': 'prescribed'}
     carrier = {'supports': 'clamped', 'carrier_mass': 1e5,
                'carrier_pitch_inertia': 1e5 * 2.5 ** 2 / 12.0}
@@ -106,19 +107,23 @@ def fixed_cases(quick=False, repeat=None):
              problem=dict(prescribed, supports='pinned')),
         Case('clamped M=10 carrier x100', dict(short, modes=10), runs, problem=carrier),
         Case('hull panel M=10', dict({'t_end': 0.1} if quick else {}, modes=10), runs,
-             problem=hull_panel()),
+             problem=panel),
         Case('hull panel, its file', dict(hull_panel_settings(), **({'t_end': 0.1} if quick
                                                                     else {})), runs,
-             problem=hull_panel()),
+             problem=panel),
     ]
+
+
+def _hull_panel_file():
+    """Return the parameters of ``config/hull_panel.yaml`` as the file gives them."""
+    from plate_impact_ros.share import package_file
+    return parameters.read_parameters_file(package_file('config/hull_panel.yaml'))
 
 
 def hull_panel():
     """Return the ``ImpactProblem`` fields of ``config/hull_panel.yaml``."""
-    from plate_impact_ros.share import package_file
     values = parameters.resolve({
-        name: value for name, value in parameters.read_parameters_file(
-            package_file('config/hull_panel.yaml')).items()
+        name: value for name, value in _hull_panel_file().items()
         if name in parameters.IMPACT_PARAMETERS and not name.startswith('solver.')})
     problem = ImpactProblem.from_parameters(values)
     return {name: getattr(problem, name) for name in PROBLEM_NAMES}
@@ -130,10 +135,7 @@ def hull_panel_settings():
     The file's ``solver.dt_max`` (``T_2/40`` of the panel) is the step the users' node takes
     for it; the case ``hull panel M=10`` solves the same problem at the package's defaults.
     """
-    from plate_impact_ros.share import package_file
-    values = parameters.resolve(parameters.read_parameters_file(
-        package_file('config/hull_panel.yaml')))
-    settings = SolverSettings.from_parameters(values)
+    settings = SolverSettings.from_parameters(parameters.resolve(_hull_panel_file()))
     return {name: getattr(settings, name) for name in SETTINGS_NAMES}
 
 
