@@ -10,6 +10,7 @@ and ``test_convergence.py``, within issue 21's 0.05 %.
 import numpy as np
 import pytest
 
+from plate_impact_ros.perf import convergence
 from plate_impact_ros.perf.bench import hull_panel
 from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.driver import integrate
@@ -22,9 +23,8 @@ LONG = 0.0029               # T_2/80 of the paper's plate
 
 
 def _f03(solution):
-    i = int(np.argmin(np.abs(np.asarray(solution.t) - 0.3)))
-    assert abs(solution.t[i] - 0.3) < 1e-12              # landed on the output time
-    return float(solution.force[i])
+    """F(0.3) of a solve that landed a sample there (``convergence.measure``; else NaN)."""
+    return convergence.measure(solution)['force_03']
 
 
 @pytest.mark.parametrize('name, problem, settings', [
