@@ -32,6 +32,7 @@ import time
 from plate_impact_ros import __version__, parameters, tables, water
 from plate_impact_ros.solver import ImpactProblem, kernel, SolverSettings, solve
 from plate_impact_ros.solver.checks import check_groups, nominal_step
+from plate_impact_ros.solver.nondim import SETTINGS_NAMES
 
 # The table's columns after the varied parameters, in order (SI; times from touchdown), with
 # their types (the Parquet schema).
@@ -62,16 +63,18 @@ WORKER_LOST = 'worker_lost'
 # the stop reasons that make the sweep's exit status 1
 FAILURES = ('numerical_failure', ERROR, WORKER_LOST)
 
+#: the solver settings each row records (provenance): the column is the ``SolverSettings``
+#: field, its parameter ``SETTINGS_NAMES[field]``
+SETTINGS_COLUMNS = ('t_end', 'dt_max', 'steps_per_period', 'dt', 'chebyshev_nodes',
+                    'event_refinement', 'dt_max_trailing_edge')
+
 # varied parameters that already have a column of their own
 COLUMN_OF = {'impact.angle_deg': 'angle_deg',
              'impact.horizontal_speed': 'horizontal_speed_m_per_s',
              'impact.vertical_speed': 'vertical_speed_m_per_s', 'solver.modes': 'modes',
              'solver.ventilation': 'ventilation', 'plate.supports': 'supports',
-             'impact.motion': 'motion', 'solver.t_end': 't_end', 'solver.dt_max': 'dt_max',
-             'solver.steps_per_period': 'steps_per_period', 'solver.dt': 'dt',
-             'solver.chebyshev_nodes': 'chebyshev_nodes',
-             'solver.event_refinement': 'event_refinement',
-             'solver.dt_max_trailing_edge': 'dt_max_trailing_edge'}
+             'impact.motion': 'motion',
+             **{SETTINGS_NAMES[field]: field for field in SETTINGS_COLUMNS}}
 
 #: most impacts in one task: at 15-60 ms an impact, 0.75-3 s of work against the few ms a
 #: task costs the scheduler (docs/performance.md), and what a crash can lose per worker
@@ -209,13 +212,7 @@ def solution_row(solution):
         'wall_time_s': solution.wall_time,
         **provenance(),
         'kernel': solution.kernel,
-        't_end': settings.t_end,
-        'dt_max': settings.dt_max,
-        'steps_per_period': settings.steps_per_period,
-        'dt': settings.dt,
-        'chebyshev_nodes': settings.chebyshev_nodes,
-        'event_refinement': settings.event_refinement,
-        'dt_max_trailing_edge': settings.dt_max_trailing_edge,
+        **{field: getattr(settings, field) for field in SETTINGS_COLUMNS},
     }
 
 
@@ -232,11 +229,7 @@ def failure_row(values, reason, message):
                 'modes': values['solver.modes'], 'ventilation': values['solver.ventilation'],
                 'supports': values['plate.supports'], 'motion': values['impact.motion'],
                 'stop_reason': reason, 'message': message, **provenance(),
-                't_end': values['solver.t_end'], 'dt_max': values['solver.dt_max'],
-                'steps_per_period': values['solver.steps_per_period'],
-                'dt': values['solver.dt'], 'chebyshev_nodes': values['solver.chebyshev_nodes'],
-                'event_refinement': values['solver.event_refinement'],
-                'dt_max_trailing_edge': values['solver.dt_max_trailing_edge']})
+                **{field: values[SETTINGS_NAMES[field]] for field in SETTINGS_COLUMNS}})
     return row
 
 
