@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from plate_impact_ros.solver import ImpactProblem, self_similar, solve, SolverSettings
+from plate_impact_ros.solver import checks, ImpactProblem, self_similar, solve, SolverSettings
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.hydro import HydroModel
 from plate_impact_ros.solver.integrator import Stepper
@@ -189,7 +189,11 @@ def test_slow_descent_plate_exit_is_a_physical_stop():
 def test_wagner_turning_point_is_free_surface_contact():
     # eps = 10 deg, M = 3: the bent plate meets the free surface ahead over a finite length;
     # d2' = K(d2)/R2 diverges as R2 -> 0 and then turns negative. Not a numerical failure.
-    sol = solve(ImpactProblem(angle_deg=10.0), SolverSettings(modes=3, ventilation=False))
+    # (The run stops at the pole; solve then finds the free surface on the dry plate's leading
+    # edge 0.0033 before it: test_solver_robustness.py, the second run.)
+    problem = ImpactProblem(angle_deg=10.0)
+    settings = SolverSettings(modes=3, ventilation=False)
+    sol = integrate(Stepper(problem, settings, checks.check_inputs(problem, settings)))
     assert sol.stop_reason == 'free_surface_contact', sol.message
     assert 'diverges' in sol.message
     assert sol.dd2[-1] > 20.0 and sol.c2[-1] < 1.0 and sol.alpha[-1] > 0.0

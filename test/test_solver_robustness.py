@@ -27,8 +27,17 @@ def _turning_point_case():
     return ImpactProblem(angle_deg=5.0, horizontal_speed=20.0, vertical_speed=9.0)
 
 
+def _first_run(problem, settings):
+    """Return ``solve``'s first run, which stops at the pole.
+
+    ``solve`` then locates a contact ahead of d2 that a check at every step finds before the
+    pole (this case: 2.3e-4 before it at the default step; the test of the second run below).
+    """
+    return integrate(Stepper(problem, settings, checks.check_inputs(problem, settings)))
+
+
 def test_wagner_turning_point_is_located_not_stepped_over():
-    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    sol = _first_run(_turning_point_case(), SolverSettings(modes=3))
     assert sol.stop_reason == 'free_surface_contact', sol.message
     assert 'diverges' in sol.message and 'math domain' not in sol.message
     assert f't = {sol.stop_time:.5f}' in sol.message
@@ -50,7 +59,7 @@ def test_wagner_turning_point_is_located_not_stepped_over():
     d2_star = np.linalg.lstsq(design, sol.d2[tail], rcond=None)[0][0]
     assert 0.97 < d2_star - sol.stop_time < 1.0 and sol.alpha[-1] > 0.0
     # a finer event location (SolverSettings.event_refinement) locates the pole finer
-    finer = solve(_turning_point_case(), SolverSettings(modes=3, event_refinement=1024))
+    finer = _first_run(_turning_point_case(), SolverSettings(modes=3, event_refinement=1024))
     assert finer.stop_reason == 'free_surface_contact'
     assert finer.t[-1] < finer.stop_time < finer.t[-1] + finer.step_nominal / 1024
     assert abs(finer.stop_time - sol.stop_time) < resolution
@@ -86,9 +95,9 @@ def test_finer_event_location_resolves_a_contact_impact():
 
 
 def test_turning_point_stop_time_converges_with_the_step():
-    times = [solve(_turning_point_case(), SolverSettings(modes=3, dt=dt)).stop_time
+    times = [_first_run(_turning_point_case(), SolverSettings(modes=3, dt=dt)).stop_time
              for dt in (4.4e-4, 2.2e-4)]
-    coarse = solve(_turning_point_case(), SolverSettings(modes=3)).stop_time
+    coarse = _first_run(_turning_point_case(), SolverSettings(modes=3)).stop_time
     # measured 0.149964, 0.149978, 0.149983: differences shrink (1.4e-5, 5e-6)
     assert abs(times[1] - times[0]) < abs(times[0] - coarse) < 3e-5
 
@@ -97,9 +106,9 @@ def test_without_the_step_control_near_the_pole_the_turning_point_is_still_found
     # without the step control near the pole the steps approach it by the leading edge's and
     # d2's bounds and the driver's divergence check stops them at the same physical stop
     # (Heun's method, retired, stepped across it and was caught by d2 moving backwards)
-    with_control = solve(_turning_point_case(), SolverSettings(modes=3))
+    with_control = _first_run(_turning_point_case(), SolverSettings(modes=3))
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
-    sol = solve(_turning_point_case(), SolverSettings(modes=3))
+    sol = _first_run(_turning_point_case(), SolverSettings(modes=3))
     assert sol.stop_reason == with_control.stop_reason == 'free_surface_contact', sol.message
     # within 10 % of a nominal step (8.8e-4) of the located pole (measured 1.4e-9)
     assert abs(sol.stop_time - with_control.stop_time) < 0.1 * sol.step_nominal
@@ -189,8 +198,9 @@ def test_closing_wetted_region_is_resolved_not_stepped_over():
 
 def test_ventilated_high_chi_turning_point_is_not_a_missing_root():
     # eps = 3 deg, V = 12 m/s, M = 6, ventilated (chi = 9.2): before, the step over the
-    # turning point at t = 0.0871 ended in 'no Brillouin-Villat root' at t = 0.0875
-    sol = solve(ImpactProblem(angle_deg=3.0, vertical_speed=12.0), SolverSettings(modes=6))
+    # turning point at t = 0.0871 ended in 'no Brillouin-Villat root' at t = 0.0875. (solve
+    # ends earlier, at the free surface's contact with the leading edge at t = 0.0838)
+    sol = _first_run(ImpactProblem(angle_deg=3.0, vertical_speed=12.0), SolverSettings(modes=6))
     assert sol.stop_reason == 'free_surface_contact', sol.message
     assert 'diverges' in sol.message
     # the turning point's time as both integrators give it at 1 to 1/8 (Heun) and 1/16
@@ -353,26 +363,40 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
     assert solution.evaluations == first.evaluations + reference.evaluations
 
 
-@pytest.mark.parametrize('problem, first_stop', [
+@pytest.mark.parametrize('problem, settings, first_stop', [
     # the contact at the first check, with no check passed before it: located from the start
     (ImpactProblem(angle_deg=3.0, horizontal_speed=5.0, vertical_speed=20.0),
-     'free_surface_contact'),
+     SolverSettings(modes=6), 'free_surface_contact'),
     # a stop at alpha < 0 whose last state kept shows a contact that no check found
-    (ImpactProblem(angle_deg=1.0, horizontal_speed=40.0, vertical_speed=1.0), 'alpha_negative'),
+    (ImpactProblem(angle_deg=1.0, horizontal_speed=40.0, vertical_speed=1.0),
+     SolverSettings(modes=6), 'alpha_negative'),
+    # a Wagner turning point's pole, after the free surface met the dry plate's leading edge
+    (ImpactProblem(angle_deg=10.0), SolverSettings(modes=3, ventilation=False), 'pole'),
+    (ImpactProblem(angle_deg=5.0, horizontal_speed=15.0, vertical_speed=9.0),
+     SolverSettings(modes=10), 'pole'),
 ])
-def test_a_contact_no_check_located_is_located_by_the_second_run(problem, first_stop):
+def test_a_contact_no_check_located_is_located_by_the_second_run(
+        problem, settings, first_stop):
     # measured: the first 0.010203 -> 0.010090, the second alpha < 0 at 0.4587 -> a contact
-    # at 0.4538; each equal to the run checked at every step from the start (1e-12, as above)
-    settings = SolverSettings(modes=6)
+    # at 0.4538; the poles at 0.52603 and 0.11280 -> contacts at the leading edge at 0.52275
+    # and 0.11187 (the latter, of the 12-impact grid, had its peak stress 8.8e-3 high from
+    # the samples after its contact); each equal to the run checked at every step from the
+    # start (1e-12, as above)
     step = checks.check_inputs(problem, settings)
     first = integrate(Stepper(problem, settings, step))
-    assert first.stop_reason == first_stop and first.contact_after is not None
+    if first_stop == 'pole':
+        assert first.stop_reason == 'free_surface_contact' and 'diverges' in first.message
+    else:
+        assert first.stop_reason == first_stop
+    assert first.contact_after is not None
     solution = solve(problem, settings)
     reference = integrate(Stepper(problem, settings, step), dense_after=settings.t_start)
     assert solution.stop_reason == reference.stop_reason == 'free_surface_contact'
     assert abs(solution.stop_time - reference.stop_time) <= 1e-12
     assert solution.stop_time < first.stop_time - 1e-4
     assert solution.t[-1] <= solution.stop_time
+    assert solution.peak('sigma_max')[0] == pytest.approx(reference.peak('sigma_max')[0],
+                                                          rel=1e-12)
 
 
 def test_a_failure_at_the_end_of_a_compiled_run_keeps_the_runs_steps():

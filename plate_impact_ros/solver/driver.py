@@ -139,6 +139,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     last_check = None         # (t, smallest gap ahead of d2) at the previous check
     stop_reason, message, stop_time = None, '', math.nan
     checked_contact = False   # the stop is a contact ahead found at a check
+    turning_point = False     # the stop is a Wagner turning point's pole
     try:
         t, ev, _similar = start_state(stepper)
         check_evaluation(ev)
@@ -245,6 +246,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 # the pole of d2' is located to the resolution of a regime switch
                 stop_reason, stop_time = 'free_surface_contact', pole
                 message = records.turning_point_message(ev, t, pole)
+                turning_point = True
                 break
             if pole - t < D2_POLE_RATIO * dt:
                 # resolve the approach to the turning point instead of stepping over it
@@ -277,6 +279,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 if not t <= stop_time <= t + dt:
                     stop_time = t + dt if ev_new.d2 <= ev.d2 else t
                 message = records.turning_point_message(ev, t, stop_time)
+                turning_point = True
                 break
             check_evaluation(ev_new)
             previous_dd2, dt_previous = ev.dd2, dt
@@ -373,10 +376,12 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         stop_time = last
         message += f' (the run from there accepted steps to t = {last:.6g})'
     contact_after = None
-    # the last state kept (alpha < 0 drops the step past it) of a stop that no check found
+    # the last state kept (alpha < 0 drops the step past it) of a stop that no check found,
+    # a Wagner turning point's pole included (located on 1/d2'^2, it can lie well after a
+    # contact ahead of d2, e.g. at the leading edge, that a check would have found)
     kept = previous if stop_reason == 'alpha_negative' else ev
     if dense_after == math.inf and (checked_contact or (
-            stop_reason in ('alpha_negative', 'plate_exit', 't_end')
+            (stop_reason in ('alpha_negative', 'plate_exit', 't_end') or turning_point)
             and records.contact_ahead(stepper, kept))):
         # between the last check passed and this one (or the stop): located by solve's run
         # with dense checks from there; this run's samples after that check are not handed out

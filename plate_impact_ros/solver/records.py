@@ -63,10 +63,9 @@ def state_text(t, ev, regime):
 def contact_ahead(stepper, ev):
     """Return True if the free surface meets the dry plate ahead of ``d2`` at ``ev``.
 
-    The check of a run's last state after a stop at ``alpha < 0``, the plate's exit or
-    ``t_end``: a contact between the last check and the stop shows there. (Not after a Wagner
-    turning point, whose pole is located on its own continuous function and where the gap
-    ahead closes with it, nor at the leading edge, where no dry plate is left ahead.)
+    The check of a run's last state after a stop at ``alpha < 0``, the plate's exit, ``t_end``
+    or a Wagner turning point's pole: a contact between the last check and the stop shows
+    there. (Not at the leading edge, where no dry plate is left ahead.)
     """
     try:
         found, _smallest = free_surface.contact_check(stepper, ev)
