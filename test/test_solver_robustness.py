@@ -399,6 +399,31 @@ def test_a_contact_no_check_located_is_located_by_the_second_run(
                                                           rel=1e-12)
 
 
+def test_a_contact_inside_a_step_is_landed_on():
+    # 11 deg, 20, 7.5 m/s (the bench's sweep): the check at the end of a step finds the free
+    # surface on the dry plate's leading edge, its contact interpolated 5e-5 before that
+    # step's end. The samples used to end with the step before, 7.8e-4 before the stop, and
+    # the peak stress and force, rising into the contact, came out 1.2e-2 and 1.6e-1 low
+    # against a run at a quarter of the step. The step is now taken again from its start,
+    # landing on the contact: the last sample is the state at the stop
+    problem = ImpactProblem(angle_deg=11.0, horizontal_speed=20.0, vertical_speed=7.5)
+    solution = solve(problem, SolverSettings())
+    finer = solve(problem, SolverSettings(dt_max=8.8e-4 / 4, event_refinement=256,
+                                          max_steps=800000))
+    assert solution.stop_reason == finer.stop_reason == 'free_surface_contact'
+    assert solution.t[-1] == solution.stop_time and finer.t[-1] == finer.stop_time
+    # the contact times, each interpolated between two checks a step apart: measured 4.5e-6
+    # apart, allowed a tenth of the step (an interpolation across the step's 8.8e-4)
+    assert abs(solution.stop_time - finer.stop_time) < 0.1 * solution.step_nominal
+    # the 0.05 % for the peak stress (measured 3.8e-5), and for the force, which
+    # rises by 1.1e-3 over those 4.5e-6 (dF/dt = 250 F), four times that (measured 1.1e-3)
+    assert solution.peak('sigma_max')[0] == pytest.approx(finer.peak('sigma_max')[0],
+                                                          rel=5e-4)
+    assert solution.peak('force_per_span')[0] == pytest.approx(
+        finer.peak('force_per_span')[0], rel=2e-3)
+    assert solution.peak('sigma_max')[1] == solution.stop_time
+
+
 def test_a_failure_at_the_end_of_a_compiled_run_keeps_the_runs_steps():
     # 8 deg, 30, 2 m/s at a fixed dt = 0.004: the pending step of the last compiled run leaves
     # 0 < d1 < d2. The run's accepted steps stay and the stop is the last of them, as in the

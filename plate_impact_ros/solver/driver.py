@@ -140,6 +140,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     stop_reason, message, stop_time = None, '', math.nan
     checked_contact = False   # the stop is a contact ahead found at a check
     turning_point = False     # the stop is a Wagner turning point's pole
+    checkpoint = None         # the state before the last step checked at its end (dense)
+    landing = None            # (time, message) of a contact inside that step: landed on
     try:
         t, ev, _similar = start_state(stepper)
         check_evaluation(ev)
@@ -232,6 +234,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         continue
                     if first is None:
                         continue      # stopped before a step: run again or step below
+            if t >= dense_after and landing is None:
+                checkpoint = (stepper.checkpoint(), t, ev, previous, regime, rate, previous_dd2,
+                              dt_previous, bracket, steps, list(targets), len(snapshots),
+                              len(surfaces), next_check)
             # the forward contact point moves at most a fraction of the wetted length
             # (the stepper's start and d2 rules, the runs' too)
             dt = min(stepper.step_cap(regime), stepper.start_growth * t,
@@ -340,9 +346,29 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
             if violations and violations[-1].get('open') and not (
                     regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
                 violations[-1]['open'] = False
+            if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
+                # the contact found inside a step, landed on by that step taken again: the
+                # samples end with the state at the stop
+                stop_reason, stop_time, message = 'free_surface_contact', t, landing[1]
+                checked_contact = True
+                break
             if t >= next_check:
                 stop = contact(ev, t)
                 if stop is not None:
+                    if (checkpoint is not None and landing is None
+                            and checkpoint[1] + LANDING_TOL < stop[0] < t - LANDING_TOL):
+                        # checked at every step: the contact lies inside the step just taken.
+                        # Take it again from its start, landing on the contact (the loads
+                        # rise into it; the step's last sample would lie up to a step before)
+                        (state, t, ev, previous, regime, rate, previous_dd2, dt_previous,
+                         bracket, steps, targets, kept_snapshots, kept_surfaces,
+                         next_check) = checkpoint
+                        stepper.restore(state)
+                        recorder.truncate(t)
+                        del snapshots[kept_snapshots:], surfaces[kept_surfaces:]
+                        targets = sorted(targets + [stop[0]])
+                        landing = stop
+                        continue
                     stop_reason = 'free_surface_contact'
                     stop_time, message = stop
                     checked_contact = True

@@ -375,6 +375,20 @@ class Stepper:
                                                  floor, END_LANDING))
         return bound
 
+    def checkpoint(self):
+        """Return what an accepted step changes in the stepper, for ``restore``.
+
+        The wake (a copy), the Brillouin-Villat history and slope, the pin and the switches'
+        count; the evaluation count is not restored (the work was done).
+        """
+        return (self.wake.copy(), list(self.history), self._slope, self.pinned,
+                len(self.switches))
+
+    def restore(self, state):
+        """Put back the stepper of a ``checkpoint`` (the steps after it are undone)."""
+        self.wake, self.history, self._slope, self.pinned, switches = state
+        del self.switches[switches:]
+
     def remember(self, regime, ev, continued):
         """Keep the accepted Brillouin-Villat samples of the current phase."""
         if regime != BRILLOUIN_VILLAT:
