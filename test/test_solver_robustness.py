@@ -422,6 +422,16 @@ def test_a_contact_inside_a_step_is_landed_on():
     assert solution.peak('force_per_span')[0] == pytest.approx(
         finer.peak('force_per_span')[0], rel=2e-3)
     assert solution.peak('sigma_max')[1] == solution.stop_time
+    # the state at the stop is the solver's: a run that lands there through an output time
+    # (its last two steps split evenly) agrees to the steps' local error, measured 2.5e-6 in
+    # F, 1.5e-6 in sigma_max and 2.6e-9 in d1; a step taken again with the undone step's wake
+    # put d1 2.2e-5 and F 2.0e-5 off
+    landed = solve(problem, SolverSettings(), pressure_times=(solution.stop_time,))
+    i = int(np.argmin(np.abs(landed.t - solution.stop_time)))
+    assert landed.t[i] == pytest.approx(solution.stop_time, abs=1e-12)
+    assert solution.force_per_span[-1] == pytest.approx(landed.force_per_span[i], rel=1e-5)
+    assert solution.sigma_max[-1] == pytest.approx(landed.sigma_max[i], rel=1e-5)
+    assert solution.d1[-1] == pytest.approx(landed.d1[i], abs=1e-7)
 
 
 def test_a_failure_at_the_end_of_a_compiled_run_keeps_the_runs_steps():
