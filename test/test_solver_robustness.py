@@ -370,6 +370,10 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
     # a stop at alpha < 0 whose last state kept shows a contact that no check found
     (ImpactProblem(angle_deg=1.0, horizontal_speed=40.0, vertical_speed=1.0),
      SolverSettings(modes=6), 'alpha_negative'),
+    # a stop at the leading edge whose last state kept (before the step onto the edge) shows
+    # a contact: before, the impact ran on to the edge with its peak stress 16 % higher
+    (ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=6.0),
+     SolverSettings(modes=3), 'leading_edge_wetted'),
     # a Wagner turning point's pole, after the free surface met the dry plate's leading edge
     (ImpactProblem(angle_deg=10.0), SolverSettings(modes=3, ventilation=False), 'pole'),
     (ImpactProblem(angle_deg=5.0, horizontal_speed=15.0, vertical_speed=9.0),
@@ -378,7 +382,7 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
 def test_a_contact_no_check_located_is_located_by_the_second_run(
         problem, settings, first_stop):
     # measured: the first 0.010203 -> 0.010090, the second alpha < 0 at 0.4587 -> a contact
-    # at 0.4538; the poles at 0.52603 and 0.11280 -> contacts at the leading edge at 0.52275
+    # at 0.4538, the leading edge at 0.068988 -> 0.063548; the poles at 0.52603 and 0.11280 -> contacts at the leading edge at 0.52275
     # and 0.11187 (the latter, of the 12-impact grid, had its peak stress 8.8e-3 high from
     # the samples after its contact); each equal to the run checked at every step from the
     # start (1e-12, as above)
@@ -432,6 +436,23 @@ def test_a_contact_inside_a_step_is_landed_on():
     assert solution.force_per_span[-1] == pytest.approx(landed.force_per_span[i], rel=1e-5)
     assert solution.sigma_max[-1] == pytest.approx(landed.sigma_max[i], rel=1e-5)
     assert solution.d1[-1] == pytest.approx(landed.d1[i], abs=1e-7)
+
+
+def test_the_episodes_of_a_step_taken_again_are_recorded_once():
+    # 3 deg, 25, 8 m/s: the step taken again to land on its contact starts inside an episode
+    # of negative rear singular pressure (eq. 12) that the undone step had extended to its
+    # end. Without the episodes restored the list ended "suction 0.122027-0.122907, ahead at
+    # 0.122907, suction 0.122401": out of time order, one episode twice
+    sol = solve(ImpactProblem(angle_deg=3.0, horizontal_speed=25.0, vertical_speed=8.0),
+                SolverSettings())
+    assert sol.stop_reason == 'free_surface_contact' and sol.t[-1] == sol.stop_time
+    times = [item['t'] for item in sol.violations]
+    assert times == sorted(times)
+    episodes = [item for item in sol.violations if item['where'] == 'separation_pressure']
+    assert all(a['t_end'] < b['t'] for a, b in zip(episodes, episodes[1:]))
+    assert episodes[-1]['t_end'] <= sol.stop_time
+    # the findings of the check that found the contact are kept, as at a contact not landed on
+    assert sol.violations[-1]['where'] == 'ahead' and sol.violations[-1]['t'] > sol.stop_time
 
 
 def test_a_failure_at_the_end_of_a_compiled_run_keeps_the_runs_steps():

@@ -237,7 +237,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
             if t >= dense_after and landing is None:
                 checkpoint = (stepper.checkpoint(), t, ev, previous, regime, rate, previous_dd2,
                               dt_previous, bracket, steps, list(targets), len(snapshots),
-                              len(surfaces), next_check)
+                              len(surfaces), next_check, len(violations),
+                              [dict(item) for item in violations[-1:]])
             # the forward contact point moves at most a fraction of the wetted length
             # (the stepper's start and d2 rules, the runs' too)
             dt = min(stepper.step_cap(regime), stepper.start_growth * t,
@@ -348,11 +349,13 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 violations[-1]['open'] = False
             if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
                 # the contact found inside a step, landed on by that step taken again: the
-                # samples end with the state at the stop
+                # samples end with the state at the stop; the check's findings are kept
                 stop_reason, stop_time, message = 'free_surface_contact', t, landing[1]
+                violations.extend(landing[2])
                 checked_contact = True
                 break
             if t >= next_check:
+                found = len(violations)
                 stop = contact(ev, t)
                 if stop is not None:
                     if (checkpoint is not None and landing is None
@@ -361,13 +364,16 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         # Take it again from its start, landing on the contact (the loads
                         # rise into it; the step's last sample would lie up to a step before)
                         (state, t, ev, previous, regime, rate, previous_dd2, dt_previous,
-                         bracket, steps, targets, kept_snapshots, kept_surfaces,
-                         next_check) = checkpoint
+                         bracket, steps, targets, kept_snapshots, kept_surfaces, next_check,
+                         kept_violations, last_violation) = checkpoint
                         stepper.restore(state)
                         recorder.truncate(t)
                         del snapshots[kept_snapshots:], surfaces[kept_surfaces:]
+                        # the episodes as they stood (an open one may have been extended)
+                        found = violations[found:]
+                        violations[kept_violations - len(last_violation):] = last_violation
                         targets = sorted(targets + [stop[0]])
-                        landing = stop
+                        landing = stop + (found,)
                         continue
                     stop_reason = 'free_surface_contact'
                     stop_time, message = stop
@@ -402,13 +408,14 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         stop_time = last
         message += f' (the run from there accepted steps to t = {last:.6g})'
     contact_after = None
-    # the last state kept (alpha < 0 drops the step past it) of a stop that no check found,
-    # a Wagner turning point's pole included (located on 1/d2'^2, it can lie well after a
-    # contact ahead of d2, e.g. at the leading edge, that a check would have found)
-    kept = previous if stop_reason == 'alpha_negative' else ev
+    # the last state kept (alpha < 0 and the leading edge drop the step past it) of a stop
+    # that no check found, a Wagner turning point's pole included (located on 1/d2'^2, it can
+    # lie well after a contact ahead of d2, e.g. at the leading edge, that a check would have
+    # found)
+    kept = previous if stop_reason in ('alpha_negative', 'leading_edge_wetted') else ev
+    unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end', 'leading_edge_wetted')
     if dense_after == math.inf and (checked_contact or (
-            (stop_reason in ('alpha_negative', 'plate_exit', 't_end') or turning_point)
-            and records.contact_ahead(stepper, kept))):
+            (unchecked or turning_point) and records.contact_ahead(stepper, kept))):
         # between the last check passed and this one (or the stop): located by solve's run
         # with dense checks from there; this run's samples after that check are not handed out
         contact_after = settings.t_start if last_check is None else last_check[0]
