@@ -382,10 +382,10 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
 def test_a_contact_no_check_located_is_located_by_the_second_run(
         problem, settings, first_stop):
     # measured: the first 0.010203 -> 0.010090, the second alpha < 0 at 0.4587 -> a contact
-    # at 0.4538, the leading edge at 0.068988 -> 0.063548; the poles at 0.52603 and 0.11280 -> contacts at the leading edge at 0.52275
-    # and 0.11187 (the latter, of the 12-impact grid, had its peak stress 8.8e-3 high from
-    # the samples after its contact); each equal to the run checked at every step from the
-    # start (1e-12, as above)
+    # at 0.4538, the leading edge at 0.068988 -> 0.063548; the poles at 0.52603 and 0.11280
+    # -> contacts at the leading edge at 0.52275 and 0.11187 (the latter, of the 12-impact
+    # grid, had its peak stress 8.8e-3 high from the samples after its contact); each equal
+    # to the run checked at every step from the start (1e-12, as above)
     step = checks.check_inputs(problem, settings)
     first = integrate(Stepper(problem, settings, step))
     if first_stop == 'pole':
