@@ -370,10 +370,6 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
     # a stop at alpha < 0 whose last state kept shows a contact that no check found
     (ImpactProblem(angle_deg=1.0, horizontal_speed=40.0, vertical_speed=1.0),
      SolverSettings(modes=6), 'alpha_negative'),
-    # a stop at the leading edge whose last state kept (before the step onto the edge) shows
-    # a contact: before, the impact ran on to the edge with its peak stress 16 % higher
-    (ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=6.0),
-     SolverSettings(modes=3), 'leading_edge_wetted'),
     # a Wagner turning point's pole, after the free surface met the dry plate's leading edge
     (ImpactProblem(angle_deg=10.0), SolverSettings(modes=3, ventilation=False), 'pole'),
     (ImpactProblem(angle_deg=5.0, horizontal_speed=15.0, vertical_speed=9.0),
@@ -382,7 +378,7 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
 def test_a_contact_no_check_located_is_located_by_the_second_run(
         problem, settings, first_stop):
     # measured: the first 0.010203 -> 0.010090, the second alpha < 0 at 0.4587 -> a contact
-    # at 0.4538, the leading edge at 0.068988 -> 0.063548; the poles at 0.52603 and 0.11280
+    # at 0.4538; the poles at 0.52603 and 0.11280
     # -> contacts at the leading edge at 0.52275 and 0.11187 (the latter, of the 12-impact
     # grid, had its peak stress 8.8e-3 high from the samples after its contact); each equal
     # to the run checked at every step from the start (1e-12, as above)

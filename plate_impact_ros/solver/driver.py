@@ -408,12 +408,13 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         stop_time = last
         message += f' (the run from there accepted steps to t = {last:.6g})'
     contact_after = None
-    # the last state kept (alpha < 0 and the leading edge drop the step past it) of a stop
-    # that no check found, a Wagner turning point's pole included (located on 1/d2'^2, it can
-    # lie well after a contact ahead of d2, e.g. at the leading edge, that a check would have
-    # found)
-    kept = previous if stop_reason in ('alpha_negative', 'leading_edge_wetted') else ev
-    unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end', 'leading_edge_wetted')
+    # the last state kept (alpha < 0 drops the step past it) of a stop that no check found, a
+    # Wagner turning point's pole included (located on 1/d2'^2, it can lie well after a
+    # contact ahead of d2, e.g. at the leading edge, that a check would have found). Not the
+    # leading edge's stop: the state before its step is as close to the edge as the approach
+    # lands it, where the gap ahead closes with the dry length (docs/validation.md)
+    kept = previous if stop_reason == 'alpha_negative' else ev
+    unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end')
     if dense_after == math.inf and (checked_contact or (
             (unchecked or turning_point) and records.contact_ahead(stepper, kept))):
         # between the last check passed and this one (or the stop): located by solve's run

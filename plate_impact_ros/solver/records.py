@@ -64,8 +64,8 @@ def contact_ahead(stepper, ev):
     """Return True if the free surface meets the dry plate ahead of ``d2`` at ``ev``.
 
     The check of a run's last state kept after a stop at ``alpha < 0``, the plate's exit,
-    ``t_end``, the leading edge (the state before the step onto it, with dry plate ahead) or a
-    Wagner turning point's pole: a contact between the last check and the stop shows there.
+    ``t_end`` or a Wagner turning point's pole: a contact between the last check and the stop
+    shows there. (Not at the leading edge: ``driver.integrate``.)
     """
     try:
         found, _smallest = free_surface.contact_check(stepper, ev)
