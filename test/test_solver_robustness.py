@@ -339,10 +339,10 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
     # the free surface is checked every CHECK_INTERVAL = 0.01: 5 deg, 30, 9 m/s meets the dry
     # plate ahead of d2 0.007 before the check that finds it, and that run interpolates the
     # contact between its last two checks (0.21424, where checks every 0.001 put it at
-    # 0.21681). solve runs the impact again, checked at every step from the last check the
-    # first run passed: the same steps as a run checked at every step from the start
-    # (measured equal to the last bit; allowed 1e-12, round-off), the contact found within a
-    # step of the check that finds it, at the cost of a second solve
+    # 0.21681). solve runs the impact on again from a state it kept at or before the last
+    # check passed, checked at every step from that check: the same steps as a run checked at
+    # every step from the start (measured equal to the last bit; allowed 1e-12, round-off),
+    # the contact found within a step of the check that finds it
     problem = ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0)
     settings = SolverSettings()
     step = checks.check_inputs(problem, settings)
@@ -359,8 +359,9 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
     assert len(solution) == len(reference)
     assert np.max(np.abs(solution.sigma_max - reference.sigma_max)) <= 1e-12 * np.max(
         reference.sigma_max)
-    # the cost: both runs' evaluations (the checks evaluate no right-hand side)
-    assert solution.evaluations == first.evaluations + reference.evaluations
+    # the cost: the first pass's evaluations and those from the state kept on (measured 1849
+    # against 1813 for the first pass; a second solve from the start took 1801 more)
+    assert first.evaluations < solution.evaluations < 1.5 * first.evaluations
 
 
 @pytest.mark.parametrize('problem, settings, first_stop', [

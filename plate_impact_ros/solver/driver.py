@@ -99,36 +99,27 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
                 f'(0, solver.t_end = {settings.t_end}]')
     warnings = (checks.theory_warnings(problem) + checks.support_warnings(problem, settings)
                 + checks.motion_warnings(problem, settings))
-    solution = integrate(Stepper(problem, settings, step), pressure_times, warnings,
-                         free_surface_times, on_samples)
-    if solution.contact_after is None:
-        return solution
-    # a contact ahead of d2 between two free-surface checks: the same solve again, checked at
-    # every step from the last check it passed, locates it to a step (the same steps before)
-    again = integrate(Stepper(problem, settings, step), pressure_times, warnings,
-                      free_surface_times, on_samples, dense_after=solution.contact_after,
-                      streamed=solution.streamed)
-    again.evaluations += solution.evaluations
-    again.wall_time += solution.wall_time
-    return again
+    return integrate(Stepper(problem, settings, step), pressure_times, warnings,
+                     free_surface_times, on_samples, locate=True)
 
 
 def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
-              on_samples=None, dense_after=math.inf, streamed=0):
+              on_samples=None, dense_after=math.inf, locate=False):
     """Run a prepared ``Stepper`` from the self-similar start; return the ``Solution``.
 
     ``solve`` is the public entry; tests use this directly with a modified stepper (for
     instance a prescribed, very heavy plate). The free surface is checked every
-    ``CHECK_INTERVAL`` and from ``dense_after`` at every step (no compiled runs then);
-    ``streamed``: the samples an earlier run of the same solve has passed to ``on_samples``.
-    The solution's ``contact_after`` is the last check passed before a contact ahead of d2
-    found at a later check, or at the stop's state, with ``dense_after`` infinite (``solve``
-    runs it again from there), else None.
+    ``CHECK_INTERVAL`` and from ``dense_after`` at every step (no compiled runs then).
+    A contact ahead of d2 found at a check, or at the last state of a stop no check found,
+    lies between that check and the last one passed: with ``locate`` (``solve``) the run goes
+    back to a state it kept at or before that check and runs on from there checked at every
+    step, the same steps (a second pass; ``dense_after`` is then that check). Without, the
+    solution's ``contact_after`` is that check's time (else None) and it ends at the stop.
     """
     problem, settings, step = stepper.problem, stepper.settings, stepper.step_nominal
     clock = time.perf_counter()
     recorder = SampleRecorder(settings.modes)
-    stream = SampleStream(on_samples, stepper.model, problem.groups(), recorder, streamed)
+    stream = SampleStream(on_samples, stepper.model, problem.groups(), recorder)
     snapshots = []
     pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
     surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
@@ -141,7 +132,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     checked_contact = False   # the stop is a contact ahead found at a check
     turning_point = False     # the stop is a Wagner turning point's pole
     checkpoint = None         # the state before the last step checked at its end (dense)
-    landing = None            # (time, message) of a contact inside that step: landed on
+    landing = None            # (time, message, findings) of a contact inside that step
+    resume = None             # the first pass's state at a loop start before its last check
+    newer = None              # ... and at its first loop start after that check
+    rewind = None             # a kept state the loop goes back to (a step or a pass again)
     try:
         t, ev, _similar = start_state(stepper)
         check_evaluation(ev)
@@ -191,215 +185,255 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         """
         return -math.inf if last_check is None else last_check[0]
 
-    try:
-        while True:
-            target = next(v for v in targets if v > t + LANDING_TOL)
-            first = None
-            if (run and not stepper.pinned and not (violations and violations[-1].get('open'))
-                    and t < dense_after - LANDING_TOL):
-                # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
-                # step that is not plain comes back unapplied and is carried out below
-                if on_samples is not None:
-                    recorder.run_room = stream.room()     # a block at most STREAM_STEPS
-                limits = np.array([step, stepper.start_growth, target, next_check,
-                                   min(settings.t_end, dense_after), settings.max_steps - steps,
-                                   targets[0] if targets[:-1] else math.nan,
-                                   math.nan if bracket is None else bracket,
-                                   stepper.step_cap(regime)])
-                rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
-                         + (stepper.event_refinement,) + RUN_RULES[5:]
-                         + (stepper.leading_edge_fraction, stepper.alpha_fraction,
-                            END_LANDING))
-                if regime == WAGNER_REAR:
-                    done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
-                        t, ev, rate, limits, recorder, rules)
-                else:
-                    done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.kutta_run(
-                        t, ev, regime, rate, limits, recorder, rules)
-                if done:
-                    steps += done
-                    t = ev.t
-                    previous_dd2, dt_previous = dd2_run, dt_run
-                    next_check = ran[0]           # the run's checks without a violation
-                    if not math.isnan(ran[1]):
-                        last_check = (ran[1], ran[2])
-                    stream.push(until=final_until())     # the run's samples up to its check
-                    if ran[3]:    # its last step's check found one: made again here
-                        stop = contact(ev, t)
-                        if stop is not None:
-                            stop_reason = 'free_surface_contact'
-                            stop_time, message = stop
-                            checked_contact = True
-                            break
-                        continue
-                    if first is None:
-                        continue      # stopped before a step: run again or step below
-            if t >= dense_after and landing is None:
-                checkpoint = (stepper.checkpoint(), t, ev, previous, regime, rate, previous_dd2,
-                              dt_previous, bracket, steps, list(targets), len(snapshots),
-                              len(surfaces), next_check, len(violations),
-                              [dict(item) for item in violations[-1:]])
-            # the forward contact point moves at most a fraction of the wetted length
-            # (the stepper's start and d2 rules, the runs' too)
-            dt = min(stepper.step_cap(regime), stepper.start_growth * t,
-                     stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
-                     stepper.step_bound(t, ev))
-            closing = (rate if rate is not None else 1.0) - ev.dd2
-            if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
-                # a small wetted region that closes: it shrinks by at most the same fraction
-                dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
-            pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
-            if pole - t < step / stepper.event_refinement:
-                # the pole of d2' is located to the resolution of a regime switch
-                stop_reason, stop_time = 'free_surface_contact', pole
-                message = records.turning_point_message(ev, t, pole)
-                turning_point = True
-                break
-            if pole - t < D2_POLE_RATIO * dt:
-                # resolve the approach to the turning point instead of stepping over it
-                dt = min(dt, D2_POLE_FRACTION * (pole - t))
-            if dt < MIN_STEP:
-                raise NumericalFailure(f'time step {dt:.2e} below {MIN_STEP:g} at t = {t:.6g}')
-            remaining = target - t
-            pieces = math.ceil(remaining / dt - 1e-9)
-            if pieces <= 2:
-                dt = remaining / max(pieces, 1)
-            if bracket is not None:
-                # a regime switch was found within the last accepted (halved) step's length
-                # ahead: bisect on that bracket instead of overshooting from the nominal step
-                dt = min(dt, bracket)
-            attempted = dt
-            if first is not None:
-                # the run attempted this step size and halved it to first[-2] while the regime
-                # changed (a mismatch is not expected: then the step is taken from scratch)
-                dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
-            ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate, first)
-            bracket = dt if (dt < attempted and regime_new == regime) else None
-            if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
-                                           or ev_new.d2 <= ev.d2):
-                # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
-                # dry plate ahead of d2 over a finite length at once. A step across the pole
-                # ends with d2' negative, huge, or d2 moved backwards (the stage past the pole
-                # had d2' < 0).
-                stop_reason = 'free_surface_contact'
-                stop_time = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
-                if not t <= stop_time <= t + dt:
-                    stop_time = t + dt if ev_new.d2 <= ev.d2 else t
-                message = records.turning_point_message(ev, t, stop_time)
-                turning_point = True
-                break
-            check_evaluation(ev_new)
-            previous_dd2, dt_previous = ev.dd2, dt
-            t_new = ev_new.t
-            steps += 1
-            if regime_new != regime:
-                # leaving a Kutta phase for the rear condition happens at the step start
-                t_switch = t if regime_new == WAGNER_REAR else t_new
-                stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
-                                         'resolution': dt})
-            if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
-                # pinned and the rear condition moves d1 backwards again: release the pin
-                stepper.pinned = False
-                ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
-            if stepper.pinned and regime_new == WAGNER_REAR:
-                records.record_pinned(violations, ev_new)
-            if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
-                stepper.commit_kutta(ev_new)
-                rate = (ev_new.d1 - ev.d1) / dt
-            else:
-                if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
-                    stepper.wake.truncate(ev_new.d1)
-                rate = ev_new.dd1
-            stepper.remember(regime_new, ev_new, regime_new == regime)
-            recorder.add(ev_new, regime_new)
-            previous, ev, t, regime = ev, ev_new, t_new, regime_new
-            if ev.a[1] < 0.0:
-                stop_reason = 'alpha_negative'
-                stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
-                message = f'mean angle alpha became negative at t = {stop_time:.5f}'
-                recorder.pop()
-                break
-            shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-            if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * step / stepper.event_refinement):
-                # closing within the event resolution (Delta d2 <= 0.1 (d2 - d1) refines the
-                # steps on the way); a small wetted length that closes later, e.g. a tiny
-                # early wetted region, is followed further
-                stop_reason = 'plate_exit'
-                stop_time = t + (ev.d2 - ev.d1) / shrink
-                message = (f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
-                           f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
-                break
-            if ev.d2 - t >= 1.0:
-                stop_reason = 'leading_edge_wetted'
-                stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0,
-                                         t, ev.d2 - t - 1.0)
-                message = f'wetted region reached the leading edge at t = {stop_time:.5f}'
-                recorder.pop()
-                break
-            if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
-                if targets[0] in pressure_set:
-                    snapshots.append(records.snapshot(stepper.model, ev))
-                if targets[0] in surface_set:
-                    surfaces.append(free_surface.profile(stepper, ev))
-                targets.pop(0)
-            if regime == WAGNER_REAR and ev.c1 < 0.0:
-                records.record_suction(violations, ev)                  # eq. (12)
-            if violations and violations[-1].get('open') and not (
-                    regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
-                violations[-1]['open'] = False
-            if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
-                # the contact found inside a step, landed on by that step taken again: the
-                # samples end with the state at the stop; the check's findings are kept
-                stop_reason, stop_time, message = 'free_surface_contact', t, landing[1]
-                violations.extend(landing[2])
-                checked_contact = True
-                break
-            if t >= next_check:
-                found = len(violations)
-                stop = contact(ev, t)
-                if stop is not None:
-                    if (checkpoint is not None and landing is None
-                            and checkpoint[1] + LANDING_TOL < stop[0] < t - LANDING_TOL):
-                        # checked at every step: the contact lies inside the step just taken.
-                        # Take it again from its start, landing on the contact (the loads
-                        # rise into it; the step's last sample would lie up to a step before)
-                        (state, t, ev, previous, regime, rate, previous_dd2, dt_previous,
-                         bracket, steps, targets, kept_snapshots, kept_surfaces, next_check,
-                         kept_violations, last_violation) = checkpoint
-                        stepper.restore(state)
-                        recorder.truncate(t)
-                        del snapshots[kept_snapshots:], surfaces[kept_surfaces:]
-                        # the episodes as they stood (an open one may have been extended)
-                        found = violations[found:]
-                        violations[kept_violations - len(last_violation):] = last_violation
-                        targets = sorted(targets + [stop[0]])
-                        landing = stop + (found,)
-                        continue
+    while True:                # passes: the first; again from a kept state, checked densely
+        try:
+            while True:
+                if rewind is not None:
+                    (state, t, ev, previous, regime, rate, previous_dd2, dt_previous, bracket,
+                     steps, targets, kept_snapshots, kept_surfaces, next_check, last_check,
+                     kept_violations, last_violation) = rewind
+                    rewind = None
+                    next_check = min(next_check, dense_after)   # a check passed there: dense
+                    stepper.restore(state)
+                    recorder.truncate(t)
+                    del snapshots[kept_snapshots:], surfaces[kept_surfaces:]
+                    # the episodes as they stood (an open one may have been extended)
+                    violations[kept_violations - len(last_violation):] = last_violation
+                    if landing is not None:
+                        targets = sorted(targets + [landing[0]])
+                first_pass = dense_after == math.inf
+                if first_pass and newer is not None and newer[1] <= (
+                        settings.t_start if last_check is None else last_check[0]):
+                    resume, newer = newer, None
+                if (t >= dense_after and landing is None) or (first_pass and newer is None):
+                    state = (stepper.checkpoint(), t, ev, previous, regime, rate, previous_dd2,
+                             dt_previous, bracket, steps, list(targets), len(snapshots),
+                             len(surfaces), next_check, last_check, len(violations),
+                             [dict(item) for item in violations[-1:]])
+                    if first_pass:
+                        newer = state
+                    else:
+                        checkpoint = state
+                target = next(v for v in targets if v > t + LANDING_TOL)
+                first = None
+                if (run and not stepper.pinned and not (violations and violations[-1].get('open'))
+                        and t < dense_after - LANDING_TOL):
+                    # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
+                    # step that is not plain comes back unapplied and is carried out below
+                    if on_samples is not None:
+                        recorder.run_room = stream.room()     # a block at most STREAM_STEPS
+                    limits = np.array([step, stepper.start_growth, target, next_check,
+                                       min(settings.t_end, dense_after),
+                                       settings.max_steps - steps,
+                                       targets[0] if targets[:-1] else math.nan,
+                                       math.nan if bracket is None else bracket,
+                                       stepper.step_cap(regime)])
+                    rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
+                             + (stepper.event_refinement,) + RUN_RULES[5:]
+                             + (stepper.leading_edge_fraction, stepper.alpha_fraction,
+                                END_LANDING))
+                    if regime == WAGNER_REAR:
+                        done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
+                            t, ev, rate, limits, recorder, rules)
+                    else:
+                        done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.kutta_run(
+                            t, ev, regime, rate, limits, recorder, rules)
+                    if done:
+                        steps += done
+                        t = ev.t
+                        previous_dd2, dt_previous = dd2_run, dt_run
+                        next_check = ran[0]           # the run's checks without a violation
+                        if not math.isnan(ran[1]):
+                            last_check = (ran[1], ran[2])
+                        stream.push(until=final_until())     # the run's samples up to its check
+                        if ran[3]:    # its last step's check found one: made again here
+                            stop = contact(ev, t)
+                            if stop is not None:
+                                stop_reason = 'free_surface_contact'
+                                stop_time, message = stop
+                                checked_contact = True
+                                break
+                            continue
+                        if first is None:
+                            continue      # stopped before a step: run again or step below
+                # the forward contact point moves at most a fraction of the wetted length
+                # (the stepper's start and d2 rules, the runs' too)
+                dt = min(stepper.step_cap(regime), stepper.start_growth * t,
+                         stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
+                         stepper.step_bound(t, ev))
+                closing = (rate if rate is not None else 1.0) - ev.dd2
+                if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
+                    # a small wetted region that closes: it shrinks by at most the same fraction
+                    dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
+                pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
+                if pole - t < step / stepper.event_refinement:
+                    # the pole of d2' is located to the resolution of a regime switch
+                    stop_reason, stop_time = 'free_surface_contact', pole
+                    message = records.turning_point_message(ev, t, pole)
+                    turning_point = True
+                    break
+                if pole - t < D2_POLE_RATIO * dt:
+                    # resolve the approach to the turning point instead of stepping over it
+                    dt = min(dt, D2_POLE_FRACTION * (pole - t))
+                if dt < MIN_STEP:
+                    raise NumericalFailure(f'time step {dt:.2e} below {MIN_STEP:g} at t = {t:.6g}')
+                remaining = target - t
+                pieces = math.ceil(remaining / dt - 1e-9)
+                if pieces <= 2:
+                    dt = remaining / max(pieces, 1)
+                if bracket is not None:
+                    # a regime switch was found within the last accepted (halved) step's length
+                    # ahead: bisect on that bracket instead of overshooting from the nominal step
+                    dt = min(dt, bracket)
+                attempted = dt
+                if first is not None:
+                    # the run attempted this step size and halved it to first[-2] while the regime
+                    # changed (a mismatch is not expected: then the step is taken from scratch)
+                    dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
+                ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate, first)
+                bracket = dt if (dt < attempted and regime_new == regime) else None
+                if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
+                                               or ev_new.d2 <= ev.d2):
+                    # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
+                    # dry plate ahead of d2 over a finite length at once. A step across the pole
+                    # ends with d2' negative, huge, or d2 moved backwards (the stage past the pole
+                    # had d2' < 0).
                     stop_reason = 'free_surface_contact'
-                    stop_time, message = stop
+                    stop_time = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
+                    if not t <= stop_time <= t + dt:
+                        stop_time = t + dt if ev_new.d2 <= ev.d2 else t
+                    message = records.turning_point_message(ev, t, stop_time)
+                    turning_point = True
+                    break
+                check_evaluation(ev_new)
+                previous_dd2, dt_previous = ev.dd2, dt
+                t_new = ev_new.t
+                steps += 1
+                if regime_new != regime:
+                    # leaving a Kutta phase for the rear condition happens at the step start
+                    t_switch = t if regime_new == WAGNER_REAR else t_new
+                    stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
+                                             'resolution': dt})
+                if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
+                    # pinned and the rear condition moves d1 backwards again: release the pin
+                    stepper.pinned = False
+                    ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
+                if stepper.pinned and regime_new == WAGNER_REAR:
+                    records.record_pinned(violations, ev_new)
+                if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
+                    stepper.commit_kutta(ev_new)
+                    rate = (ev_new.d1 - ev.d1) / dt
+                else:
+                    if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
+                        stepper.wake.truncate(ev_new.d1)
+                    rate = ev_new.dd1
+                stepper.remember(regime_new, ev_new, regime_new == regime)
+                recorder.add(ev_new, regime_new)
+                previous, ev, t, regime = ev, ev_new, t_new, regime_new
+                if ev.a[1] < 0.0:
+                    stop_reason = 'alpha_negative'
+                    stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
+                    message = f'mean angle alpha became negative at t = {stop_time:.5f}'
+                    recorder.pop()
+                    break
+                shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
+                if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * step / stepper.event_refinement):
+                    # closing within the event resolution (Delta d2 <= 0.1 (d2 - d1) refines the
+                    # steps on the way); a small wetted length that closes later, e.g. a tiny
+                    # early wetted region, is followed further
+                    stop_reason = 'plate_exit'
+                    stop_time = t + (ev.d2 - ev.d1) / shrink
+                    message = (f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} '
+                               f'shrinking at {shrink:.3g}): the plate leaves the water at '
+                               f't = {stop_time:.5f}')
+                    break
+                if ev.d2 - t >= 1.0:
+                    stop_reason = 'leading_edge_wetted'
+                    stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0,
+                                             t, ev.d2 - t - 1.0)
+                    message = f'wetted region reached the leading edge at t = {stop_time:.5f}'
+                    recorder.pop()
+                    break
+                if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
+                    if targets[0] in pressure_set:
+                        snapshots.append(records.snapshot(stepper.model, ev))
+                    if targets[0] in surface_set:
+                        surfaces.append(free_surface.profile(stepper, ev))
+                    targets.pop(0)
+                if regime == WAGNER_REAR and ev.c1 < 0.0:
+                    records.record_suction(violations, ev)                  # eq. (12)
+                if violations and violations[-1].get('open') and not (
+                        regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
+                    violations[-1]['open'] = False
+                if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
+                    # the contact found inside a step, landed on by that step taken again: the
+                    # samples end with the state at the stop; the check's findings are kept
+                    stop_reason, stop_time, message = 'free_surface_contact', t, landing[1]
+                    violations.extend(landing[2])
                     checked_contact = True
                     break
-            if t >= settings.t_end - LANDING_TOL:
-                stop_reason, stop_time = 't_end', t
-                message = f'end time t_end = {settings.t_end} reached'
-                break
-            if steps >= settings.max_steps:
-                raise NumericalFailure(f'step limit {settings.max_steps} reached at t = {t:.6g}')
-            stream.push(STREAM_STEPS, final_until())   # up to the last check: final
-    except StreamError as failure:
-        stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
-    except NumericalFailure as failure:
-        stop_reason, stop_time = 'numerical_failure', t
-        message = f'{failure} (step from {records.state_text(t, ev, regime)})'
-    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
-            ValueError) as failure:
-        stop_reason, stop_time = 'numerical_failure', t
-        message = (f'{type(failure).__name__} in the step from '
-                   f'{records.state_text(t, ev, regime)}: {failure}')
-    except Exception as failure:  # noqa: B902 - contract: solve never raises once started
-        stop_reason, stop_time = 'numerical_failure', t
-        message = (f'internal error ({type(failure).__name__}) in the step from '
-                   f'{records.state_text(t, ev, regime)}: {failure}')
+                if t >= next_check:
+                    found = len(violations)
+                    stop = contact(ev, t)
+                    if stop is not None:
+                        if (checkpoint is not None and landing is None
+                                and checkpoint[1] + LANDING_TOL < stop[0] < t - LANDING_TOL):
+                            # checked at every step: the contact lies inside the step just
+                            # taken. Take it again from its start, landing on the contact (the
+                            # loads rise into it; the step's last sample lies up to a step before)
+                            landing = stop + (violations[found:],)
+                            rewind = checkpoint
+                            continue
+                        stop_reason = 'free_surface_contact'
+                        stop_time, message = stop
+                        checked_contact = True
+                        break
+                if t >= settings.t_end - LANDING_TOL:
+                    stop_reason, stop_time = 't_end', t
+                    message = f'end time t_end = {settings.t_end} reached'
+                    break
+                if steps >= settings.max_steps:
+                    raise NumericalFailure(
+                        f'step limit {settings.max_steps} reached at t = {t:.6g}')
+                stream.push(STREAM_STEPS, final_until())   # up to the last check: final
+        except StreamError as failure:
+            stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
+        except NumericalFailure as failure:
+            stop_reason, stop_time = 'numerical_failure', t
+            message = f'{failure} (step from {records.state_text(t, ev, regime)})'
+        except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
+                ValueError) as failure:
+            stop_reason, stop_time = 'numerical_failure', t
+            message = (f'{type(failure).__name__} in the step from '
+                       f'{records.state_text(t, ev, regime)}: {failure}')
+        except Exception as failure:  # noqa: B902 - contract: solve never raises once started
+            stop_reason, stop_time = 'numerical_failure', t
+            message = (f'internal error ({type(failure).__name__}) in the step from '
+                       f'{records.state_text(t, ev, regime)}: {failure}')
+        contact_after = None
+        # the last state kept (alpha < 0 drops the step past it) of a stop that no check
+        # found, a Wagner turning point's pole included (located on 1/d2'^2, it can lie well
+        # after a contact ahead of d2, e.g. at the leading edge, that a check would have
+        # found). Not the leading edge's stop: the state before its step is as close to the
+        # edge as the approach lands it, where the gap ahead closes with the dry length
+        # (docs/validation.md)
+        kept = previous if stop_reason == 'alpha_negative' else ev
+        unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end')
+        if dense_after == math.inf and (checked_contact or (
+                (unchecked or turning_point) and records.contact_ahead(stepper, kept))):
+            # between the last check passed and this one (or the stop); the samples after
+            # that check are not handed out
+            contact_after = settings.t_start if last_check is None else last_check[0]
+            if newer is not None and newer[1] <= contact_after:
+                resume = newer
+            if locate and resume is not None:
+                # the second pass: from the state kept at or before that check, the same
+                # steps, checked at every step from the check on, which locate the contact
+                dense_after, rewind, resume, newer = contact_after, resume, None, None
+                stop_reason, message, stop_time, contact_after = None, '', math.nan, None
+                checked_contact = turning_point = False
+                continue
+        break
     for item in violations:
         item.pop('open', None)
     last = recorder.scalars[recorder.count - 1, 0]
@@ -407,21 +441,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         # a compiled run that failed after accepting steps: they are kept, the stop is the last
         stop_time = last
         message += f' (the run from there accepted steps to t = {last:.6g})'
-    contact_after = None
-    # the last state kept (alpha < 0 drops the step past it) of a stop that no check found, a
-    # Wagner turning point's pole included (located on 1/d2'^2, it can lie well after a
-    # contact ahead of d2, e.g. at the leading edge, that a check would have found). Not the
-    # leading edge's stop: the state before its step is as close to the edge as the approach
-    # lands it, where the gap ahead closes with the dry length (docs/validation.md)
-    kept = previous if stop_reason == 'alpha_negative' else ev
-    unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end')
-    if dense_after == math.inf and (checked_contact or (
-            (unchecked or turning_point) and records.contact_ahead(stepper, kept))):
-        # between the last check passed and this one (or the stop): located by solve's run
-        # with dense checks from there; this run's samples after that check are not handed out
-        contact_after = settings.t_start if last_check is None else last_check[0]
-    elif (dense_after < math.inf and stop_reason == 'plate_exit' and last_check is not None
-          and last_check[0] < t):
+    if (dense_after < math.inf and stop_reason == 'plate_exit' and last_check is not None
+            and last_check[0] < t):
         # checked at every step, but the plate's exit comes before the check of its own step
         stop = contact(ev, t)
         if stop is not None:
@@ -444,7 +465,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
               'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
               'step_nominal': step, 'switches': stepper.switches,
               'free_surface': surfaces, 'violations': violations,
-              'contact_after': contact_after, 'streamed': stream.sent}
+              'contact_after': contact_after}
     samples = recorder.arrays()
     extras.update(records.ventilation_outputs(samples, stepper.switches))
     solution = Solution(problem, settings, stepper.model, samples, stop_reason, message,

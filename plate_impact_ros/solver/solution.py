@@ -137,7 +137,7 @@ class Solution:
                     'step_nominal': math.nan, 'switches': [],
                     'free_surface': [], 'violations': [], 't0_separation': math.nan,
                     'wetted_length_max': math.nan,
-                    'kernel': 'numba', 'contact_after': None, 'streamed': 0}
+                    'kernel': 'numba', 'contact_after': None}
         defaults.update(extras or {})
         for name, value in defaults.items():
             setattr(self, name, value)
