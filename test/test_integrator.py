@@ -190,7 +190,7 @@ def test_wagner_turning_point_is_free_surface_contact():
     # eps = 10 deg, M = 3: the bent plate meets the free surface ahead over a finite length;
     # d2' = K(d2)/R2 diverges as R2 -> 0 and then turns negative. Not a numerical failure.
     # (The run stops at the pole; solve then finds the free surface on the dry plate's leading
-    # edge 0.0033 before it: test_solver_robustness.py, the second run.)
+    # edge 0.0033 before it: test_solver_robustness.py, the second pass.)
     problem = ImpactProblem(angle_deg=10.0)
     settings = SolverSettings(modes=3, ventilation=False)
     sol = integrate(Stepper(problem, settings, checks.check_inputs(problem, settings)))

@@ -14,7 +14,7 @@ from plate_impact_ros.solver.samples import STREAM_STEPS
 #: the cases: the paper's ventilated plate (its Brillouin-Villat and rear phases, stop at
 #: alpha < 0, which drops the last sample), the non-ventilated one, a held plate (prescribed
 #: motion, clamped), a pinned plate on a carrier (free motion) and a free-surface contact
-#: ahead of the wetted region (found 0.007 after it, at a check: located by a second run)
+#: ahead of the wetted region (found 0.007 after it, at a check: located by a second pass)
 CONTACT = (ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0),
            SolverSettings(modes=6))
 CASES = {
@@ -110,7 +110,7 @@ def test_a_failing_callback_ends_the_solve_and_is_named():
 
 def test_a_contact_ahead_ends_the_samples_and_the_stream_at_the_contact():
     # the contact ahead of d2 is found at a check and located between it and the check
-    # before (solve's second run, checked at every step from there: docs/validation.md);
+    # before (the run's second pass, checked at every step from there: docs/validation.md);
     # the solution ends at the contact, and no sample after it is streamed, although the
     # first run had stepped 0.007 past it
     blocks = []

@@ -31,7 +31,7 @@ def _first_run(problem, settings):
     """Return ``solve``'s first run, which stops at the pole.
 
     ``solve`` then locates a contact ahead of d2 that a check at every step finds before the
-    pole (this case: 2.3e-4 before it at the default step; the test of the second run below).
+    pole (this case: 2.3e-4 before it at the default step; the test of the second pass below).
     """
     return integrate(Stepper(problem, settings, checks.check_inputs(problem, settings)))
 
@@ -376,7 +376,7 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
     (ImpactProblem(angle_deg=5.0, horizontal_speed=15.0, vertical_speed=9.0),
      SolverSettings(modes=10), 'pole'),
 ])
-def test_a_contact_no_check_located_is_located_by_the_second_run(
+def test_a_contact_no_check_located_is_located_by_the_second_pass(
         problem, settings, first_stop):
     # measured: the first 0.010203 -> 0.010090, the second alpha < 0 at 0.4587 -> a contact
     # at 0.4538; the poles at 0.52603 and 0.11280

@@ -64,9 +64,10 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
     """Solve one impact (eqs. 30-31 with 17-19, 21, 23); return a ``Solution``.
 
     The solution ends at its stop. A free-surface contact ahead of d2, which the checks every
-    ``CHECK_INTERVAL`` find after it, is located by a second run of the same impact checked
-    at every step from the last check passed (``integrate``'s ``dense_after``); the
-    solution's ``evaluations`` and ``wall_time`` count both runs.
+    ``CHECK_INTERVAL`` find after it, is located by a second pass of the run from a state it
+    kept at or before the last check passed, checked at every step from that check
+    (``integrate``'s ``locate``); the solution's ``evaluations`` and ``wall_time`` count both
+    passes.
 
     Parameters
     ----------
