@@ -19,10 +19,8 @@ from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
     END_LANDING, BRILLOUIN_VILLAT, CLOSING_FRACTION, CORRECTOR_POINTS, D2_STEP_FRACTION,
     EVENT_REFINEMENT, Stepper, TRAILING_EDGE, WAGNER_REAR)
-from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
                                              StreamError)
-from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.solution import Solution
 from plate_impact_ros.solver.wake import FAR_BLOCK
 
@@ -138,7 +136,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     newer = None              # ... and at its first loop start after that check
     rewind = None             # a kept state the loop goes back to (a step or a pass again)
     try:
-        t, ev, _similar = start_state(stepper)
+        t, ev, _similar = stepper.start_state()
         check_evaluation(ev)
     except NumericalFailure as failure:
         return Solution(problem, settings, stepper.model, recorder.arrays(),
@@ -570,30 +568,3 @@ def _try_kutta(stepper, t1, ev_rear, dt):
         stepper.pinned = True     # from here d1 is held fixed (evaluated at the step end)
         ev_rear = stepper.rear_eval(ev_rear.t, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1)
     return ev_rear, WAGNER_REAR, dt
-
-
-def start_state(stepper):
-    """Self-similar start at ``t_start`` (model.md 3.3) with free-fall corrections.
-
-    The trailing edge descends at ``chi``; a pitch rate turns the plate about its centre at
-    ``a_1' = problem.rotation_rate`` (``a_0' = -chi + sqrt(3) a_1'`` keeps the trailing
-    edge's speed). Free motion falls under the plate's weight over ``t_start``; prescribed
-    motion does not accelerate (``docs/supported_plate.md``).
-    """
-    problem, settings = stepper.problem, stepper.settings
-    chi, kappa = problem.chi, 0.0 if problem.prescribed else problem.kappa
-    ts = settings.t_start
-    similar = self_similar(chi)
-    a = stepper.model.modes.initial_coordinates()
-    ad = np.zeros_like(a)
-    a[0] -= chi * ts + 0.5 * kappa * ts * ts
-    ad[0] = -chi - kappa * ts
-    if problem.pitch_rate:
-        ad[1] = problem.rotation_rate
-        ad[0] += SQRT3 * ad[1]
-        a[0] += SQRT3 * ad[1] * ts
-        a[1] += ad[1] * ts
-    stepper.wake.append(0.0, similar.B, 0.0)
-    ev = stepper.kutta_eval(ts, a, ad, similar.c * ts, ts)
-    stepper.commit_kutta(ev)
-    return ts, ev, similar

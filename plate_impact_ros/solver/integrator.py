@@ -58,7 +58,9 @@ from plate_impact_ros.solver import free_surface, kernel
 from plate_impact_ros.solver.checks import trailing_edge_step
 from plate_impact_ros.solver.failures import raise_failure
 from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
+from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.nondim import SolverSettings
+from plate_impact_ros.solver.selfsimilar import self_similar
 from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
@@ -126,6 +128,32 @@ class Stepper:
         self.memo = kernel.frozen_memo(self.model.modes.count)
 
     # --- evaluations ---------------------------------------------------------------------
+    def start_state(self):
+        """Self-similar start at ``t_start`` (model.md 3.3) with free-fall corrections.
+
+        The trailing edge descends at ``chi``; a pitch rate turns the plate about its centre at
+        ``a_1' = problem.rotation_rate`` (``a_0' = -chi + sqrt(3) a_1'`` keeps the trailing
+        edge's speed). Free motion falls under the plate's weight over ``t_start``; prescribed
+        motion does not accelerate (``docs/supported_plate.md``).
+        """
+        problem, settings = self.problem, self.settings
+        chi, kappa = problem.chi, 0.0 if problem.prescribed else problem.kappa
+        ts = settings.t_start
+        similar = self_similar(chi)
+        a = self.model.modes.initial_coordinates()
+        ad = np.zeros_like(a)
+        a[0] -= chi * ts + 0.5 * kappa * ts * ts
+        ad[0] = -chi - kappa * ts
+        if problem.pitch_rate:
+            ad[1] = problem.rotation_rate
+            ad[0] += SQRT3 * ad[1]
+            a[0] += SQRT3 * ad[1] * ts
+            a[1] += ad[1] * ts
+        self.wake.append(0.0, similar.B, 0.0)
+        ev = self.kutta_eval(ts, a, ad, similar.c * ts, ts)
+        self.commit_kutta(ev)
+        return ts, ev, similar
+
     def kutta_eval(self, t, a, ad, d2, d1):
         """Evaluate with a Kutta node at ``d1`` (appended, or re-solving the last node)."""
         wake = self.wake
