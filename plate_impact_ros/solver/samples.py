@@ -96,10 +96,14 @@ class SampleRecorder:
 class SampleStream:
     """Hands the recorder's final samples to ``on_samples`` in blocks (``solve``)."""
 
-    def __init__(self, on_samples, model, groups, recorder, sent=0):
-        """Hand ``recorder``'s samples from ``sent`` on (those before: an earlier run's)."""
+    def __init__(self, on_samples, model, groups, recorder):
+        """Hand ``recorder``'s samples on; ``sent`` counts those passed.
+
+        A second pass of the run (``driver.integrate``) truncates the recorder and records
+        the same samples again: those below ``sent`` are not passed twice.
+        """
         self.on_samples, self.model, self.groups = on_samples, model, groups
-        self.recorder, self.sent = recorder, sent
+        self.recorder, self.sent = recorder, 0
         self.failed = False       # on_samples raised: it is not called again
 
     def room(self):
