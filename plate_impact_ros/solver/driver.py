@@ -10,6 +10,7 @@ computed.
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +38,32 @@ LANDING_TOL = 1e-12
 # leading-edge and alpha fractions and END_LANDING follow)
 RUN_RULES = (D2_STEP_FRACTION, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
              LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS)
+
+
+class LoopState(NamedTuple):
+    """``integrate``'s loop at the top of an iteration, to go back to (a step or a pass again).
+
+    ``stepper``: ``Stepper.checkpoint()``; ``snapshots``, ``surfaces``, ``violations``: the
+    lists' lengths; ``last_violation``: a copy of the last (an open episode grows in place).
+    """
+
+    stepper: tuple
+    t: float
+    ev: object
+    previous: object
+    regime: str
+    rate: object
+    previous_dd2: float
+    dt_previous: float
+    bracket: object
+    steps: int
+    targets: list
+    snapshots: int
+    surfaces: int
+    next_check: float
+    last_check: object
+    violations: int
+    last_violation: list
 
 
 def _interpolate(t0, f0, t1, f1):
@@ -83,8 +110,9 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
         sample once, in time order, as soon as it is final (a free-surface check after it
         passed), in blocks of at most
         ``STREAM_STEPS`` samples, the last one before ``solve`` returns. The solution is the
-        same with or without it (the compiled runs return to the loop more often). An
-        exception it raises ends the solve as a ``numerical_failure`` naming it.
+        same with or without it (the compiled runs return to the loop more often, so a
+        second pass may start from a later kept state: fewer evaluations). An exception it
+        raises ends the solve as a ``numerical_failure`` naming it.
 
     Returns
     -------
@@ -188,27 +216,28 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         try:
             while True:
                 if rewind is not None:
-                    (state, t, ev, previous, regime, rate, previous_dd2, dt_previous, bracket,
-                     steps, targets, kept_snapshots, kept_surfaces, next_check, last_check,
-                     kept_violations, last_violation) = rewind
-                    rewind = None
+                    (_state, t, ev, previous, regime, rate, previous_dd2, dt_previous, bracket,
+                     steps, targets, _snapshots, _surfaces, next_check, last_check, _violations,
+                     _last) = rewind
                     next_check = min(next_check, dense_after)   # a check passed there: dense
-                    stepper.restore(state)
+                    stepper.restore(rewind.stepper)
                     recorder.truncate(t)
-                    del snapshots[kept_snapshots:], surfaces[kept_surfaces:]
+                    del snapshots[rewind.snapshots:], surfaces[rewind.surfaces:]
                     # the episodes as they stood (an open one may have been extended)
-                    violations[kept_violations - len(last_violation):] = last_violation
+                    violations[rewind.violations - len(rewind.last_violation):] = (
+                        rewind.last_violation)
+                    rewind = None
                     if landing is not None:
                         targets = sorted(targets + [landing[0]])
                 first_pass = dense_after == math.inf
-                if first_pass and newer is not None and newer[1] <= (
+                if first_pass and newer is not None and newer.t <= (
                         settings.t_start if last_check is None else last_check[0]):
                     resume, newer = newer, None
                 if (t >= dense_after and landing is None) or (first_pass and newer is None):
-                    state = (stepper.checkpoint(), t, ev, previous, regime, rate, previous_dd2,
-                             dt_previous, bracket, steps, list(targets), len(snapshots),
-                             len(surfaces), next_check, last_check, len(violations),
-                             [dict(item) for item in violations[-1:]])
+                    state = LoopState(stepper.checkpoint(), t, ev, previous, regime, rate,
+                                      previous_dd2, dt_previous, bracket, steps, list(targets),
+                                      len(snapshots), len(surfaces), next_check, last_check,
+                                      len(violations), [dict(item) for item in violations[-1:]])
                     if first_pass:
                         newer = state
                     else:
@@ -376,7 +405,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     stop = contact(ev, t)
                     if stop is not None:
                         if (checkpoint is not None and landing is None
-                                and checkpoint[1] + LANDING_TOL < stop[0] < t - LANDING_TOL):
+                                and checkpoint.t + LANDING_TOL < stop[0] < t - LANDING_TOL):
                             # checked at every step: the contact lies inside the step just
                             # taken. Take it again from its start, landing on the contact (the
                             # loads rise into it; the step's last sample lies up to a step before)
@@ -423,7 +452,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
             # between the last check passed and this one (or the stop); the samples after
             # that check are not handed out
             contact_after = settings.t_start if last_check is None else last_check[0]
-            if newer is not None and newer[1] <= contact_after:
+            if newer is not None and newer.t <= contact_after:
                 resume = newer
             if locate and resume is not None:
                 # the second pass: from the state kept at or before that check, the same
