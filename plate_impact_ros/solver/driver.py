@@ -33,6 +33,7 @@ D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part
 D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)
 MIN_STEP = 1e-10
 LANDING_TOL = 1e-12
+KEEP_STEPS = 128          # the longest compiled run: a second pass's kept state is not far back
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
 # (the first, the d2 fraction, and the fifth, the event refinement, are the stepper's; its
 # leading-edge and alpha fractions and END_LANDING follow)
@@ -110,9 +111,9 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
         sample once, in time order, as soon as it is final (a free-surface check after it
         passed), in blocks of at most
         ``STREAM_STEPS`` samples, the last one before ``solve`` returns. The solution is the
-        same with or without it (the compiled runs return to the loop more often, so a
-        second pass may start from a later kept state: fewer evaluations). An exception it
-        raises ends the solve as a ``numerical_failure`` naming it.
+        same with or without it (the compiled runs return to the loop at other steps, so a
+        second pass may start from another kept state: other evaluation counts). An
+        exception it raises ends the solve as a ``numerical_failure`` naming it.
 
     Returns
     -------
@@ -248,8 +249,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         and t < dense_after - LANDING_TOL):
                     # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
                     # step that is not plain comes back unapplied and is carried out below
-                    if on_samples is not None:
-                        recorder.run_room = stream.room()     # a block at most STREAM_STEPS
+                    # blocks of STREAM_STEPS at most; without on_samples runs of KEEP_STEPS
+                    recorder.run_room = stream.room() if on_samples is not None else KEEP_STEPS
                     limits = np.array([step, stepper.start_growth, target, next_check,
                                        min(settings.t_end, dense_after),
                                        settings.max_steps - steps,
