@@ -158,7 +158,6 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     last_check = None         # (t, smallest gap ahead of d2) at the previous check
     stop_reason, message, stop_time = None, '', math.nan
     checked_contact = False   # the stop is a contact ahead found at a check
-    turning_point = False     # the stop is a Wagner turning point's pole
     checkpoint = None         # the state before the last step checked at its end (dense)
     landing = None            # (time, message, findings) of a contact inside that step
     resume = None             # the first pass's state at a loop start before its last check
@@ -299,7 +298,6 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     # the pole of d2' is located to the resolution of a regime switch
                     stop_reason, stop_time = 'free_surface_contact', pole
                     message = records.turning_point_message(ev, t, pole)
-                    turning_point = True
                     break
                 if pole - t < D2_POLE_RATIO * dt:
                     # resolve the approach to the turning point instead of stepping over it
@@ -332,7 +330,6 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     if not t <= stop_time <= t + dt:
                         stop_time = t + dt if ev_new.d2 <= ev.d2 else t
                     message = records.turning_point_message(ev, t, stop_time)
-                    turning_point = True
                     break
                 check_evaluation(ev_new)
                 previous_dd2, dt_previous = ev.dd2, dt
@@ -447,9 +444,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         # edge as the approach lands it, where the gap ahead closes with the dry length
         # (docs/validation.md)
         kept = previous if stop_reason == 'alpha_negative' else ev
-        unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end')
+        unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end') or (
+            stop_reason == 'free_surface_contact' and not checked_contact)   # a pole
         if dense_after == math.inf and (checked_contact or (
-                (unchecked or turning_point) and records.contact_ahead(stepper, kept))):
+                unchecked and records.contact_ahead(stepper, kept))):
             # between the last check passed and this one (or the stop); the samples after
             # that check are not handed out
             contact_after = settings.t_start if last_check is None else last_check[0]
@@ -460,7 +458,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 # steps, checked at every step from the check on, which locate the contact
                 dense_after, rewind, resume, newer = contact_after, resume, None, None
                 stop_reason, message, stop_time, contact_after = None, '', math.nan, None
-                checked_contact = turning_point = False
+                checked_contact = False
                 continue
         break
     for item in violations:
