@@ -34,11 +34,6 @@ from plate_impact_ros.perf.markdown import fmt as _fmt, table as _table
 from plate_impact_ros.solver import ImpactProblem, kernel, solve, SolverSettings
 from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES
 
-SETTINGS_FIELDS = {'solver.modes': 'modes', 'solver.ventilation': 'ventilation',
-                   'solver.t_end': 't_end', 'solver.dt_max': 'dt_max',
-                   'solver.steps_per_period': 'steps_per_period', 'solver.dt': 'dt',
-                   'solver.chebyshev_nodes': 'chebyshev_nodes'}
-
 
 @dataclass
 class Case:
