@@ -1,9 +1,12 @@
 """``plate-impact selfsimilar`` and ``plate-impact solve`` as subprocesses, output read back."""
 
+from dataclasses import asdict
 import json
 from pathlib import Path
 import subprocess
 import sys
+
+from plate_impact_ros.solver import SolverSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -38,6 +41,8 @@ def test_solve_writes_contract_json(tmp_path):
     assert data['stop_reason'] in ('alpha_negative', 'leading_edge_wetted')
     assert data['parameters']['solver.modes'] == 2
     assert data['parameters']['plate.length'] == 2.5
+    # the parameters name every numerical setting: they give back the settings solved with
+    assert asdict(SolverSettings.from_parameters(data['parameters'])) == data['settings']
     assert abs(data['groups']['mu'] - 0.16) < 1e-12
     assert len(data['a'][0]) == 2
 

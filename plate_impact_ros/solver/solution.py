@@ -12,6 +12,7 @@ import numpy as np
 
 from plate_impact_ros.solver import kernel, loads
 from plate_impact_ros.solver.modes import SQRT3
+from plate_impact_ros.solver.nondim import SETTINGS_NAMES
 
 
 STRESS_ROWS = 256         # samples per block of Solution.stress_envelope's products
@@ -327,17 +328,9 @@ class Solution:
             if hasattr(self, name):
                 value = getattr(self, name)
                 out[name] = _jsonable(value)
-        out['parameters'].update({
-            'solver.modes': self.settings.modes,
-            'solver.ventilation': self.settings.ventilation,
-            'solver.t_end': self.settings.t_end,
-            'solver.dt_max': self.settings.dt_max,
-            'solver.steps_per_period': self.settings.steps_per_period,
-            'solver.dt': self.settings.dt,
-            'solver.chebyshev_nodes': self.settings.chebyshev_nodes,
-            'solver.event_refinement': self.settings.event_refinement,
-            'solver.dt_max_trailing_edge': self.settings.dt_max_trailing_edge,
-        })
+        # the numerical settings under their parameter names, as the CLI and the node take them
+        out['parameters'].update({name: getattr(self.settings, field)
+                                  for field, name in SETTINGS_NAMES.items()})
         return out
 
 
