@@ -400,6 +400,43 @@ def test_a_contact_no_check_located_is_located_by_the_second_pass(
                                                           rel=1e-12)
 
 
+def test_a_contact_before_the_leading_edge_is_found_by_the_check_at_the_edge(monkeypatch):
+    # 3 deg, 10, 6 m/s, M = 3 (the 700-impact review): the free surface meets the dry plate at
+    # x = 0.857 at t = 0.06355, its dry length still 0.23, after the check at 0.06; the
+    # wetted region then runs on to the leading edge at 0.0690, whose stop is not checked,
+    # with the peak stress 16.5 % and the peak force 2.2 times the contact's. The check at
+    # the first step with a dry length of at most 0.02 finds it (gap -3.7e-2 there, as
+    # measured), and the second pass locates it, equal to the run checked at every step
+    problem = ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=6.0)
+    settings = SolverSettings(modes=3)
+    step = checks.check_inputs(problem, settings)
+    solution = solve(problem, settings)
+    reference = integrate(Stepper(problem, settings, step), dense_after=settings.t_start)
+    assert solution.stop_reason == reference.stop_reason == 'free_surface_contact'
+    assert abs(solution.stop_time - reference.stop_time) <= 1e-12     # as above
+    assert solution.peak('sigma_max')[0] == pytest.approx(reference.peak('sigma_max')[0],
+                                                          rel=1e-12)
+    assert 1.0 + solution.t[-1] - solution.d2[-1] > 0.2     # inside the dry part
+    monkeypatch.setattr(driver, 'EDGE_CHECK', -math.inf)
+    unchecked = solve(problem, settings)
+    assert unchecked.stop_reason == 'leading_edge_wetted'
+    assert unchecked.stop_time > solution.stop_time + 5e-3
+    assert unchecked.peak('sigma_max')[0] > 1.1 * solution.peak('sigma_max')[0]
+    # where it finds nothing the check changes no state and no other check's time: the
+    # paper's plate, non-ventilated, reaches the edge in the same steps (the step at the
+    # check's dry length committed by the driver instead of the compiled run: 1e-12, round-off)
+    monkeypatch.undo()
+    plain = ImpactProblem(), SolverSettings(ventilation=False)
+    edge = solve(*plain)
+    monkeypatch.setattr(driver, 'EDGE_CHECK', -math.inf)
+    without = solve(*plain)
+    assert edge.stop_reason == without.stop_reason == 'leading_edge_wetted'
+    assert len(edge) == len(without) and edge.evaluations == without.evaluations
+    assert abs(edge.stop_time - without.stop_time) <= 1e-12
+    for name in ('sigma_max', 'force_per_span'):
+        assert np.allclose(getattr(edge, name), getattr(without, name), rtol=1e-12, atol=0.0)
+
+
 def test_a_contact_inside_a_step_is_landed_on():
     # 11 deg, 20, 7.5 m/s (the bench's sweep): the check at the end of a step finds the free
     # surface on the dry plate's leading edge, its contact interpolated 5e-5 before that

@@ -26,6 +26,7 @@ from plate_impact_ros.solver.solution import Solution
 from plate_impact_ros.solver.wake import FAR_BLOCK
 
 CHECK_INTERVAL = free_surface.CHECK_INTERVAL   # time between checks of eq. (11), dry plate
+EDGE_CHECK = free_surface.CHECK_EDGE_LENGTH    # and at this dry length, before the edge
 EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the plate exits
 D2_RATE_LARGE = 20.0      # d2' above this and then non-finite/negative: Wagner turning point
 D2_RATE_DIVERGED = 1e4
@@ -63,6 +64,7 @@ class LoopState(NamedTuple):
     surfaces: int
     next_check: float
     last_check: object
+    edge_check: float
     violations: int
     last_violation: list
 
@@ -156,6 +158,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     surfaces, violations = [], []
     next_check = min(CHECK_INTERVAL, dense_after)
     last_check = None         # (t, smallest gap ahead of d2) at the previous check
+    edge_check = EDGE_CHECK   # the dry length of the check before the edge (-inf: made)
     stop_reason, message, stop_time = None, '', math.nan
     checked_contact = False   # the stop is a contact ahead found at a check
     checkpoint = None         # the state before the last step checked at its end (dense)
@@ -217,8 +220,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
             while True:
                 if rewind is not None:
                     (_state, t, ev, previous, regime, rate, previous_dd2, dt_previous, bracket,
-                     steps, targets, _snapshots, _surfaces, next_check, last_check, _violations,
-                     _last) = rewind
+                     steps, targets, _snapshots, _surfaces, next_check, last_check, edge_check,
+                     _violations, _last) = rewind
                     next_check = min(next_check, dense_after)   # a check passed there: dense
                     stepper.restore(rewind.stepper)
                     recorder.truncate(t)
@@ -237,7 +240,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     state = LoopState(stepper.checkpoint(), t, ev, previous, regime, rate,
                                       previous_dd2, dt_previous, bracket, steps, list(targets),
                                       len(snapshots), len(surfaces), next_check, last_check,
-                                      len(violations), [dict(item) for item in violations[-1:]])
+                                      edge_check, len(violations),
+                                      [dict(item) for item in violations[-1:]])
                     if first_pass:
                         newer = state
                     else:
@@ -255,7 +259,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                                        settings.max_steps - steps,
                                        targets[0] if targets[:-1] else math.nan,
                                        math.nan if bracket is None else bracket,
-                                       stepper.step_cap(regime)])
+                                       stepper.step_cap(regime), edge_check])
                     rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
                              + (stepper.event_refinement,) + RUN_RULES[5:]
                              + (stepper.leading_edge_fraction, stepper.alpha_fraction,
@@ -398,9 +402,17 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     violations.extend(landing[2])
                     checked_contact = True
                     break
-                if t >= next_check:
+                edge = t + 1.0 - ev.d2 <= edge_check
+                if t >= next_check or edge:
                     found = len(violations)
+                    scheduled = next_check
                     stop = contact(ev, t)
+                    if edge:
+                        # the check before the edge (free_surface.CHECK_EDGE_LENGTH), once,
+                        # outside the others' schedule
+                        edge_check = -math.inf
+                        if t < scheduled:
+                            next_check = scheduled
                     if stop is not None:
                         if (checkpoint is not None and landing is None
                                 and checkpoint.t + LANDING_TOL < stop[0] < t - LANDING_TOL):

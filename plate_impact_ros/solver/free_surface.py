@@ -88,6 +88,11 @@ CHECK_POINTS = 24
 CHECK_MARGIN = 0.02
 CHECK_TOLERANCE = 1e-4
 CHECK_INTERVAL = 0.01     # nondimensional time between the checks (driver, kernel runs)
+# and once more at the first step whose dry length ahead, t + 1 - d2, is at most this (units
+# of L): the last state of a leading-edge stop is not checked (the gap ahead closes there
+# with the dry length, and a check reads d2's own arrival as a contact), and a contact met
+# after the last check grows into the dry plate by then (docs/validation.md)
+CHECK_EDGE_LENGTH = 0.02
 BEHIND = np.linspace(0.0, 1.0 - CHECK_MARGIN, CHECK_POINTS)    # fractions of the spans
 AHEAD = np.linspace(CHECK_MARGIN, 1.0, CHECK_POINTS)
 

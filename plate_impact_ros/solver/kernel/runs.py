@@ -66,7 +66,9 @@ def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
 
     ``check_evaluation``, and none of the stops (``alpha < 0``, the plate exit, the leading
     edge, ``t_end``, the step limit) or landings of ``driver.integrate`` after it (its
-    free-surface checks the runs make themselves, ``_run_check``).
+    free-surface checks the runs make themselves, ``_run_check``), and not the step whose dry
+    length ahead first falls to ``limits[9]`` (the driver's check before the leading edge;
+    -inf once made).
     """
     step, t_end = limits[0], limits[4]
     steps_left, first_target = int(limits[5]), limits[6]
@@ -78,7 +80,8 @@ def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
     return not (not math.isfinite(total) or d2_n <= d1_n or dd2_n <= 0.0
                 or d2_n - d1_n < min(exit_length, shrink * step / refinement)
                 or d2_n - t_n >= 1.0 or abs(t_n - first_target) <= landing * 10
-                or t_n >= t_end - landing or done + 1 >= steps_left)
+                or t_n >= t_end - landing or done + 1 >= steps_left
+                or t_n + 1.0 - d2_n <= limits[9])
 
 
 @compiled()
@@ -207,8 +210,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     the buffers are full.
 
     ``limits = [step, start_growth, target, next_check, t_end, steps_left, first_target,
-    bracket, the regime's largest step]`` (``step`` the nominal one, which sets the events'
-    resolution ``step / EVENT_REFINEMENT``; ``Stepper.step_cap``),
+    bracket, the regime's largest step, the dry length of the edge check]`` (``step`` the
+    nominal one, which sets the events' resolution ``step / EVENT_REFINEMENT``;
+    ``Stepper.step_cap``; the last ``_plain_after``'s),
     ``rules = (d2 fraction, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
     LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
     stepper's fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as
