@@ -17,7 +17,7 @@ import re
 import numpy as np
 import pytest
 
-from plate_impact_ros.solver import checks, driver, ImpactProblem, SolverSettings, solve
+from plate_impact_ros.solver import checks, driver, events, ImpactProblem, SolverSettings, solve
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.integrator import EVENT_REFINEMENT, Stepper
@@ -233,7 +233,7 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
     # = sqrt(d1 - low) stepped from ~0.24 to ~0.96 of it and found no sign change, and the
     # solve ended in 'no Brillouin-Villat root'. The scan of BRACKET_SCAN points finds it.
     tried = []
-    original = driver._try_kutta
+    original = events.try_kutta
 
     def record(stepper, t1, ev_rear, dt):
         result = original(stepper, t1, ev_rear, dt)
@@ -242,7 +242,7 @@ def test_bracket_scans_for_the_first_root_the_doubling_steps_over(monkeypatch):
             tried.append((stepper, stepper.wake.copy(), t1, ev_rear, result[0].d1))
         return result
 
-    monkeypatch.setattr(driver, '_try_kutta', record)
+    monkeypatch.setattr(events, 'try_kutta', record)
     problem = ImpactProblem(angle_deg=8.0, horizontal_speed=15.0, vertical_speed=9.0)
     sol = solve(problem, SolverSettings(modes=10))
     assert sol.stop_reason == 'free_surface_contact', sol.message

@@ -15,8 +15,8 @@ from typing import NamedTuple
 import numpy as np
 
 from plate_impact_ros.solver import checks, free_surface, records
+from plate_impact_ros.solver.events import advance
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
-from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (
     END_LANDING, BRILLOUIN_VILLAT, CLOSING_FRACTION, CORRECTOR_POINTS, D2_STEP_FRACTION,
     EVENT_REFINEMENT, Stepper, TRAILING_EDGE, WAGNER_REAR)
@@ -321,7 +321,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     # the run attempted this step size and halved it to first[-2] while the regime
                     # changed (a mismatch is not expected: then the step is taken from scratch)
                     dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
-                ev_new, regime_new, dt = _advance(stepper, t, ev, regime, dt, step, rate, first)
+                ev_new, regime_new, dt = advance(stepper, t, ev, regime, dt, step, rate, first)
                 bracket = dt if (dt < attempted and regime_new == regime) else None
                 if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
                                                or ev_new.d2 <= ev.d2):
@@ -511,100 +511,3 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         stop_time, warnings, snapshots, extras)
     solution.warnings.extend(checks.result_warnings(solution))
     return solution
-
-
-def _advance(stepper, t, ev, regime, dt, step, rate, first=None):
-    """Take one accepted step from ``t``; halve ``dt`` while a regime switch is unlocated.
-
-    ``first``: the result of the attempt at ``dt``, already computed by ``kernel.kutta_run``
-    (after its halvings) or ``kernel.rear_run``.
-    Returns ``(ev_new, regime_new, dt_used)``.
-    """
-    dt_event = step / stepper.event_refinement
-    while True:
-        if regime == WAGNER_REAR:
-            if first is None:
-                try:
-                    ev_new = stepper.rear_step(t, ev, dt)
-                except StateOutOfDomain:
-                    if not dt > dt_event:
-                        raise
-                    # a stage left 0 < d1 < d2: d1' grows to a fold of eq. (17) within the
-                    # step (docs/rear_fold.md); a shorter one, to the event resolution
-                    dt *= 0.5
-                    continue
-            else:
-                ev_new = stepper.rear_result(t, dt, *first[:-2])
-            first = None
-            regime_new = WAGNER_REAR
-            t1 = t + dt
-            if ev_new.d1 <= t1:
-                regime_new = 'to_edge'
-            elif ev_new.rate_free > 0.0:
-                # d1' turns positive: an event; already creeping or pinned (d1' > 0 with no
-                # root ahead, model.md open question): retry the Kutta phase at every step
-                regime_new = 'try_kutta' if ev.rate_free <= 0.0 else 'creep'
-            elif ev_new.s1 < 0.0:
-                # S1 turns negative with K > 0 (d1' stays negative): suction at the rear point
-                # (c1 = K^2 / (pi delta S1) < 0, eq. 12); K and S1 pass through zero together
-                # at a switch back to the Kutta phase (docs/rear_fold.md): an event, the retry
-                regime_new = 'try_kutta' if not ev.s1 < 0.0 else 'creep'
-        elif first is not None:
-            regime_new, ev_new = stepper.kutta_result(t, dt, *first[:-2])
-            first = None
-        else:
-            # an attempt longer than the event resolution is repeated shorter whatever its
-            # regime if it leaves this one: kept to it, it stops at the first stage that does
-            regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate,
-                                                    regime if dt > dt_event else None)
-        if regime_new == 'creep':
-            return _try_kutta(stepper, t + dt, ev_new, dt)
-        if regime_new == regime:
-            return ev_new, regime_new, dt
-        if dt > dt_event:
-            dt *= 0.5
-            continue
-        # located to dt_event: carry out the switch
-        t1 = t + dt
-        if regime_new == 'mixed':
-            regime_new, ev_new = stepper.kutta_step(t, ev, dt, rate)
-            if regime_new == 'mixed':
-                regime_new = BRILLOUIN_VILLAT if ev_new.d1 > t1 + 1e-14 else TRAILING_EDGE
-            if regime_new != WAGNER_REAR:
-                return ev_new, regime_new, dt
-        if regime_new == WAGNER_REAR and regime != WAGNER_REAR:
-            # the separation point stops: rear Wagner condition from t (wake ends at d1)
-            ev_rear = stepper.rear_eval(t, ev.a, ev.ad, ev.d2, ev.d1)
-            check_evaluation(ev_rear)
-            ev, regime = ev_rear, WAGNER_REAR
-            ev_new = stepper.rear_step(t, ev, dt)
-            return ev_new, WAGNER_REAR, dt
-        if regime_new == 'to_edge':
-            stepper.wake.truncate(t1)
-            kind, ev_k = stepper.resolve_kutta(t1, ev_new.a, ev_new.ad, ev_new.d2, t1)
-            if ev_k is None:
-                raise NumericalFailure(f'no consistent separation point at t = {t1:.6g}')
-            return ev_k, kind, dt
-        if regime_new == 'try_kutta':
-            return _try_kutta(stepper, t1, ev_new, dt)
-        return ev_new, regime_new, dt
-
-
-def _try_kutta(stepper, t1, ev_rear, dt):
-    """At ``d1' > 0`` in the rear phase: Kutta + E = 0 ahead of ``d1`` (the paper's jump).
-
-    Returns the Brillouin-Villat evaluation if a root exists ahead of ``d1``, otherwise the
-    rear evaluation (the "creep" rule: the rear Wagner condition continues with ``d1' > 0``).
-    """
-    saved = stepper.wake.copy()
-    stepper.wake.truncate(ev_rear.d1)
-    _kind, ev_k = stepper.brillouin_villat_root(
-        t1, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1, None)
-    if ev_k is not None:
-        stepper.pinned = False
-        return ev_k, BRILLOUIN_VILLAT, dt
-    stepper.wake = saved
-    if stepper.rear_rule == 'pin' and not stepper.pinned:
-        stepper.pinned = True     # from here d1 is held fixed (evaluated at the step end)
-        ev_rear = stepper.rear_eval(ev_rear.t, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1)
-    return ev_rear, WAGNER_REAR, dt

@@ -188,7 +188,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     steps, no small closing wetted region and ``d2' <= D2_RATE_LARGE`` (no turning point near);
     the step (``etd.etd_kutta_step``, ETDRK4 from the wet mass ``wet`` of the state's
     evaluation, decomposed once per start in ``memo``, ``etd._frozen``; halved while the
-    regime changes as in ``driver._advance``, the next step then bounded by the shorter one
+    regime changes as in ``events.advance``, the next step then bounded by the shorter one
     as by the driver's bracket) stays in
     ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
@@ -205,7 +205,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     array, ``a``, ``a'``, ``d2``, ``dt`` and the step size first attempted; a switch located
     to ``dt_nominal / EVENT_REFINEMENT`` comes back so): the driver carries it out with the
     Python code
-    (``_advance(..., first=pending)``), so that every event, switch and stop has one
+    (``events.advance(..., first=pending)``), so that every event, switch and stop has one
     implementation. Returns before a step (nothing pending) when the step size is not plain or
     the buffers are full.
 
@@ -246,7 +246,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         if not math.isnan(bracket):
             dt = min(dt, bracket)
         attempted = dt
-        while True:                         # driver._advance: halve while the regime changes
+        while True:                         # events.advance: halve while the regime changes
             code, d1_n, out, a_n, ad_n, d2_n = etd_kutta_step(
                 t, a, ad, add, d1, d2, dd2, wet, memo, dt, rate, hist[:k], ventilation,
                 regime if dt > dt_event else -1, tol,
@@ -319,8 +319,8 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
     K(d1)/S1 <= 0`` (no return to a Kutta phase), ``c1 >= 0`` (no suction episode, eq. 12)
     and the truncation of the wake at the new ``d1`` (``Wake.truncate``: the end node
     interpolated) leaves the far blocks whole. A step that reaches the trailing edge or turns
-    ``d1'`` positive is halved as by ``driver._advance`` (not when ``d1' > 0`` already at its
-    start: the creep of ``_try_kutta``) or has a stage outside ``0 < d1 < d2`` (a fold of eq.
+    ``d1'`` positive is halved as by ``events.advance`` (not when ``d1' > 0`` already at its
+    start: the creep of ``events.try_kutta``) or has a stage outside ``0 < d1 < d2`` (a fold of eq.
     17 within the step, ``docs/rear_fold.md``), and the next steps are bounded by the driver's
     bracket as in ``kutta_run``, and makes the free-surface checks as ``kutta_run``. ``kind``
     is ``REAR_CODE`` (the driver does not call this in a pinned phase); ``rate`` is the
@@ -350,12 +350,12 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
         if not math.isnan(bracket):
             dt = min(dt, bracket)
         attempted = dt
-        while True:                         # driver._advance: halve while the regime changes
+        while True:                         # events.advance: halve while the regime changes
             out, a_n, ad_n, d1_n, d2_n = etd_rear_step(
                 t, a, ad, add, d1, d2, dd1, dd2, wet, memo, dt, kind,
                 (x, phi, big_a, count, compress), blocks, constants, status)
             if status[0] == OUT_OF_DOMAIN and dt > dt_event:
-                status[0] = OK              # driver._advance: a stage left 0 < d1 < d2
+                status[0] = OK              # events.advance: a stage left 0 < d1 < d2
                 dt *= 0.5
                 continue
             if status[0] != OK:
