@@ -113,9 +113,11 @@ def test_cases_cover_the_phases_and_stops():
 
 @pytest.mark.parametrize('name', ['contact ahead', 'steel M=10 vent'])
 def test_run_check_is_the_drivers_check(name, monkeypatch):
-    # kernel._run_check (the runs' free-surface check) against free_surface.contact_check at
-    # every check of the Python path: the same verdict and the same smallest gap ahead (the
-    # driver interpolates a contact time from it), bit for bit
+    # kernel._run_check (the runs' free-surface check on the wake's buffers) against
+    # free_surface.contact_check (on free_surface.wake_arrays) at every check of the Python
+    # path: both call kernel.contact_gaps, and the two ways of ending the wake at d1 give the
+    # same verdict and the same smallest gap ahead (the driver interpolates a contact time
+    # from it), bit for bit
     problem, overrides = CASES[name]
     settings = SolverSettings(**overrides)
     stepper = Stepper(problem, settings, checks.nominal_step(problem, settings))

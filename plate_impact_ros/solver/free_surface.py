@@ -151,36 +151,16 @@ def contact_check(stepper, ev):
     Returns ``(violations, smallest)``: a list of violations ``{'t', 'x', 'gap', 'where'}``
     (``gap = omega - eta`` below ``-CHECK_TOLERANCE``; ``where`` is ``'behind'`` for eq. 11 on
     ``t < x < d1`` or ``'ahead'`` for ``d2 < x < t + 1``), the worst point of each side, and
-    ``{side: smallest gap}`` for the sides checked.
+    ``{side: smallest gap}`` for the sides checked. The points and gaps are
+    ``kernel.contact_gaps``'s, which the compiled runs' checks call too.
     """
-    model = stepper.model
-    t, d1, d2 = ev.t, ev.d1, ev.d2
-    wx, wphi, wa = wake_arrays(stepper, ev)
-    blocks = _blocks(stepper)
-    found = []
-    smallest = {}
-    sides = []
-    if d1 - t > 1e-6:
-        span = d1 - t
-        sides.append(('behind', t + span * BEHIND))
-    span = t + 1.0 - d2
-    if span > 1e-6:
-        sides.append(('ahead', d2 + span * AHEAD))
-    sides = [(where, x[(x > 0.0) & (x != d1)]) for where, x in sides]
-    sides = [(where, x) for where, x in sides if x.size]
-    if not sides:
-        return found, smallest
-    # both sides in one call (one set of mode values, one pass over the wake)
-    eta, omega = _elevation_and_plate(model, t, ev.a, d1, d2, wx, wphi, wa,
-                                      np.concatenate([x for _where, x in sides]), blocks,
-                                      _leaves(stepper))
-    start = 0
-    for where, x in sides:
-        gap = omega[start:start + x.size] - eta[start:start + x.size]
-        start += x.size
-        worst = int(np.argmin(gap))
+    points, gap, worst_behind, worst_ahead = stepper.contact_gaps(ev, *wake_arrays(stepper, ev))
+    found, smallest = [], {}
+    for where, worst in (('behind', worst_behind), ('ahead', worst_ahead)):
+        if worst < 0:
+            continue
         smallest[where] = float(gap[worst])
         if gap[worst] < -CHECK_TOLERANCE:
-            found.append({'t': t, 'x': float(x[worst]), 'gap': float(gap[worst]),
+            found.append({'t': ev.t, 'x': float(points[worst]), 'gap': float(gap[worst]),
                           'where': where})
     return found, smallest

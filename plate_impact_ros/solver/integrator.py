@@ -61,7 +61,7 @@ from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED,
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.nondim import SolverSettings
 from plate_impact_ros.solver.selfsimilar import self_similar
-from plate_impact_ros.solver.wake import CHEB_Y, LEAF_RULE, Wake
+from plate_impact_ros.solver.wake import CHEB_Y, FAR_BLOCK, LEAF_RULE, Wake
 
 TRAILING_EDGE = 'trailing_edge'
 BRILLOUIN_VILLAT = 'brillouin_villat'
@@ -363,10 +363,20 @@ class Stepper:
                 tuple(attempt) if pending else None)
 
     def _check_args(self):
-        """Return the free-surface check's constants for ``kernel._run_check``."""
+        """Return the free-surface check's constants for ``kernel.contact_gaps``."""
         return (self.model.check_weights, free_surface.BEHIND, free_surface.AHEAD,
                 free_surface.CHECK_TOLERANCE, free_surface.CHECK_INTERVAL, CHEB_Y,
                 self.wake.leaf_nu)
+
+    def contact_gaps(self, ev, wx, wphi, wa):
+        """Return ``kernel.contact_gaps`` at ``ev``: the wake ``wx, wphi, wa`` ends at its ``d1``.
+
+        ``free_surface.contact_check``'s points and gaps, with this wake's far blocks and the
+        constants the compiled runs' checks take.
+        """
+        return kernel.contact_gaps(ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa,
+                                   self.wake.block_arrays(), self.model._constants + (NODE_TOL,),
+                                   FAR_BLOCK, self._check_args())
 
     def step_cap(self, regime):
         """Return the largest step: ``step_trailing_edge`` before the first switch.

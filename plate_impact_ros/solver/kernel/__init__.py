@@ -48,8 +48,9 @@ Savings of arithmetic, by exact identities:
 ``wake_elevation`` and ``plate_elevation`` are the wake and plate sums of the free-surface
 elevation (``free_surface.py``) for the along-the-way checks of eq. (11): the wake node by
 node near ``d1`` and near the point, by the far blocks' moments elsewhere;
-``surface_elevation`` makes η of both in one call, ``_run_check`` the check itself inside the
-runs (``free_surface.contact_check``'s points and minima).
+``surface_elevation`` makes η of both in one call, ``contact_gaps`` the check's points and
+gaps (the check's one implementation: ``free_surface.contact_check`` calls it, and
+``_run_check`` inside the runs).
 
 The kernels are split by concern over the modules of this package, and every name is
 importable from ``kernel`` itself: ``evaluation`` (the right-hand side: ``evaluate_compiled``,
@@ -58,8 +59,8 @@ importable from ``kernel`` itself: ``evaluation`` (the right-hand side: ``evalua
 moments and the wake compression: ``block_leaf``, ``block_merge``, ``_compress``), ``stress``
 (``stress_peaks``), ``steps`` (a stage's evaluations and the root solves: ``_kutta_eval``,
 ``_rear_eval``, ``resolve_kutta``, the codes and ``LAYOUT_FIELDS``), ``runs`` (the driver's
-plain steps: ``kutta_run``, ``rear_run``, ``_run_check``), ``etd`` (the exponential
-integrator's steps, ``docs/integrator2.md``: ``etd_kutta_step``, ``etd_rear_step``,
+plain steps: ``kutta_run``, ``rear_run``, ``contact_gaps``, ``_run_check``), ``etd`` (the
+exponential integrator's steps, ``docs/integrator2.md``: ``etd_kutta_step``, ``etd_rear_step``,
 ``phi_table``, ``frozen_memo``) and ``cache`` (``compiled``).
 
 The disk cache (``cache.py``) is safe for the split: numba's ``cache=True`` stamps a
@@ -109,9 +110,9 @@ from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
                                                   resolve_kutta, _resolve_kutta,
                                                   _secant, SINGULAR, TRAILING_EDGE_CODE, _unpack,
                                                   WAGNER_REAR_CODE)
-from plate_impact_ros.solver.kernel.runs import (_end_bound, _first_min, kutta_run,
-                                                 _plain_after, _plain_step_size, rear_run,
-                                                 _record_sample, _run_check)
+from plate_impact_ros.solver.kernel.runs import (contact_gaps, _end_bound, _first_argmin,
+                                                 kutta_run, _plain_after, _plain_step_size,
+                                                 rear_run, _record_sample, _run_check)
 from plate_impact_ros.solver.kernel.etd import (etd_kutta_step, etd_rear_step, frozen_memo,
                                                 phi_table)
 
@@ -126,9 +127,9 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            'LAYOUT_FIELDS', 'MIXED_CODE', 'NO_INTERVAL', 'NO_ROOT', 'NOT_CONVERGED', 'OK',
            'OUT_OF_DOMAIN', '_rear_eval', 'resolve_kutta', '_resolve_kutta',
            '_secant', 'SINGULAR', 'TRAILING_EDGE_CODE', '_unpack', 'WAGNER_REAR_CODE',
-           '_end_bound', '_first_min', 'kutta_run', '_plain_after', '_plain_step_size',
-           'rear_run', '_record_sample', '_run_check', 'etd_kutta_step', 'etd_rear_step',
-           'frozen_memo', 'phi_table']
+           'contact_gaps', '_end_bound', '_first_argmin', 'kutta_run', '_plain_after',
+           '_plain_step_size', 'rear_run', '_record_sample', '_run_check', 'etd_kutta_step',
+           'etd_rear_step', 'frozen_memo', 'phi_table']
 
 _MODULES = (cache, evaluation, elevation, blocks, stress, steps, runs, etd)
 

@@ -85,33 +85,36 @@ def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
 
 
 @compiled()
-def _first_min(values, start, stop):
-    """``values[start:stop].min()`` as numpy's ``argmin`` picks it (the first NaN wins)."""
-    best = values[start]
+def _first_argmin(values, start, stop):
+    """Return the index of ``values[start:stop]``'s minimum as numpy's ``argmin`` picks it.
+
+    The first of equal minima; the first NaN wins.
+    """
+    best, where = values[start], start
     for i in range(start + 1, stop):
         if best != best:
             break
         value = values[i]
         if value < best or value != value:
-            best = value
-    return best
+            best, where = value, i
+    return where
 
 
 @compiled()
-def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block, check):
-    """``free_surface.contact_check`` inside a run: ``(violation, smallest gap ahead)``.
+def contact_gaps(t, a, d1, d2, wx, wphi, wa, blocks, constants, far_block, check):
+    """Return the free-surface check's ``(points, gap, worst behind, worst ahead)``.
 
-    The same points (``check = (weights, BEHIND, AHEAD, CHECK_TOLERANCE, CHECK_INTERVAL,
-    CHEB_Y, leaf_nu)``, ``weights[level]`` the ladder rule's ``w_root root``), the same
-    ``surface_elevation`` on the wake ending at ``d1`` as ``free_surface.wake_arrays`` gives
-    it (the committed buffers; a node at ``d1`` with the last node's values appended in the
-    spare slot when ``d1`` lies ahead of it, a rear phase that has not truncated; the last
-    node moved to ``d1`` for the call when it lies within the node tolerance) and the same
-    minima of ``omega - eta``. ``violation``: a side's smallest gap below
-    ``-CHECK_TOLERANCE`` (the driver then repeats the check with its bookkeeping); the gap
-    ahead is ``inf`` without that side.
+    ``free_surface.contact_check`` and ``_run_check`` both call it. The points are the
+    ``BEHIND`` fractions of the dry plate behind ``d1`` (``t < x < d1``, eq. 11) and the
+    ``AHEAD`` fractions of the dry plate ahead of ``d2`` (``d2 < x < t + 1``), each side only
+    where it is longer than 1e-6, without ``x <= 0`` and ``x = d1``; ``gap = omega - eta``
+    there, by ``surface_elevation`` on the wake nodes ``wx, wphi, wa`` ending at ``d1`` with
+    the far ``blocks`` (``Wake.block_arrays()``), the model's ``constants`` and ``check =
+    (weights, BEHIND, AHEAD, CHECK_TOLERANCE, CHECK_INTERVAL, CHEB_Y, leaf_nu)``
+    (``weights[level]`` the ladder rule's ``w_root root``). The worst point of each side is
+    the index of its smallest gap as ``numpy.argmin`` picks it, -1 without that side.
     """
-    weights, behind, ahead, tolerance = check[0], check[1], check[2], check[3]
+    weights, behind, ahead = check[0], check[1], check[2]
     cheb_y, leaf_nu = check[5], check[6]
     points = np.empty(behind.size + ahead.size)
     n_behind = 0
@@ -131,11 +134,34 @@ def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block,
                 points[n] = xv
                 n += 1
     if n == 0:
-        return False, math.inf
+        return points[:0], np.empty(0), -1, -1
     (lam, by_mode, y, _w_minus, _w_plus, _operator, unit, weights2, _stiffness, _gravity,
      _mass, level) = _unpack(constants[0], constants[1], constants[2], 0.5 * (d2 - d1))
     i1 = blocks[2]
     leaf_count = (i1[i1.size - 1] if i1.size > 0 else 0) // far_block
+    eta, omega = surface_elevation(points[:n], t, a, d1, d2, y, weights[level, :y.size],
+                                   lam, by_mode, wx, wphi, wa, unit, weights2,
+                                   (blocks[0], blocks[1], i1, blocks[3], blocks[4], blocks[7]),
+                                   (leaf_nu, leaf_count, far_block), cheb_y)
+    gap = np.empty(n)
+    for i in range(n):
+        gap[i] = omega[i] - eta[i]
+    worst_behind = _first_argmin(gap, 0, n_behind) if n_behind > 0 else -1
+    worst_ahead = _first_argmin(gap, n_behind, n) if n > n_behind else -1
+    return points[:n], gap, worst_behind, worst_ahead
+
+
+@compiled()
+def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block, check):
+    """``free_surface.contact_check`` inside a run: ``(violation, smallest gap ahead)``.
+
+    ``contact_gaps`` on the wake ending at ``d1`` as ``free_surface.wake_arrays`` gives it
+    (the committed buffers; a node at ``d1`` with the last node's values appended in the
+    spare slot when ``d1`` lies ahead of it, a rear phase that has not truncated; the last
+    node moved to ``d1`` for the call when it lies within the node tolerance).
+    ``violation``: a side's smallest gap below ``-CHECK_TOLERANCE`` (the driver then repeats
+    the check with its bookkeeping); the gap ahead is ``inf`` without that side.
+    """
     end, nodes = x[count - 1], count
     if end != d1:
         if np.searchsorted(x[:count], d1 - constants[-1]) == count:
@@ -143,21 +169,15 @@ def _run_check(t, a, d1, d2, x, phi, big_a, count, blocks, constants, far_block,
             nodes = count + 1
         else:
             x[count - 1] = d1
-    eta, omega = surface_elevation(points[:n], t, a, d1, d2, y, weights[level, :y.size],
-                                   lam, by_mode, x[:nodes],
-                                   phi[:nodes], big_a[:nodes], unit, weights2,
-                                   (blocks[0], blocks[1], i1, blocks[3], blocks[4], blocks[7]),
-                                   (leaf_nu, leaf_count, far_block), cheb_y)
+    _points, gap, worst_behind, worst_ahead = contact_gaps(
+        t, a, d1, d2, x[:nodes], phi[:nodes], big_a[:nodes], blocks, constants, far_block,
+        check)
     x[count - 1] = end
-    gap = np.empty(n)
-    for i in range(n):
-        gap[i] = omega[i] - eta[i]
-    violation = False
-    if n_behind > 0:
-        violation = _first_min(gap, 0, n_behind) < -tolerance
+    tolerance = check[3]
+    violation = worst_behind >= 0 and gap[worst_behind] < -tolerance
     gap_ahead = math.inf
-    if n > n_behind:
-        gap_ahead = _first_min(gap, n_behind, n)
+    if worst_ahead >= 0:
+        gap_ahead = gap[worst_ahead]
         violation = violation or gap_ahead < -tolerance
     return violation, gap_ahead
 
