@@ -40,6 +40,7 @@ COLUMN_TYPES = {
     'angle_deg': float, 'horizontal_speed_m_per_s': float, 'vertical_speed_m_per_s': float,
     'modes': int, 'ventilation': bool, 'supports': str, 'motion': str,
     'peak_force_N_per_m': float, 'peak_force_time_s': float,
+    # the peak bending stress between the samples too (Solution.peak_stress)
     'peak_stress_Pa': float, 'peak_stress_time_s': float, 'peak_stress_position_m': float,
     'peak_stress_s': float, 'yield_ratio': float,
     # what the carrier receives, and at held edges the supports' reactions (loads.py)
@@ -164,10 +165,7 @@ def solution_row(solution):
     problem, settings = solution.problem, solution.settings
     scale = solution.time_scale
     force, t_force = solution.peak('force_per_span')
-    stress, t_stress = solution.peak('sigma_max')
-    position = math.nan
-    if solution.sigma_max.size:
-        position = float(solution.sigma_max_position[int(solution.sigma_max.argmax())])
+    stress, t_stress, position = solution.peak_stress()   # between the samples too
     if not stress > 0.0:          # rigid plate (M = 2): no bending, no time or place of a peak
         t_stress = position = math.nan
     t0 = float(solution.t0_separation)

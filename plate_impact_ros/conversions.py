@@ -347,7 +347,8 @@ def impact_summary(solution, span, yield_stress):
     -------
     dict
         ``peak_force`` [N] (largest |force_per_span| x span), ``peak_force_time`` [s],
-        ``peak_stress`` [Pa] (largest ``sigma_max``), ``peak_stress_time`` [s],
+        ``peak_stress`` [Pa] (``Solution.peak_stress``: between the samples too, where every
+        sample is finite; else the largest finite ``sigma_max``), ``peak_stress_time`` [s],
         ``peak_stress_position`` (s), ``yield_ratio`` (peak stress / yield stress),
         ``samples``, ``t_reached`` (L/U), ``duration`` [s].
     """
@@ -362,11 +363,15 @@ def impact_summary(solution, span, yield_stress):
     finite_force = np.where(np.isfinite(force), force, -np.inf)
     finite_stress = np.where(np.isfinite(stress), stress, -np.inf)
     k_force, k_stress = int(np.argmax(finite_force)), int(np.argmax(finite_stress))
+    peak = (float(stress[k_stress]), float(times[k_stress]),
+            float(np.asarray(solution.sigma_max_position)[k_stress]))
+    if np.all(np.isfinite(stress)):
+        sigma, t_peak, s_peak = solution.peak_stress()
+        peak = sigma, t_peak * solution.time_scale, s_peak
     summary.update(
         peak_force=float(force[k_force]), peak_force_time=float(times[k_force]),
-        peak_stress=float(stress[k_stress]), peak_stress_time=float(times[k_stress]),
-        peak_stress_position=float(np.asarray(solution.sigma_max_position)[k_stress]),
-        yield_ratio=float(stress[k_stress]) / yield_stress,
+        peak_stress=peak[0], peak_stress_time=peak[1], peak_stress_position=peak[2],
+        yield_ratio=peak[0] / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))
     if held_by_hull(solution):
         transmitted = np.abs(np.asarray(solution.transmitted_force_per_span)) * span

@@ -161,8 +161,9 @@ def levels(solution, yield_stress):
 
 
 def test_impact_status_levels_against_yield(elastic):
-    peak = float(np.max(elastic.sigma_max))
-    assert peak > 1e6
+    # the summary's peak stress is the one between the samples (Solution.peak_stress)
+    peak = elastic.peak_stress()[0]
+    assert peak >= float(np.max(elastic.sigma_max)) > 1e6
     level, values, message = levels(elastic, 2.0 * peak)   # 50 % of yield
     assert level == DiagnosticStatus.OK
     assert float(values['peak_stress']) == pytest.approx(peak, rel=1e-8)

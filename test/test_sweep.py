@@ -70,12 +70,13 @@ def test_sweep_api_in_process_matches_elastic_solve():
         values = parameters.resolve({'solver.modes': 3, 'solver.t_end': 0.05,
                                      'impact.horizontal_speed': row['horizontal_speed_m_per_s']})
         sol = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
-        stress, t_stress = sol.peak('sigma_max')
-        assert stress > 1e6 and row['peak_stress_Pa'] == stress   # same process: identical
+        # the peak between the samples too, at least the largest sample
+        stress, t_stress, s_stress = sol.peak_stress()
+        assert stress >= sol.peak('sigma_max')[0] > 1e6
+        assert row['peak_stress_Pa'] == stress   # same process: identical
         assert row['peak_stress_time_s'] == t_stress * sol.time_scale
-        i = int(sol.sigma_max.argmax())
-        assert row['peak_stress_s'] == sol.sigma_max_position[i]
-        assert row['peak_stress_position_m'] == sol.sigma_max_position[i] * 2.5
+        assert row['peak_stress_s'] == s_stress
+        assert row['peak_stress_position_m'] == s_stress * 2.5
 
 
 def test_other_varied_parameter_gets_its_column():

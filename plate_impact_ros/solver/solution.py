@@ -188,8 +188,10 @@ class Solution:
             np.maximum(envelope, block, out=envelope)
         return envelope * abs(self.groups['stress_scale'])
 
-    def _stress_max(self, stations):
+    def _stress_max(self, stations, a=None):
         """Return ``(|sigma| max over stations, its station index)`` for every sample.
+
+        ``a``: other principal coordinates (rows of M) than the samples'.
 
         ``kernel.stress_peaks``: the (samples x stations) table of ``_stress`` is never held
         whole, each sample's row searched by bounded intervals (0.8 ms for the 2538 x 401
@@ -197,7 +199,7 @@ class Solution:
         numpy's whole table).
         """
         table = np.ascontiguousarray(self._model.modes.values(stations)[2].T)
-        return kernel.stress_peaks(np.ascontiguousarray(self.a), table,
+        return kernel.stress_peaks(np.ascontiguousarray(self.a if a is None else a), table,
                                    float(self.groups['stress_scale']),
                                    self._model.modes.derivative_bounds((2, 4)),
                                    float(stations[1] - stations[0]))
@@ -257,14 +259,13 @@ class Solution:
         two samples ``a(t)`` is the quintic Hermite interpolant of ``a, a', a''`` at both
         (the solver's own values; interpolation error ``O(h^6) a^(6)``); ``|sigma|`` is
         evaluated at ``points`` times of the two intervals beside each of the ``candidates``
-        largest samples, at the ``stress_stations``. NaN without samples.
+        largest samples, at the ``stress_stations`` (``kernel.stress_peaks``, as the samples'
+        ``sigma_max``). NaN without samples.
         """
         count = len(self.t)
         if count == 0:
             return math.nan, math.nan, math.nan
         stations = np.linspace(0.0, 1.0, self.settings.stress_stations)
-        table = self._model.modes.values(stations)[2].T                 # (M, stations)
-        scale = self.groups['stress_scale']
         u = np.linspace(0.0, 1.0, points + 1)[:, None]
         u3, u4, u5 = u ** 3, u ** 4, u ** 5
         basis = (1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5, u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5,
@@ -272,6 +273,7 @@ class Solution:
                  -4.0 * u3 + 7.0 * u4 - 3.0 * u5, 0.5 * (u3 - 2.0 * u4 + u5))
         best = (float(self.sigma_max.max()), float(self.t[int(self.sigma_max.argmax())]),
                 float(self.sigma_max_position[int(self.sigma_max.argmax())]))
+        rows, times = [], []
         for i in np.argsort(-self.sigma_max)[:candidates]:
             for j in (i - 1, i):
                 if j < 0 or j + 1 >= count:
@@ -279,18 +281,20 @@ class Solution:
                 h = self.t[j + 1] - self.t[j]
                 ends = (self.a[j], h * self.a_dot[j], h * h * self.a_ddot[j], self.a[j + 1],
                         h * self.a_dot[j + 1], h * h * self.a_ddot[j + 1])
-                a = sum(weight * value for weight, value in zip(basis, ends))
-                stress = np.abs(np.einsum('ik,kj->ij', a, table)) * scale
-                k, where = np.unravel_index(int(stress.argmax()), stress.shape)
-                if stress[k, where] > best[0]:
-                    best = (float(stress[k, where]), float(self.t[j] + u[k, 0] * h),
-                            float(stations[where]))
+                rows.append(sum(weight * value for weight, value in zip(basis, ends)))
+                times.append(self.t[j] + u[:, 0] * h)
+        if rows:
+            peaks, where = self._stress_max(stations, np.concatenate(rows))
+            k = int(np.argmax(peaks))
+            if peaks[k] > best[0]:
+                best = (float(peaks[k]), float(np.concatenate(times)[k]),
+                        float(stations[where[k]]))
         return best
 
     def summary(self):
         """Return one line for humans: stop reason, peak force and stress in SI units."""
         force, t_force = self.peak('force_per_span')
-        stress, t_stress = self.peak('sigma_max')
+        stress, t_stress, _s = self.peak_stress()
         yield_stress = self.problem.yield_stress
         return (f'stop: {self.stop_reason} at t = {self.stop_time:.4f} L/U '
                 f'({self.stop_time * self.time_scale * 1e3:.2f} ms); peak force '

@@ -1,0 +1,33 @@
+"""``Solution.peak_stress``: the peak bending stress between the samples, checked by landing.
+
+The samples of the default step can fall beside a stress peak (the highest modes oscillate
+within a step); ``peak_stress`` finds it from the quintic Hermite interpolant of the
+solver's own ``a, a', a''``. A second solve told to land a sample at that time
+(``pressure_times``) computes the stress there from the equations, not by interpolation.
+"""
+
+import numpy as np
+import pytest
+
+from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+
+
+def test_the_peak_between_the_samples_is_the_stress_a_solve_landing_there_computes():
+    # 5 deg, 20, 7.5 m/s, M = 10 (the bench's sweep, the largest gain of its 100): the
+    # peak lies 3.8e-3 above the largest sample (measured); the solve landing on its time
+    # agrees to 1.5e-7 and at the same station. Allowed 1e-5: the landing changes the last
+    # steps before it, whose local error is of that order (2.5e-6 in F in
+    # test_solver_robustness.py), still 380 times below the gain
+    problem = ImpactProblem(angle_deg=5.0, horizontal_speed=20.0, vertical_speed=7.5)
+    solution = solve(problem, SolverSettings(modes=10))
+    sigma, t_peak, s_peak = solution.peak_stress()
+    largest = solution.peak('sigma_max')[0]
+    assert sigma > largest * (1.0 + 1e-3)
+    assert not np.any(solution.t == t_peak)             # between two samples
+    landed = solve(problem, SolverSettings(modes=10), pressure_times=(t_peak,))
+    i = int(np.argmin(np.abs(landed.t - t_peak)))
+    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    assert landed.sigma_max[i] == pytest.approx(sigma, rel=1e-5)
+    assert landed.sigma_max_position[i] == s_peak
+    # the sample's own peak is the landed run's largest sample there too
+    assert landed.peak('sigma_max')[0] == pytest.approx(sigma, rel=1e-5)
