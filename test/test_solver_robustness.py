@@ -119,9 +119,12 @@ def test_no_bare_math_domain_error_when_the_events_are_missed(monkeypatch):
     # until one crosses the pole (d2' < 0, 'Wagner condition fails', measured) or they
     # underflow (d2' ~ 1e13); a stage may also leave 0 < d1 < d2 or the rear phase's Kutta
     # retry find no root (Heun's method, retired, ended so): which one depends on where the
-    # step sequence lands. The message names the failure and the last accepted state
+    # step sequence lands. The message names the failure and the last accepted state. The
+    # check before the leading edge is off too: where the steps' round-off lets the run reach
+    # its dry length first (generic CPU code), it finds the contact before the pole and stops
     monkeypatch.setattr(driver, 'D2_POLE_RATIO', 0.0)
     monkeypatch.setattr(driver, 'D2_RATE_LARGE', math.inf)
+    monkeypatch.setattr(driver, 'EDGE_CHECK', -math.inf)
     sol = solve(_turning_point_case(), SolverSettings(modes=3))
     assert sol.stop_reason == 'numerical_failure'
     assert 'math domain' not in sol.message
