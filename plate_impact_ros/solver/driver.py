@@ -288,15 +288,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                             continue
                         if first is None:
                             continue      # stopped before a step: run again or step below
-                # the forward contact point moves at most a fraction of the wetted length
-                # (the stepper's start and d2 rules, the runs' too)
-                dt = min(stepper.step_cap(regime), stepper.start_growth * t,
-                         stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
-                         stepper.step_bound(t, ev))
-                closing = (rate if rate is not None else 1.0) - ev.dd2
-                if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
-                    # a small wetted region that closes: it shrinks by at most the same fraction
-                    dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
+                dt = _step_size(stepper, t, ev, regime, rate)
                 pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
                 if pole - t < step / stepper.event_refinement:
                     # the pole of d2' is located to the resolution of a regime switch
@@ -339,50 +331,14 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 previous_dd2, dt_previous = ev.dd2, dt
                 t_new = ev_new.t
                 steps += 1
-                if regime_new != regime:
-                    # leaving a Kutta phase for the rear condition happens at the step start
-                    t_switch = t if regime_new == WAGNER_REAR else t_new
-                    stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
-                                             'resolution': dt})
-                if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
-                    # pinned and the rear condition moves d1 backwards again: release the pin
-                    stepper.pinned = False
-                    ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
-                if stepper.pinned and regime_new == WAGNER_REAR:
-                    records.record_pinned(violations, ev_new)
-                if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
-                    stepper.commit_kutta(ev_new)
-                    rate = (ev_new.d1 - ev.d1) / dt
-                else:
-                    if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
-                        stepper.wake.truncate(ev_new.d1)
-                    rate = ev_new.dd1
-                stepper.remember(regime_new, ev_new, regime_new == regime)
+                ev_new, rate = _commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations)
                 recorder.add(ev_new, regime_new)
                 previous, ev, t, regime = ev, ev_new, t_new, regime_new
-                if ev.a[1] < 0.0:
-                    stop_reason = 'alpha_negative'
-                    stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
-                    message = f'mean angle alpha became negative at t = {stop_time:.5f}'
-                    recorder.pop()
-                    break
-                shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-                if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * step / stepper.event_refinement):
-                    # closing within the event resolution (Delta d2 <= 0.1 (d2 - d1) refines the
-                    # steps on the way); a small wetted length that closes later, e.g. a tiny
-                    # early wetted region, is followed further
-                    stop_reason = 'plate_exit'
-                    stop_time = t + (ev.d2 - ev.d1) / shrink
-                    message = (f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} '
-                               f'shrinking at {shrink:.3g}): the plate leaves the water at '
-                               f't = {stop_time:.5f}')
-                    break
-                if ev.d2 - t >= 1.0:
-                    stop_reason = 'leading_edge_wetted'
-                    stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0,
-                                             t, ev.d2 - t - 1.0)
-                    message = f'wetted region reached the leading edge at t = {stop_time:.5f}'
-                    recorder.pop()
+                stop = _end_stop(stepper, previous, ev, dt)
+                if stop is not None:
+                    stop_reason, stop_time, message = stop
+                    if stop_reason != 'plate_exit':
+                        recorder.pop()      # the step past alpha = 0 or the edge is dropped
                     break
                 if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
                     if targets[0] in pressure_set:
@@ -390,11 +346,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                     if targets[0] in surface_set:
                         surfaces.append(free_surface.profile(stepper, ev))
                     targets.pop(0)
-                if regime == WAGNER_REAR and ev.c1 < 0.0:
-                    records.record_suction(violations, ev)                  # eq. (12)
-                if violations and violations[-1].get('open') and not (
-                        regime == WAGNER_REAR and (ev.c1 < 0.0 or stepper.pinned)):
-                    violations[-1]['open'] = False
+                records.record_rear_episodes(violations, ev, regime == WAGNER_REAR,
+                                             stepper.pinned)
                 if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
                     # the contact found inside a step, landed on by that step taken again: the
                     # samples end with the state at the stop; the check's findings are kept
@@ -511,3 +464,76 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         stop_time, warnings, snapshots, extras)
     solution.warnings.extend(checks.result_warnings(solution))
     return solution
+
+
+def _step_size(stepper, t, ev, regime, rate):
+    """Return the size of the next step from ``ev`` by the stepper's bounds.
+
+    The regime's largest step, the start's growth, the forward contact point moving at most
+    a fraction of the wetted length, the approach to the leading edge or alpha = 0
+    (``Stepper.step_bound``) and a small wetted region that closes shrinking by at most
+    ``CLOSING_FRACTION`` (the compiled runs' ``_plain_step_size`` applies the same bounds).
+    """
+    dt = min(stepper.step_cap(regime), stepper.start_growth * t,
+             stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
+             stepper.step_bound(t, ev))
+    closing = (rate if rate is not None else 1.0) - ev.dd2
+    if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
+        dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
+    return dt
+
+
+def _commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
+    """Commit an accepted step from ``ev`` to ``ev_new``; return ``(ev_new, rate)``.
+
+    Records a regime switch (leaving a Kutta phase for the rear condition at the step's
+    start), releases a pin whose rear condition moves ``d1`` backwards again, records a
+    pinned step, commits the wake (the Kutta node, or the truncation at the rear point) and
+    the Brillouin-Villat history; ``rate`` is ``d1'`` for the next step's bounds.
+    """
+    if regime_new != regime:
+        t_switch = t if regime_new == WAGNER_REAR else ev_new.t
+        stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
+                                 'resolution': dt})
+    if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
+        stepper.pinned = False
+        ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
+    if stepper.pinned and regime_new == WAGNER_REAR:
+        records.record_pinned(violations, ev_new)
+    if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
+        stepper.commit_kutta(ev_new)
+        rate = (ev_new.d1 - ev.d1) / dt
+    else:
+        if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
+            stepper.wake.truncate(ev_new.d1)
+        rate = ev_new.dd1
+    stepper.remember(regime_new, ev_new, regime_new == regime)
+    return ev_new, rate
+
+
+def _end_stop(stepper, previous, ev, dt):
+    """Return ``(stop_reason, stop_time, message)`` if the step to ``ev`` ends the impact.
+
+    ``alpha_negative`` and ``leading_edge_wetted`` interpolated between the two states (the
+    caller drops the step past them); ``plate_exit`` when the wetted region closes within
+    the events' resolution (Delta d2 <= 0.1 (d2 - d1) refines the steps on the way; a small
+    wetted length that closes later, e.g. a tiny early wetted region, is followed further).
+    None otherwise.
+    """
+    t = ev.t
+    if ev.a[1] < 0.0:
+        stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
+        return ('alpha_negative', stop_time,
+                f'mean angle alpha became negative at t = {stop_time:.5f}')
+    shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
+    if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * stepper.step_nominal / stepper.event_refinement):
+        stop_time = t + (ev.d2 - ev.d1) / shrink
+        return ('plate_exit', stop_time,
+                f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
+                f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
+    if ev.d2 - t >= 1.0:
+        stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0, t,
+                                 ev.d2 - t - 1.0)
+        return ('leading_edge_wetted', stop_time,
+                f'wetted region reached the leading edge at t = {stop_time:.5f}')
+    return None

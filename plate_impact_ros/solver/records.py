@@ -54,6 +54,19 @@ def record_pinned(violations, ev):
                        'where': 'rear_pinned', 'open': True})
 
 
+def record_rear_episodes(violations, ev, rear, pinned):
+    """Record an accepted step's episodes: eq. (12) in the rear phase; close an ended one.
+
+    ``rear``: the step is in the rear Wagner phase; ``pinned``: its rear point is pinned
+    (``record_pinned`` recorded it). A negative rear coefficient ``c1`` opens or extends a
+    suction episode (``record_suction``); an open episode ends at a step that is neither.
+    """
+    if rear and ev.c1 < 0.0:
+        record_suction(violations, ev)
+    if violations and violations[-1].get('open') and not (rear and (ev.c1 < 0.0 or pinned)):
+        violations[-1]['open'] = False
+
+
 def state_text(t, ev, regime):
     """Describe the last accepted state for a failure message."""
     return (f't = {t:.6g}, regime {regime}, d1 = {ev.d1:.6g}, d2 = {ev.d2:.6g}, '
