@@ -180,6 +180,10 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     previous_dd2, dt_previous = ev.dd2, settings.t_start
     bracket = None            # step bound while a located switch lies just ahead
     run = stepper.plain_run
+    # this loop's rules as the compiled runs take them, with the stepper's own fractions
+    rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4] + (stepper.event_refinement,)
+             + RUN_RULES[5:] + (stepper.leading_edge_fraction, stepper.alpha_fraction,
+                                END_LANDING))
 
     def contact(ev, t):
         """Check eq. (11) behind d1 and the dry plate ahead of d2 at ``t``.
@@ -260,10 +264,6 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                                        targets[0] if targets[:-1] else math.nan,
                                        math.nan if bracket is None else bracket,
                                        stepper.step_cap(regime), edge_check])
-                    rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4]
-                             + (stepper.event_refinement,) + RUN_RULES[5:]
-                             + (stepper.leading_edge_fraction, stepper.alpha_fraction,
-                                END_LANDING))
                     if regime == WAGNER_REAR:
                         done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
                             t, ev, rate, limits, recorder, rules)
