@@ -406,8 +406,8 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
         # found, a Wagner turning point's pole included (located on 1/d2'^2, it can lie well
         # after a contact ahead of d2, e.g. at the leading edge, that a check would have
         # found). Not the leading edge's stop: the state before its step is as close to the
-        # edge as the approach lands it, where the gap ahead closes with the dry length
-        # (docs/validation.md)
+        # edge as the approach lands it, where the gap ahead closes with the dry length; the
+        # check at EDGE_CHECK's dry length covers the approach instead (docs/validation.md)
         kept = previous if stop_reason == 'alpha_negative' else ev
         unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end') or (
             stop_reason == 'free_surface_contact' and not checked_contact)   # a pole
