@@ -300,7 +300,7 @@ def _assert_lands_at_its_peak(default, fine, stop):
 def test_the_last_sample_before_alpha_turns_negative_lands_next_to_the_stop():
     # the paper's ventilated case: the force rises steeply as alpha falls to zero, and the
     # peak force is the last sample before the alpha_negative stop. etd4's steps approach
-    # that stop (Stepper.step_bound, kernel._end_bound) down to the events' resolution
+    # that stop (kernel._step_bounds, kernel._end_bound) down to the events' resolution
     # h/64 and then land h/64/END_LANDING short of the predicted zero: measured 1.02
     # landings before the stop, the peak 9.0e-5 from the force at the stop; landing anywhere
     # within h/64 it was 1.8e-3 low, and without the bound 10 %

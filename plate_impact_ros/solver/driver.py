@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from plate_impact_ros.solver import checks, free_surface, records
+from plate_impact_ros.solver import checks, free_surface, kernel, records
 from plate_impact_ros.solver.events import advance
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.integrator import (
@@ -288,7 +288,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                             continue
                         if first is None:
                             continue      # stopped before a step: run again or step below
-                dt = _step_size(stepper, t, ev, regime, rate)
+                dt = _step_size(stepper, t, ev, regime, rate, rules)
                 pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
                 if pole - t < step / stepper.event_refinement:
                     # the pole of d2' is located to the resolution of a regime switch
@@ -466,17 +466,16 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     return solution
 
 
-def _step_size(stepper, t, ev, regime, rate):
+def _step_size(stepper, t, ev, regime, rate, rules):
     """Return the size of the next step from ``ev`` by the stepper's bounds.
 
-    The regime's largest step, the start's growth, the forward contact point moving at most
-    a fraction of the wetted length, the approach to the leading edge or alpha = 0
-    (``Stepper.step_bound``) and a small wetted region that closes shrinking by at most
-    ``CLOSING_FRACTION`` (the compiled runs' ``_plain_step_size`` applies the same bounds).
+    ``kernel._step_bounds`` (the regime's largest step, the start's growth, the forward
+    contact point moving at most a fraction of the wetted length, the approaches to the
+    leading edge and to alpha = 0; the compiled runs' bounds too), and a small wetted region
+    that closes shrinking by at most ``CLOSING_FRACTION`` (a step the runs leave to this loop).
     """
-    dt = min(stepper.step_cap(regime), stepper.start_growth * t,
-             stepper.d2_step_fraction * (ev.d2 - ev.d1) / max(ev.dd2, 1e-300),
-             stepper.step_bound(t, ev))
+    dt = kernel._step_bounds(t, ev.d1, ev.d2, ev.dd2, ev.a[1], ev.ad[1], stepper.step_cap(regime),
+                             stepper.start_growth, stepper.step_nominal, rules)
     closing = (rate if rate is not None else 1.0) - ev.dd2
     if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
         dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)

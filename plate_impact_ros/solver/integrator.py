@@ -75,8 +75,8 @@ END_LANDING = 64          # an approach to an end (alpha = 0, the edge) lands 1/
 # paper's case errs the same at 2.88e-3 (docs/integrator2.md)
 D2_STEP_FRACTION = 0.4
 CLOSING_FRACTION = 0.1    # largest shrink of a small closing wetted region per step (driver)
-LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (step_bound)
-ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (step_bound)
+LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (kernel._step_bounds)
+ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (kernel._step_bounds)
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
 CORRECTOR_POINTS = 4      # accepted roots kept for the stages' first guesses
@@ -103,7 +103,7 @@ class Stepper:
         self.d2_step_fraction = D2_STEP_FRACTION
         # the pressure near the leading edge drives the modes where they are largest
         # (psi_k(1) = +-2): the last steps before that stop carry the peak stress of a
-        # non-ventilated impact (step_bound, docs/integrator2.md)
+        # non-ventilated impact (kernel._step_bounds, docs/integrator2.md)
         self.leading_edge_fraction = LEADING_EDGE_FRACTION
         self.alpha_fraction = ALPHA_FRACTION
         # a regime switch and a turning point are located to step_nominal / event_refinement
@@ -388,30 +388,6 @@ class Stepper:
         if regime == TRAILING_EDGE and not self.switches:
             return self.step_trailing_edge
         return self.step_nominal
-
-    def step_bound(self, t, ev):
-        """Return the bound of a step approaching the end at the leading edge or alpha = 0.
-
-        ``leading_edge_fraction`` of the time left until the wetted region reaches the leading
-        edge, ``(t + 1 - d2) / (d2' - 1)`` (while ``d2' > 1``), and ``alpha_fraction`` of the
-        time left until the mean angle's coordinate ``a_1`` reaches zero at its present rate
-        (while it falls), neither below the events' resolution but for one step that lands
-        next to the predicted end (``kernel._end_bound``; the step that crosses ends the
-        impact, its last sample before); inf with the fractions 0. The loads
-        are largest at either end: the pressure at the leading edge drives the modes where
-        they are largest, and the force of a ventilated impact rises steeply as alpha falls to
-        zero (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
-        """
-        bound = math.inf
-        floor = self.step_nominal / self.event_refinement
-        closing = ev.dd2 - 1.0
-        if self.leading_edge_fraction > 0.0 and closing > 0.0:
-            bound = kernel._end_bound((t + 1.0 - ev.d2) / closing, self.leading_edge_fraction,
-                                      floor, END_LANDING)
-        if self.alpha_fraction > 0.0 and ev.ad[1] < 0.0 < ev.a[1]:
-            bound = min(bound, kernel._end_bound(ev.a[1] / -ev.ad[1], self.alpha_fraction,
-                                                 floor, END_LANDING))
-        return bound
 
     def checkpoint(self):
         """Return what an accepted step changes in the stepper, for ``restore``.

@@ -112,7 +112,8 @@ from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
                                                   WAGNER_REAR_CODE)
 from plate_impact_ros.solver.kernel.runs import (contact_gaps, _end_bound, _first_argmin,
                                                  kutta_run, _plain_after, _plain_step_size,
-                                                 rear_run, _record_sample, _run_check)
+                                                 rear_run, _record_sample, _run_check,
+                                                 _step_bounds)
 from plate_impact_ros.solver.kernel.etd import (etd_kutta_step, etd_rear_step, frozen_memo,
                                                 phi_table)
 
@@ -128,7 +129,8 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            'OUT_OF_DOMAIN', '_rear_eval', 'resolve_kutta', '_resolve_kutta',
            '_secant', 'SINGULAR', 'TRAILING_EDGE_CODE', '_unpack', 'WAGNER_REAR_CODE',
            'contact_gaps', '_end_bound', '_first_argmin', 'kutta_run', '_plain_after',
-           '_plain_step_size', 'rear_run', '_record_sample', '_run_check', 'etd_kutta_step',
+           '_plain_step_size', 'rear_run', '_record_sample', '_run_check', '_step_bounds',
+           'etd_kutta_step',
            'etd_rear_step', 'frozen_memo', 'phi_table']
 
 _MODULES = (cache, evaluation, elevation, blocks, stress, steps, runs, etd)
@@ -201,10 +203,10 @@ def warm_up():
     from plate_impact_ros.solver.integrator import END_LANDING
     from plate_impact_ros.solver.samples import SampleRecorder
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
-    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan, 1e-4])
+    limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan, 1e-4, -math.inf])
     # the leading-edge and alpha fractions (none) and END_LANDING: the driver's tuple, the
     # same element types (numba compiles a new signature for an int in place of a float)
     rules = RUN_RULES + (0.0, 0.0, END_LANDING)
-    _end_bound(1e-3, 0.5, 1e-5, END_LANDING)     # Stepper.step_bound's call, from Python
+    _step_bounds(0.02, 0.015, 0.05, 2.0, 0.1, -0.1, 1e-4, 0.3, 1e-4, rules)   # the driver's
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
     return time.perf_counter() - clock

@@ -26,7 +26,7 @@ def _end_bound(left, fraction, floor, landing_ratio):
     until at most two are left, one step that lands ``floor / landing_ratio`` short of the
     predicted end (the last sample, where the force is largest, then lies that close to the
     stop instead of anywhere within ``floor``), and the step that crosses.
-    ``Stepper.step_bound`` and ``_plain_step_size`` call it.
+    ``_step_bounds`` calls it.
     """
     if fraction * left >= floor:
         return fraction * left
@@ -37,19 +37,39 @@ def _end_bound(left, fraction, floor, landing_ratio):
 
 
 @compiled()
+def _step_bounds(t, d1, d2, dd2, a1, ad1, cap, growth, step, rules):
+    """Return the largest step from a state: ``driver._step_size``'s bounds, and the runs'.
+
+    ``min(cap, growth t, rules[0] (d2 - d1) / d2')``: the regime's largest step
+    (``Stepper.step_cap``), the geometric start, the forward contact point moving at most a
+    fraction of the wetted length. Then the approaches to the ends: ``rules[8]`` of the time
+    left until the wetted region reaches the leading edge, ``(t + 1 - d2) / (d2' - 1)`` (while
+    ``d2' > 1``), and ``rules[9]`` of the time left until the mean angle's coordinate ``a1``
+    reaches zero at its rate ``ad1`` (while it falls), by ``_end_bound`` with the events'
+    resolution ``step / rules[4]`` and ``rules[10]``; a fraction 0 bounds nothing. The loads
+    are largest at either end: the pressure at the leading edge drives the modes where they
+    are largest, and the force of a ventilated impact rises steeply as alpha falls to zero
+    (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
+    """
+    dt = min(cap, growth * t, rules[0] * (d2 - d1) / max(dd2, 1e-300))
+    if rules[8] > 0.0 and dd2 > 1.0:
+        dt = min(dt, _end_bound((t + 1.0 - d2) / (dd2 - 1.0), rules[8], step / rules[4],
+                                rules[10]))
+    if rules[9] > 0.0 and ad1 < 0.0 < a1:
+        dt = min(dt, _end_bound(a1 / -ad1, rules[9], step / rules[4], rules[10]))
+    return dt
+
+
+@compiled()
 def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
     """Return the step size of ``driver.integrate`` if it is plain, else NaN (``kutta_run``).
 
-    ``a1``, ``ad1``: the mean angle's coordinate and its rate (``Stepper.step_bound``).
+    ``_step_bounds`` with the regime's largest step ``limits[8]``; ``a1``, ``ad1``: the mean
+    angle's coordinate and its rate.
     """
-    step, growth, target = limits[0], limits[1], limits[2]
-    fraction, exit_length, rate_large, min_step = rules[0], rules[1], rules[2], rules[3]
-    dt = min(limits[8], growth * t, fraction * (d2 - d1) / max(dd2, 1e-300))
-    if rules[8] > 0.0 and dd2 > 1.0:        # Stepper.step_bound: the approach to the edge
-        dt = min(dt, _end_bound((t + 1.0 - d2) / (dd2 - 1.0), rules[8], step / rules[4],
-                                rules[10]))
-    if rules[9] > 0.0 and ad1 < 0.0 < a1:   # Stepper.step_bound: the approach to alpha = 0
-        dt = min(dt, _end_bound(a1 / -ad1, rules[9], step / rules[4], rules[10]))
+    step, target = limits[0], limits[2]
+    exit_length, rate_large, min_step = rules[1], rules[2], rules[3]
+    dt = _step_bounds(t, d1, d2, dd2, a1, ad1, limits[8], limits[1], step, rules)
     closing = (1.0 if math.isnan(rate) else rate) - dd2
     if d2 - d1 < exit_length and closing > 0.0:
         return math.nan                     # a small wetted region that closes
@@ -235,7 +255,7 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     ``Stepper.step_cap``; the last ``_plain_after``'s),
     ``rules = (d2 fraction, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
     LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
-    stepper's fractions: ``Stepper.d2_step_fraction``, ``step_bound``); ``check`` as
+    stepper's fractions: ``Stepper.d2_step_fraction``, ``_step_bounds``); ``check`` as
     ``_run_check`` takes it;
     ``record = (scalars, a, a', a'', regimes, index)`` with the ``samples.SampleRecorder``
     columns. Returns the run's state, the blocks, the bracket, ``(next_check, t and gap
