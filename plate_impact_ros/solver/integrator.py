@@ -75,8 +75,8 @@ END_LANDING = 64          # an approach to an end (alpha = 0, the edge) lands 1/
 # paper's case errs the same at 2.88e-3 (docs/integrator2.md)
 D2_STEP_FRACTION = 0.4
 CLOSING_FRACTION = 0.1    # largest shrink of a small closing wetted region per step (driver)
-LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (kernel._step_bounds)
-ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (kernel._step_bounds)
+LEADING_EDGE_FRACTION = 0.1    # largest step before the leading edge is wetted (_step_bounds)
+ALPHA_FRACTION = 0.5           # largest step of the time left until alpha = 0 (_step_bounds)
 ROOT_TOL = 1e-9           # tolerance on u = sqrt(d1 - d1_low): d1 error < 1e-10 << dt^2
 SECANT_ITERATIONS = 8
 CORRECTOR_POINTS = 4      # accepted roots kept for the stages' first guesses
