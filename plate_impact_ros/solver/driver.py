@@ -334,7 +334,7 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 ev_new, rate = _commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations)
                 recorder.add(ev_new, regime_new)
                 previous, ev, t, regime = ev, ev_new, t_new, regime_new
-                stop = _end_stop(stepper, previous, ev, dt)
+                stop = _end_stop(stepper, previous, ev, dt, rules)
                 if stop is not None:
                     stop_reason, stop_time, message = stop
                     if stop_reason != 'plate_exit':
@@ -510,27 +510,27 @@ def _commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
     return ev_new, rate
 
 
-def _end_stop(stepper, previous, ev, dt):
+def _end_stop(stepper, previous, ev, dt, rules):
     """Return ``(stop_reason, stop_time, message)`` if the step to ``ev`` ends the impact.
 
-    ``alpha_negative`` and ``leading_edge_wetted`` interpolated between the two states (the
-    caller drops the step past them); ``plate_exit`` when the wetted region closes within
-    the events' resolution (Delta d2 <= 0.1 (d2 - d1) refines the steps on the way; a small
-    wetted length that closes later, e.g. a tiny early wetted region, is followed further).
-    None otherwise.
+    ``kernel._end_of_impact``'s stops (the compiled runs leave a step that ends the impact
+    to this loop): ``alpha_negative`` and ``leading_edge_wetted`` interpolated between the two
+    states (the caller drops the step past them), ``plate_exit`` extrapolated to a closed
+    wetted region. None otherwise.
     """
     t = ev.t
-    if ev.a[1] < 0.0:
+    shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
+    end = kernel._end_of_impact(t, ev.d1, ev.d2, ev.a[1], shrink, stepper.step_nominal, rules)
+    if end == kernel.ALPHA_END:
         stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
         return ('alpha_negative', stop_time,
                 f'mean angle alpha became negative at t = {stop_time:.5f}')
-    shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-    if ev.d2 - ev.d1 < min(EXIT_LENGTH, shrink * stepper.step_nominal / stepper.event_refinement):
+    if end == kernel.EXIT_END:
         stop_time = t + (ev.d2 - ev.d1) / shrink
         return ('plate_exit', stop_time,
                 f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
                 f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
-    if ev.d2 - t >= 1.0:
+    if end == kernel.EDGE_END:
         stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0, t,
                                  ev.d2 - t - 1.0)
         return ('leading_edge_wetted', stop_time,

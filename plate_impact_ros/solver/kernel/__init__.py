@@ -110,7 +110,8 @@ from plate_impact_ros.solver.kernel.steps import (ABANDONED_CODE, BRACKET_SCAN,
                                                   resolve_kutta, _resolve_kutta,
                                                   _secant, SINGULAR, TRAILING_EDGE_CODE, _unpack,
                                                   WAGNER_REAR_CODE)
-from plate_impact_ros.solver.kernel.runs import (contact_gaps, _end_bound, _first_argmin,
+from plate_impact_ros.solver.kernel.runs import (ALPHA_END, contact_gaps, EDGE_END, _end_bound,
+                                                 _end_of_impact, EXIT_END, _first_argmin,
                                                  kutta_run, _plain_after, _plain_step_size,
                                                  rear_run, _record_sample, _run_check,
                                                  _step_bounds)
@@ -128,7 +129,8 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            'LAYOUT_FIELDS', 'MIXED_CODE', 'NO_INTERVAL', 'NO_ROOT', 'NOT_CONVERGED', 'OK',
            'OUT_OF_DOMAIN', '_rear_eval', 'resolve_kutta', '_resolve_kutta',
            '_secant', 'SINGULAR', 'TRAILING_EDGE_CODE', '_unpack', 'WAGNER_REAR_CODE',
-           'contact_gaps', '_end_bound', '_first_argmin', 'kutta_run', '_plain_after',
+           'ALPHA_END', 'contact_gaps', 'EDGE_END', '_end_bound', '_end_of_impact', 'EXIT_END',
+           '_first_argmin', 'kutta_run', '_plain_after',
            '_plain_step_size', 'rear_run', '_record_sample', '_run_check', '_step_bounds',
            'etd_kutta_step',
            'etd_rear_step', 'frozen_memo', 'phi_table']
@@ -208,5 +210,6 @@ def warm_up():
     # same element types (numba compiles a new signature for an int in place of a float)
     rules = RUN_RULES + (0.0, 0.0, END_LANDING)
     _step_bounds(0.02, 0.015, 0.05, 2.0, 0.1, -0.1, 1e-4, 0.3, 1e-4, rules)   # the driver's
+    _end_of_impact(0.02, 0.015, 0.05, 0.1, 1.0, 1e-4, rules)                   # calls
     stepper.rear_run(0.02, ev, ev.dd1, limits, SampleRecorder(3), rules)
     return time.perf_counter() - clock

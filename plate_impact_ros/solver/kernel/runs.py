@@ -16,6 +16,9 @@ from plate_impact_ros.solver.kernel.etd import etd_kutta_step, etd_rear_step
 from plate_impact_ros.solver.kernel.steps import (_unpack, BRILLOUIN_VILLAT_CODE, OK,
                                                   OUT_OF_DOMAIN, WAGNER_REAR_CODE)
 
+# the stops of a state (``_end_of_impact``)
+ALPHA_END, EXIT_END, EDGE_END = 1, 2, 3
+
 
 @compiled()
 def _end_bound(left, fraction, floor, landing_ratio):
@@ -81,7 +84,28 @@ def _plain_step_size(t, d1, d2, dd2, rate, a1, ad1, limits, rules):
 
 
 @compiled()
-def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
+def _end_of_impact(t, d1, d2, a1, shrink, step, rules):
+    """Return the stop a state ends the impact with (0: none, else a code ``*_END``).
+
+    In this order: the mean angle's coordinate ``a1`` below zero (``alpha_negative``); the
+    wetted region closing within the events' resolution, ``d2 - d1 < min(rules[1],
+    shrink step / rules[4])`` with ``shrink = d1' - d2'`` (``plate_exit``: ``Delta d2 <= 0.1
+    (d2 - d1)`` refines the steps on the way, and a small wetted length that closes later,
+    e.g. a tiny early wetted region, is followed further); the wetted region at the leading
+    edge, ``d2 - t >= 1`` (``leading_edge_wetted``). ``driver._end_stop`` and the runs'
+    ``_plain_after`` call it.
+    """
+    if a1 < 0.0:
+        return ALPHA_END
+    if d2 - d1 < min(rules[1], shrink * step / rules[4]):
+        return EXIT_END
+    if d2 - t >= 1.0:
+        return EDGE_END
+    return 0
+
+
+@compiled()
+def _plain_after(t_n, d1_n, d2_n, a1_n, shrink, out, m, done, limits, rules):
     """Return True if a result needs of the driver only its commit (see ``kutta_run``).
 
     ``check_evaluation``, and none of the stops (``alpha < 0``, the plate exit, the leading
@@ -92,14 +116,14 @@ def _plain_after(t_n, d1_n, d2_n, shrink, out, m, done, limits, rules):
     """
     step, t_end = limits[0], limits[4]
     steps_left, first_target = int(limits[5]), limits[6]
-    exit_length, refinement, landing = rules[1], rules[4], rules[5]
+    landing = rules[5]
     dd2_n = out[1]
     total = dd2_n + out[7] + out[3] + out[4]                # check_evaluation
     for j in range(m):
         total += out[17 + j]
     return not (not math.isfinite(total) or d2_n <= d1_n or dd2_n <= 0.0
-                or d2_n - d1_n < min(exit_length, shrink * step / refinement)
-                or d2_n - t_n >= 1.0 or abs(t_n - first_target) <= landing * 10
+                or _end_of_impact(t_n, d1_n, d2_n, a1_n, shrink, step, rules) != 0
+                or abs(t_n - first_target) <= landing * 10
                 or t_n >= t_end - landing or done + 1 >= steps_left
                 or t_n + 1.0 - d2_n <= limits[9])
 
@@ -300,9 +324,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
         if plain:
             appended = d1_n > x[count - 1] + node_tol
             count_n = count + 1 if appended else count
-            plain = (a_n[1] >= 0.0
-                     and _plain_after(t_n, d1_n, d2_n, (d1_n - d1) / dt - out[1], out, m,
-                                      done, limits, rules))
+            plain = _plain_after(t_n, d1_n, d2_n, a_n[1], (d1_n - d1) / dt - out[1], out, m,
+                                 done, limits, rules)
         if not plain:
             pending = True
             p_code, p_d1, p_out, p_a, p_ad, p_d2, p_dt = code, d1_n, out, a_n, ad_n, d2_n, dt
@@ -408,8 +431,8 @@ def rear_run(t, a, ad, add, d1, d2, dd1, dd2, rate, kind, limits, rules, check, 
         t_n = t + dt
         plain = status[0] == OK and d1_n > t_n
         if plain:
-            plain = (out[15] <= 0.0 and out[9] >= 0.0 and a_n[1] >= 0.0
-                     and _plain_after(t_n, d1_n, d2_n, out[0] - out[1], out, m, done,
+            plain = (out[15] <= 0.0 and out[9] >= 0.0
+                     and _plain_after(t_n, d1_n, d2_n, a_n[1], out[0] - out[1], out, m, done,
                                       limits, rules))
         truncate = False
         if plain:
