@@ -31,3 +31,17 @@ def test_the_peak_between_the_samples_is_the_stress_a_solve_landing_there_comput
     assert landed.sigma_max_position[i] == s_peak
     # the sample's own peak is the landed run's largest sample there too
     assert landed.peak('sigma_max')[0] == pytest.approx(sigma, rel=1e-5)
+
+
+def test_the_yield_note_takes_the_peak_between_the_samples():
+    # the same impact with the yield stress between its largest sample (319.77 MPa) and the
+    # peak between the samples (320.98 MPa): the plate yields by the peak the summaries
+    # report, and the solution's note says so with that peak
+    largest, peak = 319.77e6, 320.98e6
+    problem = ImpactProblem(angle_deg=5.0, horizontal_speed=20.0, vertical_speed=7.5,
+                            yield_stress=0.5 * (largest + peak))
+    solution = solve(problem, SolverSettings(modes=10))
+    assert solution.peak('sigma_max')[0] < problem.yield_stress < solution.peak_stress()[0]
+    notes = [note for note in solution.warnings if 'plate.yield_stress' in note]
+    assert len(notes) == 1
+    assert f'{solution.peak_stress()[0] / 1e6:.4g} MPa' in notes[0]

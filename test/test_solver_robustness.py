@@ -17,7 +17,8 @@ import re
 import numpy as np
 import pytest
 
-from plate_impact_ros.solver import checks, driver, events, ImpactProblem, SolverSettings, solve
+from plate_impact_ros.solver import (checks, driver, events, free_surface, ImpactProblem,
+                                     SolverSettings, solve)
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.integrator import EVENT_REFINEMENT, Stepper
@@ -425,9 +426,10 @@ def test_a_contact_before_the_leading_edge_is_found_by_the_check_at_the_edge(mon
     assert unchecked.stop_reason == 'leading_edge_wetted'
     assert unchecked.stop_time > solution.stop_time + 5e-3
     assert unchecked.peak('sigma_max')[0] > 1.1 * solution.peak('sigma_max')[0]
-    # where it finds nothing the check changes no state and no other check's time: the
-    # paper's plate, non-ventilated, reaches the edge in the same steps (the step at the
-    # check's dry length committed by the driver instead of the compiled run: 1e-12, round-off)
+    # where it finds nothing the check changes no step: the paper's plate, non-ventilated,
+    # reaches the edge in the same steps (the step at the check's dry length committed by the
+    # driver instead of the compiled run: 1e-12, round-off; the check may add eq. (11)
+    # findings behind d1 to the violations)
     monkeypatch.undo()
     plain = ImpactProblem(), SolverSettings(ventilation=False)
     edge = solve(*plain)
@@ -438,6 +440,40 @@ def test_a_contact_before_the_leading_edge_is_found_by_the_check_at_the_edge(mon
     assert abs(edge.stop_time - without.stop_time) <= 1e-12
     for name in ('sigma_max', 'force_per_span'):
         assert np.allclose(getattr(edge, name), getattr(without, name), rtol=1e-12, atol=0.0)
+
+
+def test_the_check_before_the_edge_leaves_the_other_checks_where_they_were(monkeypatch):
+    # the paper's plate, non-ventilated, by the driver's loop alone (every check visible
+    # here), with the check before the edge moved to a dry length of 0.3 so that checks every
+    # 0.01 follow it (3, measured): its check times are those without it and one more, at
+    # the first step with that dry length; the stop is the same
+    problem, settings = ImpactProblem(), SolverSettings(ventilation=False)
+    original = free_surface.contact_check
+
+    def checked(edge_length):
+        times = []
+
+        def spy(stepper, ev):
+            times.append(ev.t)
+            return original(stepper, ev)
+
+        monkeypatch.setattr(free_surface, 'contact_check', spy)
+        monkeypatch.setattr(driver, 'EDGE_CHECK', edge_length)
+        stepper = Stepper(problem, settings, checks.check_inputs(problem, settings))
+        stepper.plain_run = False
+        return times, integrate(stepper)
+
+    with_edge, solution = checked(0.3)
+    without_edge, reference = checked(-math.inf)
+    extra = sorted(set(with_edge) - set(without_edge))
+    assert len(extra) == 1 and set(without_edge) <= set(with_edge)
+    assert len(with_edge) == len(without_edge) + 1
+    assert sum(t > extra[0] for t in with_edge) >= 2          # checks after it (3 measured)
+    i = int(np.searchsorted(solution.t, extra[0]))
+    assert solution.t[i] == extra[0] and 1.0 + solution.t[i] - solution.d2[i] <= 0.3
+    assert 1.0 + solution.t[i - 1] - solution.d2[i - 1] > 0.3
+    assert solution.stop_reason == reference.stop_reason == 'leading_edge_wetted'
+    assert abs(solution.stop_time - reference.stop_time) <= 1e-12
 
 
 def test_a_contact_inside_a_step_is_landed_on():

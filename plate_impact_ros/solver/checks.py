@@ -30,6 +30,10 @@ MAX_CHI = 1000.0              # the self-similar start is solved for 0 <= chi <=
 SUPPORT_MODES = 8             # modes a support moment needs (docs/validation.md)
 MAX_TURN = 0.5                # pitch: the angle may change by this fraction of eps ...
 IMPACT_LENGTH = 0.5           # ... over this many L/U (the paper's impacts: 0.4-0.5 L/U)
+# the largest sample beyond this fraction of the yield stress: the peak between the samples
+# (Solution.peak_stress, 0.8 ms) decides the yield note; it lay at most 3.8e-3 above the
+# largest sample over the bench's sweeps (docs/validation.md), so a tenth is a wide margin
+YIELD_SEARCH = 0.9
 REAR_RATE_FOLD = 20.0         # |d1'| of a rear sample at a fold of eq. 17 (as d2' 20 at the front)
 
 
@@ -158,8 +162,9 @@ def check_inputs(problem, settings):
 def result_warnings(solution):
     """Return warnings where a solution leaves the theory it was solved in, or its resolution.
 
-    The peak bending stress beyond the yield stress (the plate would yield: the elastic
-    stresses beyond it are not the plate's), the largest elastic deflection (modes 2..,
+    The peak bending stress (between the samples, ``Solution.peak_stress``, where the largest
+    sample is beyond ``YIELD_SEARCH`` of it) beyond the yield stress (the plate would yield:
+    the elastic stresses beyond it are not the plate's), the largest elastic deflection (modes 2..,
     on 21 stations) beyond the plate's thickness (small deflections: beyond it the membrane
     stresses of a large deflection matter, which Euler's beam leaves out), and a peak force
     at a fold of eq. (17) (``rear_fold_note``).
@@ -170,6 +175,8 @@ def result_warnings(solution):
     if len(solution) == 0:
         return notes
     peak = float(np.max(np.abs(solution.sigma_max)))
+    if peak > YIELD_SEARCH * problem.yield_stress:
+        peak = solution.peak_stress()[0]        # between the samples, as the summaries report
     if peak > problem.yield_stress:
         ratio = peak / problem.yield_stress
         notes.append(f'the peak bending stress {peak / 1e6:.4g} MPa is {ratio:.3g} times '

@@ -92,8 +92,9 @@ def solve(problem, settings, pressure_times=(), free_surface_times=(), on_sample
     """Solve one impact (eqs. 30-31 with 17-19, 21, 23); return a ``Solution``.
 
     The solution ends at its stop. A free-surface contact ahead of d2, which the checks every
-    ``CHECK_INTERVAL`` find after it, is located by a second pass of the run from a state it
-    kept at or before the last check passed, checked at every step from that check
+    ``CHECK_INTERVAL`` and the one before the leading edge (at the dry length ``EDGE_CHECK``)
+    find after it, is located by a second pass of the run from a state it kept at or before
+    the last check passed, checked at every step from that check
     (``integrate``'s ``locate``); the solution's ``evaluations`` and ``wall_time`` count both
     passes.
 
@@ -139,7 +140,9 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
 
     ``solve`` is the public entry; tests use this directly with a modified stepper (for
     instance a prescribed, very heavy plate). The free surface is checked every
-    ``CHECK_INTERVAL`` and from ``dense_after`` at every step (no compiled runs then).
+    ``CHECK_INTERVAL``, once more at the first step whose dry length ahead is at most
+    ``EDGE_CHECK`` (outside that schedule), and from ``dense_after`` at every step (no
+    compiled runs then).
     A contact ahead of d2 found at a check, or at the last state of a stop no check found,
     lies between that check and the last one passed: with ``locate`` (``solve``) the run goes
     back to a state it kept at or before that check and runs on from there checked at every
@@ -477,7 +480,7 @@ def _step_size(stepper, t, ev, regime, rate, rules):
     dt = kernel._step_bounds(t, ev.d1, ev.d2, ev.dd2, ev.a[1], ev.ad[1], stepper.step_cap(regime),
                              stepper.start_growth, stepper.step_nominal, rules)
     closing = (rate if rate is not None else 1.0) - ev.dd2
-    if ev.d2 - ev.d1 < EXIT_LENGTH and closing > 0.0:
+    if ev.d2 - ev.d1 < rules[1] and closing > 0.0:             # EXIT_LENGTH, as the runs'
         dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
     return dt
 

@@ -256,7 +256,8 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     as by the driver's bracket) stays in
     ``regime`` (0 trailing edge, 1 Brillouin-Villat),
     passes ``check_evaluation``, stops nothing (``alpha``, the plate exit, the leading edge,
-    ``t_end``, the step limit) and is not followed by a landing. For
+    ``t_end``, the step limit), is not followed by a landing and is not the step at which
+    the driver checks the free surface before the leading edge (``limits[9]``). For
     each plain step this does what the driver does (the wake node committed, ``rate``, the
     Brillouin-Villat history of ``Stepper.remember``, one output sample written to
     ``record``, ``Wake.compress`` by ``_compress``: the blocks come back with ``compressed``
