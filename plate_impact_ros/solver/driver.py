@@ -392,18 +392,9 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                 stream.push(STREAM_STEPS, final_until())   # up to the last check: final
         except StreamError as failure:
             stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
-        except NumericalFailure as failure:
-            stop_reason, stop_time = 'numerical_failure', t
-            message = f'{failure} (step from {records.state_text(t, ev, regime)})'
-        except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
-                ValueError) as failure:
-            stop_reason, stop_time = 'numerical_failure', t
-            message = (f'{type(failure).__name__} in the step from '
-                       f'{records.state_text(t, ev, regime)}: {failure}')
         except Exception as failure:  # noqa: B902 - contract: solve never raises once started
             stop_reason, stop_time = 'numerical_failure', t
-            message = (f'internal error ({type(failure).__name__}) in the step from '
-                       f'{records.state_text(t, ev, regime)}: {failure}')
+            message = _failure_message(failure, t, ev, regime)
         contact_after = None
         # the last state kept (alpha < 0 drops the step past it) of a stop that no check
         # found, a Wagner turning point's pole included (located on 1/d2'^2, it can lie well
@@ -467,6 +458,21 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
                         stop_time, warnings, snapshots, extras)
     solution.warnings.extend(checks.result_warnings(solution))
     return solution
+
+
+def _failure_message(failure, t, ev, regime):
+    """Return the message of a ``numerical_failure`` in the step from ``ev`` at ``t``.
+
+    A ``NumericalFailure`` says what failed; an arithmetic or linear-algebra error is named
+    by its type; anything else is an internal error. Each names the state stepped from.
+    """
+    state = records.state_text(t, ev, regime)
+    if isinstance(failure, NumericalFailure):
+        return f'{failure} (step from {state})'
+    if isinstance(failure, (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
+                            ValueError)):
+        return f'{type(failure).__name__} in the step from {state}: {failure}'
+    return f'internal error ({type(failure).__name__}) in the step from {state}: {failure}'
 
 
 def _step_size(stepper, t, ev, regime, rate, rules):
