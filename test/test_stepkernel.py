@@ -12,7 +12,7 @@ import pytest
 
 from plate_impact_ros.solver import checks, free_surface, ImpactProblem, kernel, SolverSettings
 from plate_impact_ros.solver.driver import integrate
-from plate_impact_ros.solver.integrator import NODE_TOL, Stepper
+from plate_impact_ros.solver.integrator import Stepper
 from plate_impact_ros.solver.wake import FAR_BLOCK
 
 CASES = {
@@ -130,7 +130,7 @@ def test_run_check_is_the_drivers_check(name, monkeypatch):
         wake = stepper.wake
         violation, gap = kernel._run_check(
             ev.t, ev.a, ev.d1, ev.d2, wake.x, wake.phi, wake.big_a, wake.count,
-            wake.block_arrays(), stepper.model._constants + (NODE_TOL,), FAR_BLOCK,
+            wake.block_arrays(), stepper.run_constants, FAR_BLOCK,
             stepper._check_args())
         seen.append((bool(found), smallest.get('ahead', math.inf), violation, gap))
         return found, smallest

@@ -274,7 +274,7 @@ class Stepper:
         status[5] = math.nan if self._slope is None else self._slope
         record = () if recorder is None else (recorder.buffers(),)
         result = step(*args, (wake.x, wake.phi, wake.big_a, wake.count, self.compress),
-                      wake.block_arrays(), self.model._constants + (NODE_TOL,), status, *record)
+                      wake.block_arrays(), self.run_constants, status, *record)
         self.model.evaluations += int(status[4])
         if not math.isnan(status[5]):
             self._slope = float(status[5])
@@ -362,6 +362,14 @@ class Stepper:
                 bracket, (next_check, check_t, check_gap, repeat),
                 tuple(attempt) if pending else None)
 
+    @property
+    def run_constants(self):
+        """The model's constants as the compiled calls take them, the node tolerance last.
+
+        Derived at each call: a test may put another model in (``test_integrator.py``).
+        """
+        return self.model._constants + (NODE_TOL,)
+
     def _check_args(self):
         """Return the free-surface check's constants for ``kernel.contact_gaps``."""
         return (self.model.check_weights, free_surface.BEHIND, free_surface.AHEAD,
@@ -375,8 +383,8 @@ class Stepper:
         constants the compiled runs' checks take.
         """
         return kernel.contact_gaps(ev.t, ev.a, ev.d1, ev.d2, wx, wphi, wa,
-                                   self.wake.block_arrays(), self.model._constants + (NODE_TOL,),
-                                   FAR_BLOCK, self._check_args())
+                                   self.wake.block_arrays(), self.run_constants, FAR_BLOCK,
+                                   self._check_args())
 
     def step_cap(self, regime):
         """Return the largest step: ``step_trailing_edge`` before the first switch.
