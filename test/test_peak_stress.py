@@ -28,7 +28,10 @@ def test_the_peak_between_the_samples_is_the_stress_a_solve_landing_there_comput
     i = int(np.argmin(np.abs(landed.t - t_peak)))
     assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
     assert landed.sigma_max[i] == pytest.approx(sigma, rel=1e-5)
-    assert landed.sigma_max_position[i] == s_peak
+    # the same station (measured), allowed its neighbour: two runs, round-off 1.5e-7, may
+    # pick either of two stations 1/400 apart whose stresses lie within it
+    spacing = 1.0 / (solution.settings.stress_stations - 1)
+    assert abs(landed.sigma_max_position[i] - s_peak) <= spacing * (1.0 + 1e-9)
     # the sample's own peak is the landed run's largest sample there too
     assert landed.peak('sigma_max')[0] == pytest.approx(sigma, rel=1e-5)
 
