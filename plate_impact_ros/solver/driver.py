@@ -1,8 +1,9 @@
 """``solve(problem, settings)``: run one impact from the self-similar start to a stop reason.
 
-The loop around ``integrator.Stepper``: step-size selection, regime switches as located
-events, stop reasons with interpolated stop times, pressure snapshots; the output samples
-are kept and handed out by ``samples``.
+The loop around ``integrator.Stepper`` (``Integration``): compiled runs of plain steps and
+the steps they leave to it (their size, switch and commit in ``events``), the free-surface
+checks, the passes that locate a contact, stop reasons with interpolated stop times and
+pressure snapshots; the output samples are kept and handed out by ``samples``.
 It never raises for a numerical failure: ``stop_reason = 'numerical_failure'`` and
 ``message`` say what happened. Input errors raise ``SolverInputError`` before anything is
 computed.
@@ -14,12 +15,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from plate_impact_ros.solver import checks, free_surface, kernel, records
-from plate_impact_ros.solver.events import advance
+from plate_impact_ros.solver import checks, free_surface, records
+from plate_impact_ros.solver.events import advance, commit, end_stop, interpolate, step_size
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.integrator import (
-    END_LANDING, BRILLOUIN_VILLAT, CLOSING_FRACTION, CORRECTOR_POINTS, D2_STEP_FRACTION,
-    EVENT_REFINEMENT, Stepper, TRAILING_EDGE, WAGNER_REAR)
+    END_LANDING, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper, TRAILING_EDGE,
+    WAGNER_REAR)
 from plate_impact_ros.solver.samples import (SampleRecorder, SampleStream, STREAM_STEPS,
                                              StreamError)
 from plate_impact_ros.solver.solution import Solution
@@ -69,12 +70,6 @@ class LoopState(NamedTuple):
     last_violation: list
 
 
-def _interpolate(t0, f0, t1, f1):
-    if f1 == f0:
-        return t1
-    return t0 + (t1 - t0) * f0 / (f0 - f1)
-
-
 def _pole_time(t0, rate0, t1, rate1):
     """Return the time where ``d2'`` extrapolates to infinity, or ``inf`` if it does not grow.
 
@@ -85,7 +80,7 @@ def _pole_time(t0, rate0, t1, rate1):
     """
     if not (rate1 > D2_RATE_LARGE and rate1 > rate0 > 0.0 and t1 > t0):
         return math.inf
-    return _interpolate(t0, rate0 ** -2, t1, rate1 ** -2)
+    return interpolate(t0, rate0 ** -2, t1, rate1 ** -2)
 
 
 def solve(problem, settings, pressure_times=(), free_surface_times=(), on_samples=None):
@@ -149,399 +144,429 @@ def integrate(stepper, pressure_times=(), warnings=(), free_surface_times=(),
     step, the same steps (a second pass; ``dense_after`` is then that check). Without, the
     solution's ``contact_after`` is that check's time (else None) and it ends at the stop.
     """
-    problem, settings, step = stepper.problem, stepper.settings, stepper.step_nominal
-    clock = time.perf_counter()
-    recorder = SampleRecorder(settings.modes)
-    stream = SampleStream(on_samples, stepper.model, problem.groups(), recorder)
-    snapshots = []
-    pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
-    surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
-    targets = sorted(pressure_set | surface_set)
-    targets.append(settings.t_end)
-    surfaces, violations = [], []
-    next_check = min(CHECK_INTERVAL, dense_after)
-    last_check = None         # (t, smallest gap ahead of d2) at the previous check
-    edge_check = EDGE_CHECK   # the dry length of the check before the edge (-inf: made)
-    stop_reason, message, stop_time = None, '', math.nan
-    checked_contact = False   # the stop is a contact ahead found at a check
-    checkpoint = None         # the state before the last step checked at its end (dense)
-    landing = None            # (time, message, findings) of a contact inside that step
-    resume = None             # the first pass's state at a loop start before its last check
-    newer = None              # ... and at its first loop start after that check
-    rewind = None             # a kept state the loop goes back to (a step or a pass again)
-    try:
-        t, ev, _similar = stepper.start_state()
-        check_evaluation(ev)
-    except NumericalFailure as failure:
-        return Solution(problem, settings, stepper.model, recorder.arrays(),
-                        'numerical_failure', str(failure), settings.t_start, warnings, [])
-    regime = TRAILING_EDGE
-    recorder.add(ev, regime)
-    previous = ev             # the state before the last accepted step's
-    rate = None
-    steps = 0
-    previous_dd2, dt_previous = ev.dd2, settings.t_start
-    bracket = None            # step bound while a located switch lies just ahead
-    run = stepper.plain_run
-    # this loop's rules as the compiled runs take them, with the stepper's own fractions
-    rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4] + (stepper.event_refinement,)
-             + RUN_RULES[5:] + (stepper.leading_edge_fraction, stepper.alpha_fraction,
-                                END_LANDING))
+    return Integration(stepper, pressure_times, free_surface_times, on_samples, dense_after,
+                       locate).solution(warnings)
 
-    def contact(ev, t):
+
+# what an iteration of a pass ends with: the next iteration after the samples are handed
+# out, the next at once (a run or a step to be taken again), the pass's stop
+NEXT, AGAIN, STOP = 'next', 'again', 'stop'
+
+
+class Integration:
+    """``integrate``'s loop: one impact's passes, their steps and checks, and its stop.
+
+    An iteration of a pass takes a compiled run of plain steps (``Stepper.kutta_run``,
+    ``rear_run``), or one step here (``python_step``): a step the runs leave to this loop
+    (a regime switch located by ``events.advance``, a turning point, a stop, a check's
+    contact) or every step of a pass checked densely. The attributes from ``t`` to
+    ``edge_check`` with the lists are the loop's state at the top of an iteration, which
+    ``LoopState`` keeps (``keep``) and ``go_back`` restores; ``stop_reason``,
+    ``stop_time``, ``message`` and ``checked_contact`` are the stop of the last pass.
+    """
+
+    def __init__(self, stepper, pressure_times, free_surface_times, on_samples, dense_after,
+                 locate):
+        settings = stepper.settings
+        self.stepper, self.settings, self.step = stepper, settings, stepper.step_nominal
+        self.on_samples, self.dense_after, self.locate = on_samples, dense_after, locate
+        self.clock = time.perf_counter()
+        self.recorder = SampleRecorder(settings.modes)
+        self.stream = SampleStream(on_samples, stepper.model, stepper.problem.groups(),
+                                   self.recorder)
+        self.snapshots, self.surfaces, self.violations = [], [], []
+        self.pressure_set = set(float(v) for v in pressure_times if v > settings.t_start)
+        self.surface_set = set(float(v) for v in free_surface_times if v > settings.t_start)
+        self.targets = sorted(self.pressure_set | self.surface_set) + [settings.t_end]
+        self.next_check = min(CHECK_INTERVAL, dense_after)
+        self.last_check = None        # (t, smallest gap ahead of d2) at the previous check
+        self.edge_check = EDGE_CHECK  # the dry length of the check before the edge (-inf: made)
+        self.stop_reason, self.message, self.stop_time = None, '', math.nan
+        self.checked_contact = False  # the stop is a contact ahead found at a check
+        self.contact_after = None     # the check before a contact a pass did not locate
+        self.checkpoint = None        # the state before the last step checked at its end (dense)
+        self.landing = None           # (time, message, findings) of a contact inside that step
+        self.resume = None      # the first pass's state at a loop start before its last check
+        self.newer = None       # ... and at its first loop start after that check
+        self.rewind = None            # a kept state the loop goes back to (a step or a pass again)
+        # this loop's rules as the compiled runs take them, with the stepper's own fractions
+        self.rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4] + (stepper.event_refinement,)
+                      + RUN_RULES[5:] + (stepper.leading_edge_fraction, stepper.alpha_fraction,
+                                         END_LANDING))
+
+    def solution(self, warnings):
+        """Run the passes from the self-similar start to the stop; return the ``Solution``."""
+        stepper, settings = self.stepper, self.settings
+        try:
+            t, ev, _similar = stepper.start_state()
+            check_evaluation(ev)
+        except NumericalFailure as failure:
+            return Solution(stepper.problem, settings, stepper.model, self.recorder.arrays(),
+                            'numerical_failure', str(failure), settings.t_start, warnings, [])
+        self.t, self.ev, self.regime = t, ev, TRAILING_EDGE
+        self.recorder.add(ev, self.regime)
+        self.previous = ev            # the state before the last accepted step's
+        self.rate = None
+        self.steps = 0
+        self.previous_dd2, self.dt_previous = ev.dd2, settings.t_start
+        self.bracket = None           # step bound while a located switch lies just ahead
+        self.run_pass()
+        while self.again():           # the second pass, from a state the first one kept
+            self.run_pass()
+        return self.finish(warnings)
+
+    def stop(self, reason, stop_time, message, checked=False):
+        """End the pass at ``stop_time`` for ``reason``."""
+        self.stop_reason, self.stop_time, self.message = reason, stop_time, message
+        self.checked_contact = checked
+
+    def run_pass(self):
+        """Run one pass to its stop; a numerical failure is its stop, with its message."""
+        try:
+            while True:
+                if self.rewind is not None:
+                    self.go_back()
+                self.keep()
+                target = next(v for v in self.targets if v > self.t + LANDING_TOL)
+                first = None
+                if (self.stepper.plain_run and not self.stepper.pinned
+                        and not (self.violations and self.violations[-1].get('open'))
+                        and self.t < self.dense_after - LANDING_TOL):
+                    outcome, first = self.compiled_run(target)
+                    if outcome == AGAIN:
+                        continue
+                    if outcome == STOP:
+                        return
+                outcome = self.python_step(target, first)
+                if outcome == STOP:
+                    return
+                if outcome == NEXT:
+                    self.stream.push(STREAM_STEPS, self.final_until())   # up to the last check
+        except StreamError as failure:
+            self.stop('numerical_failure', self.t, str(failure))
+        except Exception as failure:  # noqa: B902 - contract: solve never raises once started
+            self.stop('numerical_failure', self.t,
+                      records.failure_message(failure, self.t, self.ev, self.regime))
+
+    def keep(self):
+        """Keep the state at the top of this iteration where a pass may go back to it.
+
+        The first pass keeps one state at a loop start before its last check passed
+        (``resume``) and one after (``newer``); a pass checked densely keeps every state
+        from ``dense_after`` on (``checkpoint``) until a contact inside a step is landed on.
+        """
+        first_pass = self.dense_after == math.inf
+        if first_pass and self.newer is not None and self.newer.t <= (
+                self.settings.t_start if self.last_check is None else self.last_check[0]):
+            self.resume, self.newer = self.newer, None
+        if (self.t >= self.dense_after and self.landing is None) or (
+                first_pass and self.newer is None):
+            violations = self.violations
+            state = LoopState(self.stepper.checkpoint(), self.t, self.ev, self.previous,
+                              self.regime, self.rate, self.previous_dd2, self.dt_previous,
+                              self.bracket, self.steps, list(self.targets), len(self.snapshots),
+                              len(self.surfaces), self.next_check, self.last_check,
+                              self.edge_check, len(violations),
+                              [dict(item) for item in violations[-1:]])
+            if first_pass:
+                self.newer = state
+            else:
+                self.checkpoint = state
+
+    def go_back(self):
+        """Restore the kept state ``rewind`` (a pass or a step taken again from it)."""
+        state, self.rewind = self.rewind, None
+        (_state, self.t, self.ev, self.previous, self.regime, self.rate, self.previous_dd2,
+         self.dt_previous, self.bracket, self.steps, self.targets, _snapshots, _surfaces,
+         self.next_check, self.last_check, self.edge_check, _violations, _last) = state
+        self.next_check = min(self.next_check, self.dense_after)   # a check passed: dense
+        self.stepper.restore(state.stepper)
+        self.recorder.truncate(self.t)
+        del self.snapshots[state.snapshots:], self.surfaces[state.surfaces:]
+        # the episodes as they stood (an open one may have been extended)
+        self.violations[state.violations - len(state.last_violation):] = state.last_violation
+        if self.landing is not None:
+            self.targets = sorted(self.targets + [self.landing[0]])
+
+    def compiled_run(self, target):
+        """Take the plain steps compiled (``kernel.kutta_run``, ``kernel.rear_run``).
+
+        Runs of ``STREAM_STEPS`` at most with ``on_samples``, else of ``KEEP_STEPS``. Returns
+        ``(outcome, first)``: ``first`` is the first step that is not plain, which comes back
+        unapplied (its attempted and halved sizes) and is carried out by ``python_step``.
+        """
+        stepper, settings, recorder = self.stepper, self.settings, self.recorder
+        recorder.run_room = self.stream.room() if self.on_samples is not None else KEEP_STEPS
+        targets = self.targets
+        limits = np.array([self.step, stepper.start_growth, target, self.next_check,
+                           min(settings.t_end, self.dense_after),
+                           settings.max_steps - self.steps,
+                           targets[0] if targets[:-1] else math.nan,
+                           math.nan if self.bracket is None else self.bracket,
+                           stepper.step_cap(self.regime), self.edge_check])
+        if self.regime == WAGNER_REAR:
+            done, self.ev, self.rate, dd2_run, dt_run, self.bracket, ran, first = (
+                stepper.rear_run(self.t, self.ev, self.rate, limits, recorder, self.rules))
+        else:
+            done, self.ev, self.rate, dd2_run, dt_run, self.bracket, ran, first = (
+                stepper.kutta_run(self.t, self.ev, self.regime, self.rate, limits, recorder,
+                                  self.rules))
+        if not done:
+            return NEXT, first
+        self.steps += done
+        self.t = self.ev.t
+        self.previous_dd2, self.dt_previous = dd2_run, dt_run
+        self.next_check = ran[0]                 # the run's checks without a violation
+        if not math.isnan(ran[1]):
+            self.last_check = (ran[1], ran[2])
+        self.stream.push(until=self.final_until())    # the run's samples up to its check
+        if ran[3]:            # its last step's check found one: made again here
+            stop = self.contact(self.ev, self.t)
+            if stop is not None:
+                self.stop('free_surface_contact', *stop, checked=True)
+                return STOP, None
+            return AGAIN, None
+        return (AGAIN, None) if first is None else (NEXT, first)   # a run again, or the step
+
+    def python_step(self, target, first):
+        """Take one step from the loop's state; return ``NEXT``, ``AGAIN`` or ``STOP``.
+
+        Its size (``events.step_size``, the approach to a Wagner turning point, the landing on
+        ``target`` and a located switch's bracket), the step with its regime switch located
+        (``events.advance``; ``first``: as a compiled run attempted it), the turning point's
+        stop, and the commit; then ``after_step``.
+        """
+        stepper, step = self.stepper, self.step
+        t, ev, regime = self.t, self.ev, self.regime
+        dt = step_size(stepper, t, ev, regime, self.rate, self.rules)
+        pole = _pole_time(t - self.dt_previous, self.previous_dd2, t, ev.dd2)
+        if pole - t < step / stepper.event_refinement:
+            # the pole of d2' is located to the resolution of a regime switch
+            self.stop('free_surface_contact', pole, records.turning_point_message(ev, t, pole))
+            return STOP
+        if pole - t < D2_POLE_RATIO * dt:
+            # resolve the approach to the turning point instead of stepping over it
+            dt = min(dt, D2_POLE_FRACTION * (pole - t))
+        if dt < MIN_STEP:
+            raise NumericalFailure(f'time step {dt:.2e} below {MIN_STEP:g} at t = {t:.6g}')
+        remaining = target - t
+        pieces = math.ceil(remaining / dt - 1e-9)
+        if pieces <= 2:
+            dt = remaining / max(pieces, 1)
+        if self.bracket is not None:
+            # a regime switch was found within the last accepted (halved) step's length
+            # ahead: bisect on that bracket instead of overshooting from the nominal step
+            dt = min(dt, self.bracket)
+        attempted = dt
+        if first is not None:
+            # the run attempted this step size and halved it to first[-2] while the regime
+            # changed (a mismatch is not expected: then the step is taken from scratch)
+            dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
+        ev_new, regime_new, dt = advance(stepper, t, ev, regime, dt, step, self.rate, first)
+        self.bracket = dt if (dt < attempted and regime_new == regime) else None
+        if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
+                                       or ev_new.d2 <= ev.d2):
+            # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
+            # dry plate ahead of d2 over a finite length at once. A step across the pole
+            # ends with d2' negative, huge, or d2 moved backwards (the stage past the pole
+            # had d2' < 0).
+            stop_time = _pole_time(t - self.dt_previous, self.previous_dd2, t, ev.dd2)
+            if not t <= stop_time <= t + dt:
+                stop_time = t + dt if ev_new.d2 <= ev.d2 else t
+            self.stop('free_surface_contact', stop_time,
+                      records.turning_point_message(ev, t, stop_time))
+            return STOP
+        check_evaluation(ev_new)
+        self.previous_dd2, self.dt_previous = ev.dd2, dt
+        t_new = ev_new.t
+        self.steps += 1
+        ev_new, self.rate = commit(stepper, t, ev, regime, ev_new, regime_new, dt,
+                                   self.violations)
+        self.recorder.add(ev_new, regime_new)
+        self.previous, self.ev, self.t, self.regime = ev, ev_new, t_new, regime_new
+        return self.after_step(dt)
+
+    def after_step(self, dt):
+        """Apply what follows an accepted step of ``python_step``; return its outcome.
+
+        The end stops (``events.end_stop``), the outputs at a landed target, the rear episodes of
+        eq. (12), a landed contact, the free-surface check, ``t_end`` and the step limit.
+        """
+        stepper, t, ev = self.stepper, self.t, self.ev
+        stop = end_stop(stepper, self.previous, ev, dt, self.rules)
+        if stop is not None:
+            self.stop(*stop)
+            if stop[0] != 'plate_exit':
+                self.recorder.pop()      # the step past alpha = 0 or the edge is dropped
+            return STOP
+        targets = self.targets
+        if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
+            if targets[0] in self.pressure_set:
+                self.snapshots.append(records.snapshot(stepper.model, ev))
+            if targets[0] in self.surface_set:
+                self.surfaces.append(free_surface.profile(stepper, ev))
+            targets.pop(0)
+        records.record_rear_episodes(self.violations, ev, self.regime == WAGNER_REAR,
+                                     stepper.pinned)
+        landing = self.landing
+        if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
+            # the contact found inside a step, landed on by that step taken again: the
+            # samples end with the state at the stop; the check's findings are kept
+            self.stop('free_surface_contact', t, landing[1], checked=True)
+            self.violations.extend(landing[2])
+            return STOP
+        edge = t + 1.0 - ev.d2 <= self.edge_check
+        if t >= self.next_check or edge:
+            outcome = self.check(edge)
+            if outcome != NEXT:
+                return outcome
+        settings = self.settings
+        if t >= settings.t_end - LANDING_TOL:
+            self.stop('t_end', t, f'end time t_end = {settings.t_end} reached')
+            return STOP
+        if self.steps >= settings.max_steps:
+            raise NumericalFailure(f'step limit {settings.max_steps} reached at t = {t:.6g}')
+        return NEXT
+
+    def check(self, edge):
+        """Check the free surface after a step of this loop; return its outcome.
+
+        A scheduled check, or (``edge``) the check before the edge
+        (``free_surface.CHECK_EDGE_LENGTH``), made once, outside the others' schedule. A
+        contact found inside the step just taken, checked at every step, is landed on: the
+        step is taken again from its start (the loads rise into it; the step's last sample
+        lies up to a step before).
+        """
+        t = self.t
+        found = len(self.violations)
+        scheduled = self.next_check
+        stop = self.contact(self.ev, t)
+        if edge:
+            self.edge_check = -math.inf
+            if t < scheduled:
+                self.next_check = scheduled
+        if stop is None:
+            return NEXT
+        checkpoint = self.checkpoint
+        if (checkpoint is not None and self.landing is None
+                and checkpoint.t + LANDING_TOL < stop[0] < t - LANDING_TOL):
+            self.landing = stop + (self.violations[found:],)
+            self.rewind = checkpoint
+            return AGAIN
+        self.stop('free_surface_contact', *stop, checked=True)
+        return STOP
+
+    def contact(self, ev, t):
         """Check eq. (11) behind d1 and the dry plate ahead of d2 at ``t``.
 
         Returns ``(stop_time, message)`` of a ``free_surface_contact`` stop, or None. The
         kernel's runs make the same check (``kernel._run_check``) and hand a step whose check
         finds a violation to this one.
         """
-        nonlocal next_check, last_check
-        next_check = t + (0.0 if t >= dense_after else CHECK_INTERVAL)
-        found, smallest = free_surface.contact_check(stepper, ev)
-        violations.extend(found)
+        self.next_check = t + (0.0 if t >= self.dense_after else CHECK_INTERVAL)
+        found, smallest = free_surface.contact_check(self.stepper, ev)
+        self.violations.extend(found)
         ahead = [item for item in found if item['where'] == 'ahead']
         if ahead:             # eq. (11) violations behind d1 are reported, not stopped on
             first = ahead[0]
             # contact time: the smallest gap ahead interpolated to zero since the previous
             # check (at it if its gap was already at or below zero, within the tolerance)
             stop_time = t
+            last_check = self.last_check
             if last_check is not None:
-                stop_time = (_interpolate(last_check[0], last_check[1], t, first['gap'])
+                stop_time = (interpolate(last_check[0], last_check[1], t, first['gap'])
                              if last_check[1] > 0.0 else last_check[0])
             return stop_time, (f'free surface touches the dry plate ahead of the wetted part '
                                f'at t = {stop_time:.5f} (checked at t = {t:.5f}: x = '
                                f'{first["x"]:.4f}, gap {first["gap"]:.2e})')
-        last_check = (t, smallest.get('ahead', math.inf))
+        self.last_check = (t, smallest.get('ahead', math.inf))
         return None
 
-    def final_until():
+    def final_until(self):
         """Return the time up to which the samples are final: the last check passed.
 
         A contact found at a check is located between it and the check before, and the
         samples after the contact are dropped; those before the last check passed stay.
         """
-        return -math.inf if last_check is None else last_check[0]
+        return -math.inf if self.last_check is None else self.last_check[0]
 
-    while True:                # passes: the first; again from a kept state, checked densely
-        try:
-            while True:
-                if rewind is not None:
-                    (_state, t, ev, previous, regime, rate, previous_dd2, dt_previous, bracket,
-                     steps, targets, _snapshots, _surfaces, next_check, last_check, edge_check,
-                     _violations, _last) = rewind
-                    next_check = min(next_check, dense_after)   # a check passed there: dense
-                    stepper.restore(rewind.stepper)
-                    recorder.truncate(t)
-                    del snapshots[rewind.snapshots:], surfaces[rewind.surfaces:]
-                    # the episodes as they stood (an open one may have been extended)
-                    violations[rewind.violations - len(rewind.last_violation):] = (
-                        rewind.last_violation)
-                    rewind = None
-                    if landing is not None:
-                        targets = sorted(targets + [landing[0]])
-                first_pass = dense_after == math.inf
-                if first_pass and newer is not None and newer.t <= (
-                        settings.t_start if last_check is None else last_check[0]):
-                    resume, newer = newer, None
-                if (t >= dense_after and landing is None) or (first_pass and newer is None):
-                    state = LoopState(stepper.checkpoint(), t, ev, previous, regime, rate,
-                                      previous_dd2, dt_previous, bracket, steps, list(targets),
-                                      len(snapshots), len(surfaces), next_check, last_check,
-                                      edge_check, len(violations),
-                                      [dict(item) for item in violations[-1:]])
-                    if first_pass:
-                        newer = state
-                    else:
-                        checkpoint = state
-                target = next(v for v in targets if v > t + LANDING_TOL)
-                first = None
-                if (run and not stepper.pinned and not (violations and violations[-1].get('open'))
-                        and t < dense_after - LANDING_TOL):
-                    # the plain steps compiled (kernel.kutta_run, kernel.rear_run); the first
-                    # step that is not plain comes back unapplied and is carried out below
-                    # blocks of STREAM_STEPS at most; without on_samples runs of KEEP_STEPS
-                    recorder.run_room = stream.room() if on_samples is not None else KEEP_STEPS
-                    limits = np.array([step, stepper.start_growth, target, next_check,
-                                       min(settings.t_end, dense_after),
-                                       settings.max_steps - steps,
-                                       targets[0] if targets[:-1] else math.nan,
-                                       math.nan if bracket is None else bracket,
-                                       stepper.step_cap(regime), edge_check])
-                    if regime == WAGNER_REAR:
-                        done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.rear_run(
-                            t, ev, rate, limits, recorder, rules)
-                    else:
-                        done, ev, rate, dd2_run, dt_run, bracket, ran, first = stepper.kutta_run(
-                            t, ev, regime, rate, limits, recorder, rules)
-                    if done:
-                        steps += done
-                        t = ev.t
-                        previous_dd2, dt_previous = dd2_run, dt_run
-                        next_check = ran[0]           # the run's checks without a violation
-                        if not math.isnan(ran[1]):
-                            last_check = (ran[1], ran[2])
-                        stream.push(until=final_until())     # the run's samples up to its check
-                        if ran[3]:    # its last step's check found one: made again here
-                            stop = contact(ev, t)
-                            if stop is not None:
-                                stop_reason = 'free_surface_contact'
-                                stop_time, message = stop
-                                checked_contact = True
-                                break
-                            continue
-                        if first is None:
-                            continue      # stopped before a step: run again or step below
-                dt = _step_size(stepper, t, ev, regime, rate, rules)
-                pole = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
-                if pole - t < step / stepper.event_refinement:
-                    # the pole of d2' is located to the resolution of a regime switch
-                    stop_reason, stop_time = 'free_surface_contact', pole
-                    message = records.turning_point_message(ev, t, pole)
-                    break
-                if pole - t < D2_POLE_RATIO * dt:
-                    # resolve the approach to the turning point instead of stepping over it
-                    dt = min(dt, D2_POLE_FRACTION * (pole - t))
-                if dt < MIN_STEP:
-                    raise NumericalFailure(f'time step {dt:.2e} below {MIN_STEP:g} at t = {t:.6g}')
-                remaining = target - t
-                pieces = math.ceil(remaining / dt - 1e-9)
-                if pieces <= 2:
-                    dt = remaining / max(pieces, 1)
-                if bracket is not None:
-                    # a regime switch was found within the last accepted (halved) step's length
-                    # ahead: bisect on that bracket instead of overshooting from the nominal step
-                    dt = min(dt, bracket)
-                attempted = dt
-                if first is not None:
-                    # the run attempted this step size and halved it to first[-2] while the regime
-                    # changed (a mismatch is not expected: then the step is taken from scratch)
-                    dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
-                ev_new, regime_new, dt = advance(stepper, t, ev, regime, dt, step, rate, first)
-                bracket = dt if (dt < attempted and regime_new == regime) else None
-                if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
-                                               or ev_new.d2 <= ev.d2):
-                    # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
-                    # dry plate ahead of d2 over a finite length at once. A step across the pole
-                    # ends with d2' negative, huge, or d2 moved backwards (the stage past the pole
-                    # had d2' < 0).
-                    stop_reason = 'free_surface_contact'
-                    stop_time = _pole_time(t - dt_previous, previous_dd2, t, ev.dd2)
-                    if not t <= stop_time <= t + dt:
-                        stop_time = t + dt if ev_new.d2 <= ev.d2 else t
-                    message = records.turning_point_message(ev, t, stop_time)
-                    break
-                check_evaluation(ev_new)
-                previous_dd2, dt_previous = ev.dd2, dt
-                t_new = ev_new.t
-                steps += 1
-                ev_new, rate = _commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations)
-                recorder.add(ev_new, regime_new)
-                previous, ev, t, regime = ev, ev_new, t_new, regime_new
-                stop = _end_stop(stepper, previous, ev, dt, rules)
-                if stop is not None:
-                    stop_reason, stop_time, message = stop
-                    if stop_reason != 'plate_exit':
-                        recorder.pop()      # the step past alpha = 0 or the edge is dropped
-                    break
-                if targets[:-1] and abs(t - targets[0]) <= LANDING_TOL * 10:
-                    if targets[0] in pressure_set:
-                        snapshots.append(records.snapshot(stepper.model, ev))
-                    if targets[0] in surface_set:
-                        surfaces.append(free_surface.profile(stepper, ev))
-                    targets.pop(0)
-                records.record_rear_episodes(violations, ev, regime == WAGNER_REAR,
-                                             stepper.pinned)
-                if landing is not None and abs(t - landing[0]) <= LANDING_TOL * 10:
-                    # the contact found inside a step, landed on by that step taken again: the
-                    # samples end with the state at the stop; the check's findings are kept
-                    stop_reason, stop_time, message = 'free_surface_contact', t, landing[1]
-                    violations.extend(landing[2])
-                    checked_contact = True
-                    break
-                edge = t + 1.0 - ev.d2 <= edge_check
-                if t >= next_check or edge:
-                    found = len(violations)
-                    scheduled = next_check
-                    stop = contact(ev, t)
-                    if edge:
-                        # the check before the edge (free_surface.CHECK_EDGE_LENGTH), once,
-                        # outside the others' schedule
-                        edge_check = -math.inf
-                        if t < scheduled:
-                            next_check = scheduled
-                    if stop is not None:
-                        if (checkpoint is not None and landing is None
-                                and checkpoint.t + LANDING_TOL < stop[0] < t - LANDING_TOL):
-                            # checked at every step: the contact lies inside the step just
-                            # taken. Take it again from its start, landing on the contact (the
-                            # loads rise into it; the step's last sample lies up to a step before)
-                            landing = stop + (violations[found:],)
-                            rewind = checkpoint
-                            continue
-                        stop_reason = 'free_surface_contact'
-                        stop_time, message = stop
-                        checked_contact = True
-                        break
-                if t >= settings.t_end - LANDING_TOL:
-                    stop_reason, stop_time = 't_end', t
-                    message = f'end time t_end = {settings.t_end} reached'
-                    break
-                if steps >= settings.max_steps:
-                    raise NumericalFailure(
-                        f'step limit {settings.max_steps} reached at t = {t:.6g}')
-                stream.push(STREAM_STEPS, final_until())   # up to the last check: final
-        except StreamError as failure:
-            stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
-        except Exception as failure:  # noqa: B902 - contract: solve never raises once started
-            stop_reason, stop_time = 'numerical_failure', t
-            message = _failure_message(failure, t, ev, regime)
-        contact_after = None
-        # the last state kept (alpha < 0 drops the step past it) of a stop that no check
-        # found, a Wagner turning point's pole included (located on 1/d2'^2, it can lie well
-        # after a contact ahead of d2, e.g. at the leading edge, that a check would have
-        # found). Not the leading edge's stop: the state before its step is as close to the
-        # edge as the approach lands it, where the gap ahead closes with the dry length; the
-        # check at EDGE_CHECK's dry length covers the approach instead (docs/validation.md)
-        kept = previous if stop_reason == 'alpha_negative' else ev
+    def again(self):
+        """Return whether a second pass follows the pass that stopped, and set it up.
+
+        A contact ahead of d2 found at a check, or at the last state kept (``alpha < 0``
+        drops the step past it) of a stop that no check found, a Wagner turning point's pole
+        included (located on ``1/d2'^2``, it can lie well after a contact ahead of d2, e.g.
+        at the leading edge, that a check would have found), lies between the last check
+        passed and this one (or the stop): ``contact_after``. Not the leading edge's stop:
+        the state before its step is as close to the edge as the approach lands it, where
+        the gap ahead closes with the dry length; the check at ``EDGE_CHECK``'s dry length
+        covers the approach instead (docs/validation.md). With ``locate`` the second pass
+        runs from the state kept at or before that check, the same steps, checked at every
+        step from the check on, which locate the contact.
+        """
+        self.contact_after = None
+        stop_reason = self.stop_reason
+        kept = self.previous if stop_reason == 'alpha_negative' else self.ev
         unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end') or (
-            stop_reason == 'free_surface_contact' and not checked_contact)   # a pole
-        if dense_after == math.inf and (checked_contact or (
-                unchecked and records.contact_ahead(stepper, kept))):
-            # between the last check passed and this one (or the stop); the samples after
-            # that check are not handed out
-            contact_after = settings.t_start if last_check is None else last_check[0]
-            if newer is not None and newer.t <= contact_after:
-                resume = newer
-            if locate and resume is not None:
-                # the second pass: from the state kept at or before that check, the same
-                # steps, checked at every step from the check on, which locate the contact
-                dense_after, rewind, resume, newer = contact_after, resume, None, None
-                stop_reason, message, stop_time, contact_after = None, '', math.nan, None
-                checked_contact = False
-                continue
-        break
-    for item in violations:
-        item.pop('open', None)
-    last = recorder.scalars[recorder.count - 1, 0]
-    if stop_reason == 'numerical_failure' and last > t:
-        # a compiled run that failed after accepting steps: they are kept, the stop is the last
-        stop_time = last
-        message += f' (the run from there accepted steps to t = {last:.6g})'
-    if (dense_after < math.inf and stop_reason == 'plate_exit' and last_check is not None
-            and last_check[0] < t):
-        # checked at every step, but the plate's exit comes before the check of its own step
-        stop = contact(ev, t)
-        if stop is not None:
-            stop_reason = 'free_surface_contact'
-            stop_time, message = stop
-    if stop_reason == 'free_surface_contact':
-        # the solution ends at its stop: a free-surface contact found at a check lies between
-        # two checks, and the samples, switches and outputs after it are not the model's
-        recorder.truncate(stop_time)
-        stepper.switches[:] = [item for item in stepper.switches if item['t'] <= stop_time]
-        snapshots = [item for item in snapshots if item['t'] <= stop_time]
-        surfaces = [item for item in surfaces if item['t'] <= stop_time]
-    try:
-        if contact_after is None:
-            stream.push()
-    except StreamError as failure:
-        if stop_reason != 'numerical_failure':
-            stop_reason, stop_time, message = 'numerical_failure', t, str(failure)
-    extras = {'wall_time': time.perf_counter() - clock, 'steps': steps,
-              'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
-              'step_nominal': step, 'switches': stepper.switches,
-              'free_surface': surfaces, 'violations': violations,
-              'contact_after': contact_after}
-    samples = recorder.arrays()
-    extras.update(records.ventilation_outputs(samples, stepper.switches))
-    solution = Solution(problem, settings, stepper.model, samples, stop_reason, message,
-                        stop_time, warnings, snapshots, extras)
-    solution.warnings.extend(checks.result_warnings(solution))
-    return solution
+            stop_reason == 'free_surface_contact' and not self.checked_contact)   # a pole
+        if self.dense_after < math.inf or not (self.checked_contact or (
+                unchecked and records.contact_ahead(self.stepper, kept))):
+            return False
+        # the samples after that check are not handed out
+        contact_after = (self.settings.t_start if self.last_check is None
+                         else self.last_check[0])
+        self.contact_after = contact_after
+        if self.newer is not None and self.newer.t <= contact_after:
+            self.resume = self.newer
+        if not (self.locate and self.resume is not None):
+            return False
+        self.dense_after, self.rewind, self.resume, self.newer = (contact_after, self.resume,
+                                                                  None, None)
+        self.stop(None, math.nan, '')
+        self.contact_after = None
+        return True
 
-
-def _failure_message(failure, t, ev, regime):
-    """Return the message of a ``numerical_failure`` in the step from ``ev`` at ``t``.
-
-    A ``NumericalFailure`` says what failed; an arithmetic or linear-algebra error is named
-    by its type; anything else is an internal error. Each names the state stepped from.
-    """
-    state = records.state_text(t, ev, regime)
-    if isinstance(failure, NumericalFailure):
-        return f'{failure} (step from {state})'
-    if isinstance(failure, (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
-                            ValueError)):
-        return f'{type(failure).__name__} in the step from {state}: {failure}'
-    return f'internal error ({type(failure).__name__}) in the step from {state}: {failure}'
-
-
-def _step_size(stepper, t, ev, regime, rate, rules):
-    """Return the size of the next step from ``ev`` by the stepper's bounds.
-
-    ``kernel._step_bounds`` (the regime's largest step, the start's growth, the forward
-    contact point moving at most a fraction of the wetted length, the approaches to the
-    leading edge and to alpha = 0; the compiled runs' bounds too), and a small wetted region
-    that closes shrinking by at most ``CLOSING_FRACTION`` (a step the runs leave to this loop).
-    """
-    dt = kernel._step_bounds(t, ev.d1, ev.d2, ev.dd2, ev.a[1], ev.ad[1], stepper.step_cap(regime),
-                             stepper.start_growth, stepper.step_nominal, rules)
-    closing = (rate if rate is not None else 1.0) - ev.dd2
-    if ev.d2 - ev.d1 < rules[1] and closing > 0.0:             # EXIT_LENGTH, as the runs'
-        dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
-    return dt
-
-
-def _commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
-    """Commit an accepted step from ``ev`` to ``ev_new``; return ``(ev_new, rate)``.
-
-    Records a regime switch (leaving a Kutta phase for the rear condition at the step's
-    start), releases a pin whose rear condition moves ``d1`` backwards again, records a
-    pinned step, commits the wake (the Kutta node, or the truncation at the rear point) and
-    the Brillouin-Villat history; ``rate`` is ``d1'`` for the next step's bounds.
-    """
-    if regime_new != regime:
-        t_switch = t if regime_new == WAGNER_REAR else ev_new.t
-        stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
-                                 'resolution': dt})
-    if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
-        stepper.pinned = False
-        ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
-    if stepper.pinned and regime_new == WAGNER_REAR:
-        records.record_pinned(violations, ev_new)
-    if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
-        stepper.commit_kutta(ev_new)
-        rate = (ev_new.d1 - ev.d1) / dt
-    else:
-        if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
-            stepper.wake.truncate(ev_new.d1)
-        rate = ev_new.dd1
-    stepper.remember(regime_new, ev_new, regime_new == regime)
-    return ev_new, rate
-
-
-def _end_stop(stepper, previous, ev, dt, rules):
-    """Return ``(stop_reason, stop_time, message)`` if the step to ``ev`` ends the impact.
-
-    ``kernel._end_of_impact``'s stops (the compiled runs leave a step that ends the impact
-    to this loop): ``alpha_negative`` and ``leading_edge_wetted`` interpolated between the two
-    states (the caller drops the step past them), ``plate_exit`` extrapolated to a closed
-    wetted region. None otherwise.
-    """
-    t = ev.t
-    shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-    end = kernel._end_of_impact(t, ev.d1, ev.d2, ev.a[1], shrink, stepper.step_nominal, rules)
-    if end == kernel.ALPHA_END:
-        stop_time = _interpolate(previous.t, previous.a[1], t, ev.a[1])
-        return ('alpha_negative', stop_time,
-                f'mean angle alpha became negative at t = {stop_time:.5f}')
-    if end == kernel.EXIT_END:
-        stop_time = t + (ev.d2 - ev.d1) / shrink
-        return ('plate_exit', stop_time,
-                f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
-                f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
-    if end == kernel.EDGE_END:
-        stop_time = _interpolate(previous.t, previous.d2 - previous.t - 1.0, t,
-                                 ev.d2 - t - 1.0)
-        return ('leading_edge_wetted', stop_time,
-                f'wetted region reached the leading edge at t = {stop_time:.5f}')
-    return None
+    def finish(self, warnings):
+        """End the solution at its stop and return it (``Solution``)."""
+        stepper, recorder, t = self.stepper, self.recorder, self.t
+        for item in self.violations:
+            item.pop('open', None)
+        last = recorder.scalars[recorder.count - 1, 0]
+        if self.stop_reason == 'numerical_failure' and last > t:
+            # a compiled run that failed after accepting steps: they are kept, the stop is
+            # the last
+            self.stop_time = last
+            self.message += f' (the run from there accepted steps to t = {last:.6g})'
+        if (self.dense_after < math.inf and self.stop_reason == 'plate_exit'
+                and self.last_check is not None and self.last_check[0] < t):
+            # checked at every step, but the plate's exit comes before the check of its step
+            stop = self.contact(self.ev, t)
+            if stop is not None:
+                self.stop('free_surface_contact', *stop)
+        if self.stop_reason == 'free_surface_contact':
+            # the solution ends at its stop: a free-surface contact found at a check lies
+            # between two checks, and the samples, switches and outputs after it are not the
+            # model's
+            stop_time = self.stop_time
+            recorder.truncate(stop_time)
+            stepper.switches[:] = [item for item in stepper.switches if item['t'] <= stop_time]
+            self.snapshots = [item for item in self.snapshots if item['t'] <= stop_time]
+            self.surfaces = [item for item in self.surfaces if item['t'] <= stop_time]
+        try:
+            if self.contact_after is None:
+                self.stream.push()
+        except StreamError as failure:
+            if self.stop_reason != 'numerical_failure':
+                self.stop('numerical_failure', t, str(failure))
+        extras = {'wall_time': time.perf_counter() - self.clock, 'steps': self.steps,
+                  'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
+                  'step_nominal': self.step, 'switches': stepper.switches,
+                  'free_surface': self.surfaces, 'violations': self.violations,
+                  'contact_after': self.contact_after}
+        samples = recorder.arrays()
+        extras.update(records.ventilation_outputs(samples, stepper.switches))
+        solution = Solution(stepper.problem, self.settings, stepper.model, samples,
+                            self.stop_reason, self.message, self.stop_time, warnings,
+                            self.snapshots, extras)
+        solution.warnings.extend(checks.result_warnings(solution))
+        return solution

@@ -1,17 +1,21 @@
-"""One accepted step of ``driver.integrate``, with the regime switch it meets located.
+"""One accepted step of ``driver.integrate``: its size, the regime switch it meets, its commit.
 
-``advance`` halves a step while its regime changes, down to the events' resolution
-(``dt_nominal / event_refinement``), and then carries out the switch: the rear Wagner
-condition from the step's start (eq. 17), the separation point reaching the trailing edge,
-or the Kutta retry of ``try_kutta`` (Kutta + E = 0 ahead of ``d1``, the paper's jump; the
-"creep" rule where no root exists, ``docs/rear_fold.md``). The compiled runs
-(``kernel.kutta_run``, ``rear_run``) halve their plain steps the same way and hand the
-first other step here unapplied.
+``step_size`` bounds a step (``kernel._step_bounds``, the compiled runs' bounds too, and a
+closing wetted region). ``advance`` halves a step while its regime changes, down to the
+events' resolution (``dt_nominal / event_refinement``), and then carries out the switch: the
+rear Wagner condition from the step's start (eq. 17), the separation point reaching the
+trailing edge, or the Kutta retry of ``try_kutta`` (Kutta + E = 0 ahead of ``d1``, the
+paper's jump; the "creep" rule where no root exists, ``docs/rear_fold.md``). The compiled
+runs (``kernel.kutta_run``, ``rear_run``) halve their plain steps the same way and hand the
+first other step here unapplied. ``commit`` applies an accepted step to the stepper, and
+``end_stop`` names the stop it ends the impact with (``kernel._end_of_impact``).
 """
 
+from plate_impact_ros.solver import kernel, records
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
-from plate_impact_ros.solver.integrator import BRILLOUIN_VILLAT, TRAILING_EDGE, WAGNER_REAR
+from plate_impact_ros.solver.integrator import (BRILLOUIN_VILLAT, CLOSING_FRACTION,
+                                                TRAILING_EDGE, WAGNER_REAR)
 
 
 def advance(stepper, t, ev, regime, dt, step, rate, first=None):
@@ -109,3 +113,82 @@ def try_kutta(stepper, t1, ev_rear, dt):
         stepper.pinned = True     # from here d1 is held fixed (evaluated at the step end)
         ev_rear = stepper.rear_eval(ev_rear.t, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1)
     return ev_rear, WAGNER_REAR, dt
+
+
+def step_size(stepper, t, ev, regime, rate, rules):
+    """Return the size of the next step from ``ev`` by the stepper's bounds.
+
+    ``kernel._step_bounds`` (the regime's largest step, the start's growth, the forward
+    contact point moving at most a fraction of the wetted length, the approaches to the
+    leading edge and to alpha = 0; the compiled runs' bounds too), and a small wetted region
+    that closes shrinking by at most ``CLOSING_FRACTION`` (a step the runs leave to the driver).
+    """
+    dt = kernel._step_bounds(t, ev.d1, ev.d2, ev.dd2, ev.a[1], ev.ad[1], stepper.step_cap(regime),
+                             stepper.start_growth, stepper.step_nominal, rules)
+    closing = (rate if rate is not None else 1.0) - ev.dd2
+    if ev.d2 - ev.d1 < rules[1] and closing > 0.0:             # EXIT_LENGTH, as the runs'
+        dt = min(dt, CLOSING_FRACTION * (ev.d2 - ev.d1) / closing)
+    return dt
+
+
+def commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
+    """Commit an accepted step from ``ev`` to ``ev_new``; return ``(ev_new, rate)``.
+
+    Records a regime switch (leaving a Kutta phase for the rear condition at the step's
+    start), releases a pin whose rear condition moves ``d1`` backwards again, records a
+    pinned step, commits the wake (the Kutta node, or the truncation at the rear point) and
+    the Brillouin-Villat history; ``rate`` is ``d1'`` for the next step's bounds.
+    """
+    if regime_new != regime:
+        t_switch = t if regime_new == WAGNER_REAR else ev_new.t
+        stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
+                                 'resolution': dt})
+    if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
+        stepper.pinned = False
+        ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
+    if stepper.pinned and regime_new == WAGNER_REAR:
+        records.record_pinned(violations, ev_new)
+    if regime_new in (TRAILING_EDGE, BRILLOUIN_VILLAT):
+        stepper.commit_kutta(ev_new)
+        rate = (ev_new.d1 - ev.d1) / dt
+    else:
+        if ev_new.d1 < stepper.wake.x[stepper.wake.count - 1]:
+            stepper.wake.truncate(ev_new.d1)
+        rate = ev_new.dd1
+    stepper.remember(regime_new, ev_new, regime_new == regime)
+    return ev_new, rate
+
+
+def end_stop(stepper, previous, ev, dt, rules):
+    """Return ``(stop_reason, stop_time, message)`` if the step to ``ev`` ends the impact.
+
+    ``kernel._end_of_impact``'s stops (the compiled runs leave a step that ends the impact
+    to the driver): ``alpha_negative`` and ``leading_edge_wetted`` interpolated between the two
+    states (the caller drops the step past them), ``plate_exit`` extrapolated to a closed
+    wetted region. None otherwise.
+    """
+    t = ev.t
+    shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
+    end = kernel._end_of_impact(t, ev.d1, ev.d2, ev.a[1], shrink, stepper.step_nominal, rules)
+    if end == kernel.ALPHA_END:
+        stop_time = interpolate(previous.t, previous.a[1], t, ev.a[1])
+        return ('alpha_negative', stop_time,
+                f'mean angle alpha became negative at t = {stop_time:.5f}')
+    if end == kernel.EXIT_END:
+        stop_time = t + (ev.d2 - ev.d1) / shrink
+        return ('plate_exit', stop_time,
+                f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
+                f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
+    if end == kernel.EDGE_END:
+        stop_time = interpolate(previous.t, previous.d2 - previous.t - 1.0, t,
+                                ev.d2 - t - 1.0)
+        return ('leading_edge_wetted', stop_time,
+                f'wetted region reached the leading edge at t = {stop_time:.5f}')
+    return None
+
+
+def interpolate(t0, f0, t1, f1):
+    """Return where the line through ``(t0, f0)`` and ``(t1, f1)`` is zero (``t1`` if flat)."""
+    if f1 == f0:
+        return t1
+    return t0 + (t1 - t0) * f0 / (f0 - f1)

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import free_surface
+from plate_impact_ros.solver.failures import NumericalFailure
 from plate_impact_ros.solver.integrator import TRAILING_EDGE
 
 SNAPSHOT_POINTS = 101
@@ -112,3 +113,18 @@ def ventilation_outputs(samples, switches):
     wetted = samples['d2'] - samples['d1']
     return {'t0_separation': t0,
             'wetted_length_max': float(wetted.max()) if wetted.size else math.nan}
+
+
+def failure_message(failure, t, ev, regime):
+    """Return the message of a ``numerical_failure`` in the step from ``ev`` at ``t``.
+
+    A ``NumericalFailure`` says what failed; an arithmetic or linear-algebra error is named
+    by its type; anything else is an internal error. Each names the state stepped from.
+    """
+    state = state_text(t, ev, regime)
+    if isinstance(failure, NumericalFailure):
+        return f'{failure} (step from {state})'
+    if isinstance(failure, (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
+                            ValueError)):
+        return f'{type(failure).__name__} in the step from {state}: {failure}'
+    return f'internal error ({type(failure).__name__}) in the step from {state}: {failure}'
