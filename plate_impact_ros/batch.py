@@ -164,8 +164,8 @@ def solution_row(solution):
     """
     problem, settings = solution.problem, solution.settings
     scale = solution.time_scale
-    force, t_force = solution.peak('force_per_span')
-    stress, t_stress, position = solution.peak_stress()   # between the samples too
+    force, t_force = solution.peak_force()                # between the samples too
+    stress, t_stress, position = solution.peak_stress()
     if not stress > 0.0:          # rigid plate (M = 2): no bending, no time or place of a peak
         t_stress = position = math.nan
     t0 = float(solution.t0_separation)

@@ -346,7 +346,9 @@ def impact_summary(solution, span, yield_stress):
     Returns
     -------
     dict
-        ``peak_force`` [N] (largest |force_per_span| x span), ``peak_force_time`` [s],
+        ``peak_force`` [N] (``Solution.peak_force`` x span: between the samples too, where
+        every sample is finite; else the largest finite |force_per_span| x span),
+        ``peak_force_time`` [s],
         ``peak_stress`` [Pa] (``Solution.peak_stress``: between the samples too, where every
         sample is finite; else the largest finite ``sigma_max``), ``peak_stress_time`` [s],
         ``peak_stress_position`` (s), ``yield_ratio`` (peak stress / yield stress),
@@ -363,13 +365,17 @@ def impact_summary(solution, span, yield_stress):
     finite_force = np.where(np.isfinite(force), force, -np.inf)
     finite_stress = np.where(np.isfinite(stress), stress, -np.inf)
     k_force, k_stress = int(np.argmax(finite_force)), int(np.argmax(finite_stress))
+    peak_force = float(force[k_force]), float(times[k_force])
+    if np.all(np.isfinite(force)):
+        value, t_peak = solution.peak_force()
+        peak_force = value * span, t_peak * solution.time_scale
     peak = (float(stress[k_stress]), float(times[k_stress]),
             float(np.asarray(solution.sigma_max_position)[k_stress]))
     if np.all(np.isfinite(stress)):
         sigma, t_peak, s_peak = solution.peak_stress()
         peak = sigma, t_peak * solution.time_scale, s_peak
     summary.update(
-        peak_force=float(force[k_force]), peak_force_time=float(times[k_force]),
+        peak_force=peak_force[0], peak_force_time=peak_force[1],
         peak_stress=peak[0], peak_stress_time=peak[1], peak_stress_position=peak[2],
         yield_ratio=peak[0] / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))

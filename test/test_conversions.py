@@ -168,8 +168,8 @@ def test_impact_status_levels_against_yield(elastic):
     assert level == DiagnosticStatus.OK
     assert float(values['peak_stress']) == pytest.approx(peak, rel=1e-8)
     assert float(values['yield_margin']) == pytest.approx(0.5, rel=1e-8)
-    assert float(values['peak_force']) == pytest.approx(
-        float(np.max(np.abs(elastic.force_per_span))) * SPAN, rel=1e-8)
+    assert float(values['peak_force']) == pytest.approx(elastic.peak_force()[0] * SPAN, rel=1e-8)
+    assert elastic.peak_force()[0] >= float(np.max(np.abs(elastic.force_per_span)))
     assert values['stop_reason'] == elastic.stop_reason and 'solver_wall_time' in values
     level, _, message = levels(elastic, peak / 0.9)         # 90 %: near yield
     assert level == DiagnosticStatus.WARN and 'near yield' in message

@@ -53,8 +53,7 @@ def test_demo_detects_the_paper_case_solves_records_and_summarises(tmp_path):
     n = len(reference.t)
     assert values['stop_reason'] == reference.stop_reason == 'alpha_negative'
     # same problem solved twice: peak values agree to the 9 printed digits
-    assert float(values['peak_force']) == pytest.approx(
-        np.max(np.abs(reference.force_per_span)), rel=1e-8)
+    assert float(values['peak_force']) == pytest.approx(reference.peak_force()[0], rel=1e-8)
     assert float(values['peak_stress']) == pytest.approx(reference.peak_stress()[0], rel=1e-8)
     assert result['wrenches'] == n
     assert result['bag'] is not None and Path(result['bag']).parent == tmp_path

@@ -1,9 +1,10 @@
-"""``Solution.peak_stress``: the peak bending stress between the samples, checked by landing.
+"""``Solution.peak_stress`` and ``peak_force``: the peaks between the samples, checked by landing.
 
-The samples of the default step can fall beside a stress peak (the highest modes oscillate
-within a step); ``peak_stress`` finds it from the quintic Hermite interpolant of the
-solver's own ``a, a', a''``. A second solve told to land a sample at that time
-(``pressure_times``) computes the stress there from the equations, not by interpolation.
+The samples of the default step can fall beside a peak (the highest modes oscillate within
+a step); ``peak_stress`` finds it from the quintic Hermite interpolant of the solver's own
+``a, a', a''``, ``peak_force`` from its second derivative by Newton's law of the heave
+coordinate (free motion). A second solve told to land a sample at that time
+(``pressure_times``) computes the load there from the equations, not by interpolation.
 """
 
 import numpy as np
@@ -48,3 +49,43 @@ def test_the_yield_note_takes_the_peak_between_the_samples():
     notes = [note for note in solution.warnings if 'plate.yield_stress' in note]
     assert len(notes) == 1
     assert f'{solution.peak_stress()[0] / 1e6:.4g} MPa' in notes[0]
+
+
+@pytest.mark.parametrize('problem', [
+    ImpactProblem(angle_deg=8.0, horizontal_speed=20.0, vertical_speed=9.0),
+    ImpactProblem(supports='clamped', carrier_mass=2e4, carrier_pitch_inertia=2e3),
+], ids=['free plate', 'clamped on a carrier'])
+def test_the_force_samples_obey_newtons_law_of_the_heave_coordinate(problem):
+    # what peak_force interpolates: in free motion F = (mass a'')_0 + (weight)_0, eq. (31)'s
+    # first row (the heave has no stiffness), at every sample to round-off (measured 6.0e-16
+    # and 7.4e-16 of the peak force)
+    solution = solve(problem, SolverSettings(modes=10))
+    model = solution._model
+    assert model.first == 0 and model.stiffness[0] == 0.0
+    newton = solution.a_ddot @ model.mass[0] + model.gravity[0]
+    scale = np.max(np.abs(solution.force))
+    assert np.max(np.abs(newton - solution.force)) <= 1e-12 * scale
+
+
+def test_the_peak_force_between_the_samples_is_the_force_a_solve_landing_there_computes():
+    # 8 deg, 20, 9 m/s, M = 10, to the leading edge: the peak lies 2.2e-4 above the largest
+    # sample (measured) and a solve landing on its time computes 4.0e-6 from it. Allowed
+    # 1e-5, the landed steps' local error as for the stress, 22 times below the gain
+    problem = ImpactProblem(angle_deg=8.0, horizontal_speed=20.0, vertical_speed=9.0)
+    solution = solve(problem, SolverSettings(modes=10))
+    force, t_peak = solution.peak_force()
+    largest = solution.peak('force_per_span')[0]
+    assert force > largest * (1.0 + 1e-4)
+    assert not np.any(solution.t == t_peak)             # between two samples
+    landed = solve(problem, SolverSettings(modes=10), pressure_times=(t_peak,))
+    i = int(np.argmin(np.abs(landed.t - t_peak)))
+    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    assert abs(landed.force_per_span[i]) == pytest.approx(force, rel=1e-5)
+    assert f'{force / 1e3:.1f} kN/m' in solution.summary()
+
+
+def test_a_prescribed_motion_reports_its_largest_force_sample():
+    # no law gives the force between the samples when the supports take it: the sample
+    solution = solve(ImpactProblem(supports='clamped', motion='prescribed'),
+                     SolverSettings(modes=6))
+    assert solution.peak_force() == solution.peak('force_per_span')

@@ -218,8 +218,8 @@ def test_descending_odometry_gives_one_impact_matching_the_solver(harness, horiz
     np.testing.assert_allclose(torque, -reference.moment_per_span * span, rtol=1e-9,
                                atol=1e-6)
     assert all(w.header.frame_id == 'plate' for w in wrenches)
-    assert float(values['peak_force']) == pytest.approx(
-        np.max(np.abs(reference.force_per_span)) * span, rel=1e-5)
+    assert float(values['peak_force']) == pytest.approx(reference.peak_force()[0] * span,
+                                                        rel=1e-5)
     # contact points: separation at c1 L, turnover at c2 L
     turnover = h.messages('turnover')
     assert len(turnover) == n
@@ -356,10 +356,10 @@ def test_parameter_changes_apply_from_the_next_impact_only(harness):
     assert float(first['eps_deg']) == 8.0 and float(second['eps_deg']) == 10.0
     # the first impact keeps the span it was triggered with (2 m), the second has 4 m
     reference = solve(*problem_and_settings(**SLOW_SOLVE))
-    peak = float(np.max(np.abs(reference.force_per_span)))
+    peak = reference.peak_force()[0]
     assert float(first['peak_force']) == pytest.approx(2.0 * peak, rel=1e-8)
     reference = solve(*problem_and_settings(**dict(SLOW_SOLVE, **{'impact.angle_deg': 10.0})))
-    peak = float(np.max(np.abs(reference.force_per_span)))
+    peak = reference.peak_force()[0]
     assert float(second['peak_force']) == pytest.approx(4.0 * peak, rel=1e-8)
 
 
@@ -506,8 +506,8 @@ def test_a_hull_held_plate_turns_with_the_hull_and_loads_it(harness):
         'plate.supports': 'clamped', 'impact.motion': 'prescribed', 'solver.modes': 4,
         'impact.pitch_rate': 0.2, 'impact.horizontal_speed': 25.1,
         'impact.vertical_speed': 6.4})))
-    assert float(values['peak_force']) == pytest.approx(
-        np.max(np.abs(reference.force_per_span)) * 2.0, rel=1e-6)
+    assert float(values['peak_force']) == pytest.approx(reference.peak_force()[0] * 2.0,
+                                                        rel=1e-6)
     assert float(values['peak_support_stress']) == pytest.approx(
         np.nanmax(np.abs(reference.sigma_supports)), rel=1e-6)
     n = len(reference.t)

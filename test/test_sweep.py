@@ -39,7 +39,7 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
     assert all(float(r['horizontal_speed_m_per_s']) == 25.0 for r in rows)
     for row in rows:
         sol = _direct(float(row['angle_deg']), float(row['vertical_speed_m_per_s']))
-        force, t_force = sol.peak('force_per_span')
+        force, t_force = sol.peak_force()         # the summaries' peak: between the samples
         # the same deterministic computation in another process: equal to round-off
         # (floats are written with repr, i.e. exactly)
         assert float(row['peak_force_N_per_m']) == pytest.approx(force, rel=1e-12)

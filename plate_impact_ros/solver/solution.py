@@ -11,11 +11,30 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import kernel, loads
+from plate_impact_ros.solver.checks import fold_samples
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.nondim import SETTINGS_NAMES
 
 
 STRESS_ROWS = 256         # samples per block of Solution.stress_envelope's products
+
+
+def quintic_hermite(u, derivative=0):
+    """Return the six quintic Hermite basis functions at ``u`` (in [0, 1]), or their ``u''``.
+
+    ``p(u) = sum_k basis_k(u) ends_k`` with ``ends = (p(0), p'(0), p''(0), p(1), p'(1),
+    p''(1))`` (derivatives in ``u``) is the quintic that takes those six values; its second
+    derivative is the same sum over the basis of ``derivative = 2``.
+    """
+    if derivative == 2:
+        u2, u3 = u * u, u ** 3
+        return (-60.0 * u + 180.0 * u2 - 120.0 * u3, -36.0 * u + 96.0 * u2 - 60.0 * u3,
+                0.5 * (2.0 - 18.0 * u + 36.0 * u2 - 20.0 * u3), 60.0 * u - 180.0 * u2 + 120.0 * u3,
+                -24.0 * u + 84.0 * u2 - 60.0 * u3, 0.5 * (6.0 * u - 24.0 * u2 + 20.0 * u3))
+    u3, u4, u5 = u ** 3, u ** 4, u ** 5
+    return (1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5, u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5,
+            0.5 * (u * u - 3.0 * u3 + 3.0 * u4 - u5), 10.0 * u3 - 15.0 * u4 + 6.0 * u5,
+            -4.0 * u3 + 7.0 * u4 - 3.0 * u5, 0.5 * (u3 - 2.0 * u4 + u5))
 
 
 def transmitted_si(load, moment, groups):
@@ -251,6 +270,26 @@ class Solution:
         i = int(np.argmax(series))
         return float(series[i]), float(self.t[i])
 
+    def _beside(self, candidates):
+        """Return the intervals beside the ``candidates`` samples, ``i - 1`` and ``i`` for each.
+
+        The interval ``j`` is the one from sample ``j`` to ``j + 1``.
+        """
+        count = len(self.t)
+        return np.array([j for i in candidates for j in (i - 1, i) if j >= 0 and j + 1 < count],
+                        dtype=int)
+
+    def _hermite_ends(self, j):
+        """Return ``(h, ends)``: the intervals' lengths and their quintic Hermite data.
+
+        ``ends = (a_j, h a'_j, h^2 a''_j, a_(j+1), h a'_(j+1), h^2 a''_(j+1))`` for the
+        intervals ``j`` (``quintic_hermite``), arrays of shape ``(intervals, 1, M)``.
+        """
+        h = (self.t[j + 1] - self.t[j])[:, None, None]
+        return h, (self.a[j][:, None], h * self.a_dot[j][:, None],
+                   h * h * self.a_ddot[j][:, None], self.a[j + 1][:, None],
+                   h * self.a_dot[j + 1][:, None], h * h * self.a_ddot[j + 1][:, None])
+
     def peak_stress(self, candidates=4, points=32):
         """Return ``(sigma, t, s)``: the peak bending stress between the samples too [Pa].
 
@@ -262,38 +301,69 @@ class Solution:
         largest samples, at the ``stress_stations`` (``kernel.stress_peaks``, as the samples'
         ``sigma_max``). NaN without samples.
         """
-        count = len(self.t)
-        if count == 0:
+        if len(self.t) == 0:
             return math.nan, math.nan, math.nan
         stations = np.linspace(0.0, 1.0, self.settings.stress_stations)
         u = np.linspace(0.0, 1.0, points + 1)[:, None]
-        u3, u4, u5 = u ** 3, u ** 4, u ** 5
-        basis = (1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5, u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5,
-                 0.5 * (u * u - 3.0 * u3 + 3.0 * u4 - u5), 10.0 * u3 - 15.0 * u4 + 6.0 * u5,
-                 -4.0 * u3 + 7.0 * u4 - 3.0 * u5, 0.5 * (u3 - 2.0 * u4 + u5))
         best = (float(self.sigma_max.max()), float(self.t[int(self.sigma_max.argmax())]),
                 float(self.sigma_max_position[int(self.sigma_max.argmax())]))
-        rows, times = [], []
-        for i in np.argsort(-self.sigma_max)[:candidates]:
-            for j in (i - 1, i):
-                if j < 0 or j + 1 >= count:
-                    continue
-                h = self.t[j + 1] - self.t[j]
-                ends = (self.a[j], h * self.a_dot[j], h * h * self.a_ddot[j], self.a[j + 1],
-                        h * self.a_dot[j + 1], h * h * self.a_ddot[j + 1])
-                rows.append(sum(weight * value for weight, value in zip(basis, ends)))
-                times.append(self.t[j] + u[:, 0] * h)
-        if rows:
-            peaks, where = self._stress_max(stations, np.concatenate(rows))
+        j = self._beside(np.argsort(-self.sigma_max)[:candidates])
+        if j.size:
+            h, ends = self._hermite_ends(j)
+            rows = sum(weight * value for weight, value in zip(quintic_hermite(u), ends))
+            times = self.t[j][:, None] + u[:, 0] * h[:, 0]
+            peaks, where = self._stress_max(stations, rows.reshape(-1, rows.shape[-1]))
             k = int(np.argmax(peaks))
             if peaks[k] > best[0]:
-                best = (float(peaks[k]), float(np.concatenate(times)[k]),
-                        float(stations[where[k]]))
+                best = (float(peaks[k]), float(times.ravel()[k]), float(stations[where[k]]))
+        return best
+
+    def peak_force(self, candidates=4, points=32):
+        """Return ``(force, t)``: the peak ``|force per span|`` between the samples too [N/m].
+
+        In free motion (eq. 31 solved from its first row) the force is Newton's law of the
+        heave coordinate, ``F = (mass a'')_0 + mu kappa (1, psi_0)`` (``mass`` with the
+        carrier's; the heave has no stiffness, ``lambda_0 = 0``), which the samples satisfy to
+        round-off (``test_peak_stress.py``); between two samples ``a''`` is then the second
+        derivative of the quintic Hermite interpolant of ``a`` that ``peak_stress`` takes
+        (``O(h^4) a^(6)``). The two intervals beside each of the ``candidates`` largest
+        samples are searched at ``points`` times, those between two samples of one regime
+        with neither at a fold of eq. (17) (``checks.fold_samples``: a divergence no
+        interpolant resolves). A prescribed motion has no such law for the force (the
+        supports take it): there, and where the largest sample is a fold sample, the largest
+        sample. NaN without samples.
+        """
+        force = np.abs(self.force_per_span)
+        if force.size == 0:
+            return math.nan, math.nan
+        i = int(np.argmax(force))
+        best = (float(force[i]), float(self.t[i]))
+        model = self._model
+        fold = fold_samples(self)
+        if model.first != 0 or fold[i]:
+            return best
+        j = self._beside(np.argsort(-force)[:candidates])
+        regime = self.regime
+        j = j[~fold[j] & ~fold[j + 1] & np.array([regime[k] == regime[k + 1] for k in j],
+                                                 dtype=bool)]
+        if j.size == 0:
+            return best
+        h, ends = self._hermite_ends(j)
+        u = np.linspace(0.0, 1.0, points + 1)[:, None]
+        second = sum(weight * value for weight, value in
+                     zip(quintic_hermite(u, derivative=2), ends)) / (h * h)     # a''
+        # einsum, not a BLAS product (its threads spin on the other core after a call)
+        between = np.abs((np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0])
+                         * self.groups['force_scale'])
+        k = int(np.argmax(between))
+        if between.flat[k] > best[0]:
+            best = (float(between.flat[k]),
+                    float((self.t[j][:, None] + u[:, 0] * h[:, 0]).flat[k]))
         return best
 
     def summary(self):
         """Return one line for humans: stop reason, peak force and stress in SI units."""
-        force, t_force = self.peak('force_per_span')
+        force, t_force = self.peak_force()
         stress, t_stress, _s = self.peak_stress()
         yield_stress = self.problem.yield_stress
         return (f'stop: {self.stop_reason} at t = {self.stop_time:.4f} L/U '
