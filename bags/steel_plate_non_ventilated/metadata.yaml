@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 890913759
+    nanoseconds: 892681609
   starting_time:
-    nanoseconds_since_epoch: 1798128405853989833
-  message_count: 461
+    nanoseconds_since_epoch: 1798135919095195109
+  message_count: 460
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -270,7 +270,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 27
+    message_count: 26
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -278,9 +278,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_non_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798128405853989833
+      nanoseconds_since_epoch: 1798135919095195109
     duration:
-      nanoseconds: 890913759
-    message_count: 461
+      nanoseconds: 892681609
+    message_count: 460
   custom_data: null
   ros_distro: jazzy

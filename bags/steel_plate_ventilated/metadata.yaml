@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 823035256
+    nanoseconds: 893621218
   starting_time:
-    nanoseconds_since_epoch: 1798128402175206958
+    nanoseconds_since_epoch: 1798135916205978133
   message_count: 450
   topics_with_message_count:
   - topic_metadata:
@@ -278,9 +278,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798128402175206958
+      nanoseconds_since_epoch: 1798135916205978133
     duration:
-      nanoseconds: 823035256
+      nanoseconds: 893621218
     message_count: 450
   custom_data: null
   ros_distro: jazzy
