@@ -27,6 +27,7 @@ of order one, so the derivatives of every order and every support come from one 
 (``by_mode``) and one evaluation (``ModeSet.values``, ``kernel._modes``).
 """
 
+import functools
 import math
 
 import numpy as np
@@ -36,8 +37,11 @@ SQRT3 = math.sqrt(3.0)
 SUPPORTS = ('free', 'clamped', 'pinned')
 
 
+@functools.lru_cache(maxsize=None)
 def eigenvalue(k):
     """Return ``lambda_k``, the k-th root of ``cos(l) cosh(l) = 1`` (eq. 27), to ~1e-15.
+
+    Solved once a process for each ``k`` (every solve's modes and step bound take them).
 
     The equation is solved in the stable form ``cos(l) - 1 / cosh(l) = 0``, whose k-th root
     lies in ``((k - 1) pi, k pi)`` where the function changes sign. The clamped-clamped beam

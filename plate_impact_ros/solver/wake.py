@@ -25,6 +25,8 @@ exactly from the children's, ``nu^parent_q = sum_r l^parent_q(xi^child_r) nu^chi
 wake of ``n`` nodes costs ``O(log n)`` blocks plus at most ``2 FAR_BLOCK`` near segments.
 """
 
+import functools
+
 import numpy as np
 
 from plate_impact_ros.solver import kernel
@@ -297,6 +299,14 @@ class Wake:
         return other
 
 
+@functools.lru_cache(maxsize=None)
+def _gauss_legendre(points):
+    """Return the Gauss-Legendre nodes and weights on [-1, 1], once a process (read-only)."""
+    nodes, weights = np.polynomial.legendre.leggauss(points)
+    nodes.flags.writeable = weights.flags.writeable = False
+    return nodes, weights
+
+
 class WakeQuadrature:
     """Hat and box weights of ``(d1-xi)^a (d2-xi)^b`` on a linear spline over ``[0, d1]``.
 
@@ -307,7 +317,7 @@ class WakeQuadrature:
     """
 
     def __init__(self, points=4):
-        nodes, weights = np.polynomial.legendre.leggauss(points)
+        nodes, weights = _gauss_legendre(points)
         self.unit = 0.5 * (nodes + 1.0)      # on [0, 1]
         self.unit_weights = 0.5 * weights
         self.point_weights = 2.0 * self.unit_weights     # dxi = 2 v dv, one per point
