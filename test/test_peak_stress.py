@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver.checks import fold_samples
+from plate_impact_ros.solver.solution import quintic_hermite
 
 
 def test_the_peak_between_the_samples_is_the_stress_a_solve_landing_there_computes():
@@ -84,8 +86,33 @@ def test_the_peak_force_between_the_samples_is_the_force_a_solve_landing_there_c
     assert f'{force / 1e3:.1f} kN/m' in solution.summary()
 
 
+def test_no_peak_force_is_interpolated_through_a_rear_fold():
+    # 7.5 deg, 17.5, 10 m/s, M = 3, ventilated: its largest force samples lie beside samples
+    # at a fold of eq. (17) (|d1'| > 20), where a'' diverges. Interpolated through them,
+    # Newton's law would report 21 % above the largest sample (measured; more than 10 %
+    # asserted); the intervals at a fold are not searched: within 1e-3 of it (measured 0)
+    solution = solve(ImpactProblem(angle_deg=7.5, horizontal_speed=17.5, vertical_speed=10.0),
+                     SolverSettings(modes=3))
+    largest = solution.peak('force_per_span')[0]
+    j = solution._beside(np.argsort(-np.abs(solution.force_per_span))[:4])
+    h, ends = solution._hermite_ends(j)
+    u = np.linspace(0.0, 1.0, 33)[1:-1, None]
+    second = sum(w * v for w, v in zip(quintic_hermite(u, derivative=2), ends)) / (h * h)
+    model = solution._model
+    through = np.max(np.abs(np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0]))
+    assert fold_samples(solution)[np.concatenate([j, j + 1])].any()
+    assert through * solution.groups['force_scale'] > 1.1 * largest
+    assert largest <= solution.peak_force()[0] <= largest * (1.0 + 1e-3)
+
+
 def test_a_prescribed_motion_reports_its_largest_force_sample():
-    # no law gives the force between the samples when the supports take it: the sample
-    solution = solve(ImpactProblem(supports='clamped', motion='prescribed'),
-                     SolverSettings(modes=6))
+    # no law of the state gives the force when the supports take part of it: the sample.
+    # Here Newton's law of a free heave, (mass a'')_0 + weight, would reach 1.27 times it
+    # between the samples (measured; more than 1.1 times asserted)
+    solution = solve(ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=9.0,
+                                   supports='pinned', motion='prescribed'),
+                     SolverSettings(modes=10))
+    model = solution._model
+    newton = np.abs(solution.a_ddot @ model.mass[0] + model.gravity[0])
+    assert model.first == 2 and np.max(newton) > 1.1 * np.max(np.abs(solution.force))
     assert solution.peak_force() == solution.peak('force_per_span')

@@ -326,12 +326,13 @@ class Solution:
         carrier's; the heave has no stiffness, ``lambda_0 = 0``), which the samples satisfy to
         round-off (``test_peak_stress.py``); between two samples ``a''`` is then the second
         derivative of the quintic Hermite interpolant of ``a`` that ``peak_stress`` takes
-        (``O(h^4) a^(6)``). The two intervals beside each of the ``candidates`` largest
-        samples are searched at ``points`` times, those between two samples of one regime
-        with neither at a fold of eq. (17) (``checks.fold_samples``: a divergence no
-        interpolant resolves). A prescribed motion has no such law for the force (the
-        supports take it): there, and where the largest sample is a fold sample, the largest
-        sample. NaN without samples.
+        (``O(h^4) a^(6)``), searched at ``points - 1`` inner times of the two intervals beside
+        each of the ``candidates`` largest samples, but for those that end at a sample at a
+        fold of eq. (17) (``checks.fold_samples``: ``a''`` diverges there, and an interpolant
+        through it reported up to 21 % above the largest sample, ``test_peak_stress.py``). A
+        prescribed motion has no such law for the force (the supports take it: there
+        Newton's law of a free heave gives up to 1.27 times the largest sample), so it
+        reports the largest sample. NaN without samples.
         """
         force = np.abs(self.force_per_span)
         if force.size == 0:
@@ -339,17 +340,13 @@ class Solution:
         i = int(np.argmax(force))
         best = (float(force[i]), float(self.t[i]))
         model = self._model
-        fold = fold_samples(self)
-        if model.first != 0 or fold[i]:
-            return best
         j = self._beside(np.argsort(-force)[:candidates])
-        regime = self.regime
-        j = j[~fold[j] & ~fold[j + 1] & np.array([regime[k] == regime[k + 1] for k in j],
-                                                 dtype=bool)]
-        if j.size == 0:
+        fold = fold_samples(self)
+        j = j[~fold[j] & ~fold[j + 1]]
+        if model.first != 0 or j.size == 0:
             return best
         h, ends = self._hermite_ends(j)
-        u = np.linspace(0.0, 1.0, points + 1)[:, None]
+        u = np.linspace(0.0, 1.0, points + 1)[1:-1, None]      # the samples excluded
         second = sum(weight * value for weight, value in
                      zip(quintic_hermite(u, derivative=2), ends)) / (h * h)     # a''
         # einsum, not a BLAS product (its threads spin on the other core after a call)
