@@ -19,6 +19,7 @@ import pytest
 
 from plate_impact_ros.solver import (checks, driver, events, free_surface, ImpactProblem,
                                      SolverSettings, solve)
+from plate_impact_ros.solver.failures import NumericalFailure
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.integrator import EVENT_REFINEMENT, Stepper
@@ -544,3 +545,22 @@ def test_a_failure_at_the_end_of_a_compiled_run_keeps_the_runs_steps():
     assert len(compiled) == len(python)
     assert compiled.stop_time == compiled.t[-1]
     assert abs(compiled.stop_time - python.stop_time) <= 1e-12
+
+
+def test_a_start_state_that_fails_is_a_numerical_failure_with_no_samples():
+    # the contract of integrate: a start state that fails its checks ends the solve as a
+    # numerical_failure saying why, with no samples (before, the energy balance of the
+    # empty solution raised IndexError). The failure is injected: no valid input gives it
+    problem, settings = ImpactProblem(), SolverSettings(modes=6)
+    stepper = Stepper(problem, settings, checks.check_inputs(problem, settings))
+
+    def fails():
+        raise NumericalFailure('the start state is not finite')
+
+    stepper.start_state = fails
+    solution = integrate(stepper)
+    assert solution.stop_reason == 'numerical_failure'
+    assert 'the start state is not finite' in solution.message
+    assert len(solution) == 0 and solution.energy_residual.size == 0
+    assert solution.stop_time == settings.t_start
+    assert all(math.isnan(value) for value in solution.peak_force() + solution.peak_stress())

@@ -80,7 +80,7 @@ def energy(model, t, a, a_dot, a_ddot, f):
     pressure_work = _trapezoid(t, power)
     carrier_work = _trapezoid(t, carrier_power)
     stored = kinetic + strain + potential
-    residual = stored - stored[0] - pressure_work - carrier_work
+    residual = stored - stored[:1] - pressure_work - carrier_work     # empty without samples
     return {'kinetic_energy': kinetic, 'strain_energy': strain,
             'potential_energy': potential, 'pressure_work': pressure_work,
             'carrier_work': carrier_work, 'energy_residual': residual}
