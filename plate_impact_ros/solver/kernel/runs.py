@@ -41,7 +41,7 @@ def _end_bound(left, fraction, floor, landing_ratio):
 
 @compiled()
 def _step_bounds(t, d1, d2, dd2, a1, ad1, cap, growth, step, rules):
-    """Return the largest step from a state: ``driver._step_size``'s bounds, and the runs'.
+    """Return the largest step from a state: ``events.step_size``'s bounds, and the runs'.
 
     ``min(cap, growth t, rules[0] (d2 - d1) / d2')``: the regime's largest step
     (``Stepper.step_cap``), the geometric start, the forward contact point moving at most a
@@ -92,7 +92,7 @@ def _end_of_impact(t, d1, d2, a1, shrink, step, rules):
     shrink step / rules[4])`` with ``shrink = d1' - d2'`` (``plate_exit``: ``Delta d2 <= 0.1
     (d2 - d1)`` refines the steps on the way, and a small wetted length that closes later,
     e.g. a tiny early wetted region, is followed further); the wetted region at the leading
-    edge, ``d2 - t >= 1`` (``leading_edge_wetted``). ``driver._end_stop`` and the runs'
+    edge, ``d2 - t >= 1`` (``leading_edge_wetted``). ``events.end_stop`` and the runs'
     ``_plain_after`` call it.
     """
     if a1 < 0.0:
