@@ -45,6 +45,12 @@ def test_solve_writes_contract_json(tmp_path):
     assert asdict(SolverSettings.from_parameters(data['parameters'])) == data['settings']
     assert abs(data['groups']['mu'] - 0.16) < 1e-12
     assert len(data['a'][0]) == 2
+    # the peaks the summaries report (between the samples): the largest |force| sample or
+    # above it, at a time within the run; a rigid plate has no bending stress
+    assert data['peak_force_per_span'] >= max(abs(f) for f in data['force_per_span'])
+    assert data['t'][0] <= data['peak_force_time'] <= data['t'][-1]
+    assert f"{data['peak_force_per_span'] / 1e3:.1f} kN/m" in result.stderr
+    assert data['peak_stress'] == 0.0 and data['peak_stress_time'] is None   # NaN: null
 
 
 def test_bad_parameter_is_one_line_error_and_nothing_written(tmp_path):

@@ -394,6 +394,14 @@ class Solution:
                 {key: (np.asarray(value).tolist() if not np.isscalar(value) else value)
                  for key, value in snap.items()} for snap in self.pressure_snapshots],
         })
+        force, t_force = self.peak_force()
+        stress, t_stress, s_stress = self.peak_stress()
+        if not stress > 0.0:      # a rigid plate: no bending, no time or place of a peak
+            t_stress = s_stress = math.nan
+        # the peaks between the samples, as the summaries report them (SI; t in L/U)
+        out.update({'peak_force_per_span': force, 'peak_force_time': t_force,
+                    'peak_stress': stress, 'peak_stress_time': t_stress,
+                    'peak_stress_position': s_stress})
         for name in ('t0_separation', 'switches', 'wetted_length_max', 'free_surface',
                      'violations'):
             if hasattr(self, name):
