@@ -340,10 +340,12 @@ class Solution:
         i = int(np.argmax(force))
         best = (float(force[i]), float(self.t[i]))
         model = self._model
-        j = self._beside(np.argsort(-force)[:candidates])
+        if model.first != 0:
+            return best
         fold = fold_samples(self)
+        j = self._beside(np.argsort(-force)[:candidates])
         j = j[~fold[j] & ~fold[j + 1]]
-        if model.first != 0 or j.size == 0:
+        if j.size == 0:
             return best
         h, ends = self._hermite_ends(j)
         u = np.linspace(0.0, 1.0, points + 1)[1:-1, None]      # the samples excluded
