@@ -184,11 +184,12 @@ class Integration:
         self.stop_reason, self.message, self.stop_time = None, '', math.nan
         self.checked_contact = False  # the stop is a contact ahead found at a check
         self.contact_after = None     # the check before a contact a pass did not locate
-        self.checkpoint = None        # the state before the last step checked at its end (dense)
-        self.landing = None           # (time, message, findings) of a contact inside that step
-        self.resume = None      # the first pass's state at a loop start before its last check
-        self.newer = None       # ... and at its first loop start after that check
-        self.rewind = None            # a kept state the loop goes back to (a step or a pass again)
+        # the state before the last step checked at its end (dense), and the (time, message,
+        # findings) of a contact inside that step
+        self.checkpoint = self.landing = None
+        # the first pass's states at a loop start before its last check and at its first
+        # loop start after that check; a kept state to go back to (a step or a pass again)
+        self.resume = self.newer = self.rewind = None
         # this loop's rules as the compiled runs take them, with the stepper's own fractions
         self.rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4] + (stepper.event_refinement,)
                       + RUN_RULES[5:] + (stepper.leading_edge_fraction, stepper.alpha_fraction,
