@@ -70,14 +70,15 @@ def test_the_force_samples_obey_newtons_law_of_the_heave_coordinate(problem):
 
 
 def test_the_peak_force_between_the_samples_is_the_force_a_solve_landing_there_computes():
-    # 8 deg, 20, 9 m/s, M = 10, to the leading edge: the peak lies 2.2e-4 above the largest
-    # sample (measured) and a solve landing on its time computes 4.0e-6 from it. Allowed
-    # 1e-5, the landed steps' local error as for the stress, 22 times below the gain
-    problem = ImpactProblem(angle_deg=8.0, horizontal_speed=20.0, vertical_speed=9.0)
+    # 5 deg, 25, 4.5 m/s, M = 10, to the leading edge (the bench's M = 10 sweep, its
+    # largest gain): the peak lies 1.3e-3 above the largest sample (measured) and a solve
+    # landing on its time computes 3.3e-7 from it. Allowed 1e-5, the landed steps' local
+    # error as for the stress, 130 times below the gain
+    problem = ImpactProblem(angle_deg=5.0, horizontal_speed=25.0, vertical_speed=4.5)
     solution = solve(problem, SolverSettings(modes=10))
     force, t_peak = solution.peak_force()
     largest = solution.peak('force_per_span')[0]
-    assert force > largest * (1.0 + 1e-4)
+    assert force > largest * (1.0 + 1e-3)
     assert not np.any(solution.t == t_peak)             # between two samples
     landed = solve(problem, SolverSettings(modes=10), pressure_times=(t_peak,))
     i = int(np.argmin(np.abs(landed.t - t_peak)))
