@@ -170,9 +170,9 @@ def solution_row(solution):
         t_stress = position = math.nan
     t0 = float(solution.t0_separation)
     t = solution.t
-    moment, t_moment, end = _peak(solution.support_moment_per_span, t)
+    # the stress and moment at the supports between the samples too; the shear as sampled
+    support_stress, moment, t_moment, end = solution.peak_support()
     shear = _peak(solution.support_shear_per_span, t)[0]
-    support_stress = _peak(solution.sigma_supports, t)[0]
     notes = list(solution.warnings) + water.impact_notes(
         {'wave_slope_x': 0.0, 'wave_slope_y': 0.0}, problem.horizontal_speed,
         problem.vertical_speed)

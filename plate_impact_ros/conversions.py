@@ -384,12 +384,17 @@ def impact_summary(solution, span, yield_stress):
         summary['peak_transmitted_force'] = float(np.nanmax(transmitted))
     if solution.problem.supports != 'free':
         # what the supports receive, per span and times span; the stress at the supports
+        # (the stress and the moment between the samples too, Solution.peak_support, where
+        # every sample is finite; the shear, which takes the loads, as sampled)
         for name, series, scale in (
                 ('support_stress', solution.sigma_supports, 1.0),
                 ('support_moment', solution.support_moment_per_span, span),
                 ('support_shear', solution.support_shear_per_span, span)):
             magnitude = np.abs(np.asarray(series, dtype=float))
             summary[f'peak_{name}'] = float(np.nanmax(magnitude)) * scale
+        if np.all(np.isfinite(np.asarray(solution.sigma_supports, dtype=float))):
+            sigma, moment, _t, _s = solution.peak_support()
+            summary['peak_support_stress'], summary['peak_support_moment'] = sigma, moment * span
         summary['peak_support_moment_per_span'] = summary['peak_support_moment'] / span
         summary['peak_support_shear_per_span'] = summary['peak_support_shear'] / span
     return summary

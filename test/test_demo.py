@@ -107,7 +107,7 @@ def test_demo_default_is_the_clamped_hull_panel(tmp_path):
     assert values['stop_reason'] == reference.stop_reason
     # the clamped panel's largest stress is at a frame, and the status carries it
     assert float(values['peak_support_stress']) == pytest.approx(
-        np.nanmax(np.abs(reference.sigma_supports)), rel=1e-8)
+        reference.peak_support()[0], rel=1e-8)
     assert float(values['peak_stress_position']) in (0.0, 1.0)
     assert float(values['peak_transmitted_force']) == pytest.approx(
         np.max(np.abs(reference.transmitted_force_per_span)), rel=1e-8)

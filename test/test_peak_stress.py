@@ -7,9 +7,12 @@ coordinate (free motion). A second solve told to land a sample at that time
 (``pressure_times``) computes the load there from the equations, not by interpolation.
 """
 
+import math
+
 import numpy as np
 import pytest
 
+from plate_impact_ros.perf.bench import hull_panel, hull_panel_settings
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import fold_samples
 from plate_impact_ros.solver.solution import quintic_hermite
@@ -117,3 +120,35 @@ def test_a_prescribed_motion_reports_its_largest_force_sample():
     newton = np.abs(solution.a_ddot @ model.mass[0] + model.gravity[0])
     assert model.first == 2 and np.max(newton) > 1.1 * np.max(np.abs(solution.force))
     assert solution.peak_force() == solution.peak('force_per_span')
+
+
+def test_the_peak_at_the_supports_between_the_samples_is_what_a_solve_landing_there_computes():
+    # the users' panel (config/hull_panel.yaml) at 3 deg, 15, 4 m/s: its stress at the
+    # frames peaks 2.5e-4 above the largest sample (measured); a solve landing on that time
+    # computes 1.5e-7 from it (test 1e-5, the landed steps' local error, as above)
+    problem = ImpactProblem(**dict(hull_panel(), angle_deg=3.0, horizontal_speed=15.0,
+                                   vertical_speed=4.0))
+    settings = SolverSettings(**hull_panel_settings())
+    solution = solve(problem, settings)
+    sigma, moment, t_peak, end = solution.peak_support()
+    largest = np.max(np.abs(solution.sigma_supports))
+    assert sigma > largest * (1.0 + 1e-4) and end in (0.0, 1.0)
+    landed = solve(problem, settings, pressure_times=(t_peak,))
+    i = int(np.argmin(np.abs(landed.t - t_peak)))
+    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    assert abs(landed.sigma_supports[i, int(end)]) == pytest.approx(sigma, rel=1e-5)
+    # the moment there is the stress's, as the samples' series are (theta zeta'' at an end)
+    k = np.unravel_index(np.argmax(np.abs(solution.sigma_supports)),
+                         solution.sigma_supports.shape)
+    ratio = abs(solution.support_moment_per_span[k] / solution.sigma_supports[k])
+    assert moment / sigma == pytest.approx(ratio, rel=1e-12)
+    # the panel's largest stress is at a frame: peak_stress (kernel.stress_peaks over the
+    # stations) finds the same peak, to round-off (measured equal)
+    stress, t_stress, s_stress = solution.peak_stress()
+    assert stress == pytest.approx(sigma, rel=1e-12) and s_stress == end
+    assert t_stress == pytest.approx(t_peak, abs=1e-12)
+
+
+def test_a_free_plate_has_no_peak_at_supports():
+    solution = solve(ImpactProblem(), SolverSettings(modes=4))
+    assert all(math.isnan(value) for value in solution.peak_support())

@@ -509,7 +509,7 @@ def test_a_hull_held_plate_turns_with_the_hull_and_loads_it(harness):
     assert float(values['peak_force']) == pytest.approx(reference.peak_force()[0] * 2.0,
                                                         rel=1e-6)
     assert float(values['peak_support_stress']) == pytest.approx(
-        np.nanmax(np.abs(reference.sigma_supports)), rel=1e-6)
+        reference.peak_support()[0], rel=1e-6)
     n = len(reference.t)
     assert h.wait_for(lambda: len(h.messages('hull')) >= n)
     hull = h.messages('hull')

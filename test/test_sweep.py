@@ -134,12 +134,14 @@ def test_held_plate_rows_have_the_support_reactions_in_parquet_and_csv(tmp_path)
     for row in rows:
         values = parameters.resolve(dict(base, **{'plate.thickness': row['plate.thickness']}))
         sol = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
-        moment = np.abs(sol.support_moment_per_span)
+        stress, moment, t_moment, end = sol.peak_support()   # between the samples too
         # the same solve in this process: identical
-        assert row['peak_support_moment_N_m_per_m'] == moment.max() > 0.0
-        assert row['peak_support_moment_s'] == float(np.argmax(moment) % 2)
+        assert row['peak_support_moment_N_m_per_m'] == moment
+        assert moment >= np.abs(sol.support_moment_per_span).max() > 0.0
+        assert row['peak_support_moment_s'] == end and end in (0.0, 1.0)
+        assert row['peak_support_moment_time_s'] == t_moment * sol.time_scale
         assert row['peak_support_shear_N_per_m'] == np.abs(sol.support_shear_per_span).max()
-        assert row['peak_support_stress_Pa'] == np.abs(sol.sigma_supports).max()
+        assert row['peak_support_stress_Pa'] == stress >= np.abs(sol.sigma_supports).max()
         assert row['peak_transmitted_force_N_per_m'] == \
             np.abs(sol.transmitted_force_per_span).max()
         assert row['supports'] == 'clamped' and row['motion'] == 'prescribed'

@@ -360,6 +360,41 @@ class Solution:
                     float((self.t[j][:, None] + u[:, 0] * h[:, 0]).flat[k]))
         return best
 
+    def peak_support(self, candidates=4, points=32):
+        """Return ``(sigma, moment, t, s)``: the peak at the supports between the samples too.
+
+        The stress at the supports [Pa] and the bending moment there [N m/m], at the end
+        ``s`` (0 or 1) and time ``t`` of the largest stress. Both are the bending moment
+        ``theta zeta''`` at the ends (``loads.support_reactions``), a function of ``a``
+        alone, so between two samples they follow from the quintic Hermite interpolant of
+        ``a`` as ``peak_stress`` does, at the inner times of the two intervals beside each of
+        the ``candidates`` largest samples. NaN for free ends.
+        """
+        stress = np.abs(self.sigma_supports)
+        if stress.size == 0 or not np.isfinite(stress).any():
+            return math.nan, math.nan, math.nan, math.nan
+        i, end = np.unravel_index(np.nanargmax(stress), stress.shape)
+        best = (float(stress[i, end]), float(abs(self.support_moment_per_span[i, end])),
+                float(self.t[i]), float(end))
+        per_sample = np.nan_to_num(np.max(stress, axis=1), nan=-1.0)
+        j = self._beside(np.argsort(-per_sample)[:candidates])
+        if j.size == 0:
+            return best
+        h, ends = self._hermite_ends(j)
+        u = np.linspace(0.0, 1.0, points + 1)[1:-1, None]      # the samples excluded
+        a = sum(weight * value for weight, value in zip(quintic_hermite(u), ends))
+        model, groups = self._model, self.groups
+        # the bending moment at s = 0, 1 as the samples' (loads.support_reactions)
+        bending = model.theta * np.einsum('kum,em->kue', a, model.modes.values(
+            np.array([0.0, 1.0]))[2])
+        between = np.abs(bending / model.theta * groups['stress_scale'])
+        k = int(np.argmax(between))
+        if between.flat[k] > best[0]:
+            interval, inner, end = np.unravel_index(k, between.shape)
+            best = (float(between.flat[k]), float(abs(bending.flat[k] * groups['moment_scale'])),
+                    float(self.t[j[interval]] + u[inner, 0] * h[interval, 0, 0]), float(end))
+        return best
+
     def summary(self):
         """Return one line for humans: stop reason, peak force and stress in SI units."""
         force, t_force = self.peak_force()
