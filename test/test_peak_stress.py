@@ -88,6 +88,11 @@ def test_the_peak_force_between_the_samples_is_the_force_a_solve_landing_there_c
     assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
     assert abs(landed.force_per_span[i]) == pytest.approx(force, rel=1e-5)
     assert f'{force / 1e3:.1f} kN/m' in solution.summary()
+    # the CLI's JSON carries the same peaks
+    data = solution.to_dict()
+    assert (data['peak_force_per_span'], data['peak_force_time']) == (force, t_peak)
+    assert (data['peak_stress'], data['peak_stress_time'], data['peak_stress_position']) == \
+        solution.peak_stress()
 
 
 def test_no_peak_force_is_interpolated_through_a_rear_fold():
@@ -147,6 +152,19 @@ def test_the_peak_at_the_supports_between_the_samples_is_what_a_solve_landing_th
     stress, t_stress, s_stress = solution.peak_stress()
     assert stress == pytest.approx(sigma, rel=1e-12) and s_stress == end
     assert t_stress == pytest.approx(t_peak, abs=1e-12)
+
+
+def test_a_peak_at_the_supports_on_a_sample_is_that_sample():
+    # a clamped plate in prescribed motion to t_end = 0.1, its stress at s = 0 still rising:
+    # the largest is the last sample's, which peak_support returns with its time and end
+    solution = solve(ImpactProblem(supports='clamped', motion='prescribed'),
+                     SolverSettings(modes=4, t_end=0.1))
+    stress = np.abs(solution.sigma_supports)
+    i, end = np.unravel_index(np.argmax(stress), stress.shape)
+    assert (i, end) == (len(solution) - 1, 0)
+    sigma, moment, t_peak, s_peak = solution.peak_support()
+    assert (sigma, t_peak, s_peak) == (stress[i, end], solution.t[i], 0.0)
+    assert moment == abs(solution.support_moment_per_span[i, end])
 
 
 def test_a_free_plate_has_no_peak_at_supports():

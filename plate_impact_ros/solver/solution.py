@@ -354,7 +354,7 @@ class Solution:
         # einsum, not a BLAS product (its threads spin on the other core after a call)
         between = np.abs((np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0])
                          * self.groups['force_scale'])
-        k = int(np.argmax(between))
+        k = int(np.argmax(np.nan_to_num(between, nan=-1.0)))  # a NaN never wins
         if between.flat[k] > best[0]:
             best = (float(between.flat[k]),
                     float((self.t[j][:, None] + u[:, 0] * h[:, 0]).flat[k]))
@@ -388,7 +388,7 @@ class Solution:
         bending = model.theta * np.einsum('kum,em->kue', a, model.modes.values(
             np.array([0.0, 1.0]))[2])
         between = np.abs(bending / model.theta * groups['stress_scale'])
-        k = int(np.argmax(between))
+        k = int(np.argmax(np.nan_to_num(between, nan=-1.0)))  # a NaN never wins
         if between.flat[k] > best[0]:
             interval, inner, end = np.unravel_index(k, between.shape)
             best = (float(between.flat[k]), float(abs(bending.flat[k] * groups['moment_scale'])),
