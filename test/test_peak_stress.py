@@ -1,9 +1,9 @@
-"""``Solution.peak_stress`` and ``peak_force``: the peaks between the samples, checked by landing.
+"""``Solution.peak_stress``, ``peak_force``, ``peak_support``: the peaks between the samples.
 
 The samples of the default step can fall beside a peak (the highest modes oscillate within
-a step); ``peak_stress`` finds it from the quintic Hermite interpolant of the solver's own
-``a, a', a''``, ``peak_force`` from its second derivative by Newton's law of the heave
-coordinate (free motion). A second solve told to land a sample at that time
+a step); ``peak_stress`` and ``peak_support`` find it from the quintic Hermite interpolant of
+the solver's own ``a, a', a''``, ``peak_force`` from its second derivative by Newton's law
+of the heave coordinate (free motion). A second solve told to land a sample at that time
 (``pressure_times``) computes the load there from the equations, not by interpolation.
 """
 
@@ -15,7 +15,14 @@ import pytest
 from plate_impact_ros.perf.bench import hull_panel, hull_panel_settings
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import fold_samples
-from plate_impact_ros.solver.solution import quintic_hermite
+
+
+def _landed(problem, settings, t_peak):
+    """Solve again landing a sample on ``t_peak``; return the solution and that sample."""
+    landed = solve(problem, settings, pressure_times=(t_peak,))
+    i = int(np.argmin(np.abs(landed.t - t_peak)))
+    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    return landed, i
 
 
 def test_the_peak_between_the_samples_is_the_stress_a_solve_landing_there_computes():
@@ -30,9 +37,7 @@ def test_the_peak_between_the_samples_is_the_stress_a_solve_landing_there_comput
     largest = solution.peak('sigma_max')[0]
     assert sigma > largest * (1.0 + 1e-3)
     assert not np.any(solution.t == t_peak)             # between two samples
-    landed = solve(problem, SolverSettings(modes=10), pressure_times=(t_peak,))
-    i = int(np.argmin(np.abs(landed.t - t_peak)))
-    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    landed, i = _landed(problem, SolverSettings(modes=10), t_peak)
     assert landed.sigma_max[i] == pytest.approx(sigma, rel=1e-5)
     # the same station (measured), allowed its neighbour: two runs, round-off 1.5e-7, may
     # pick either of two stations 1/400 apart whose stresses lie within it
@@ -83,9 +88,7 @@ def test_the_peak_force_between_the_samples_is_the_force_a_solve_landing_there_c
     largest = solution.peak('force_per_span')[0]
     assert force > largest * (1.0 + 1e-3)
     assert not np.any(solution.t == t_peak)             # between two samples
-    landed = solve(problem, SolverSettings(modes=10), pressure_times=(t_peak,))
-    i = int(np.argmin(np.abs(landed.t - t_peak)))
-    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    landed, i = _landed(problem, SolverSettings(modes=10), t_peak)
     assert abs(landed.force_per_span[i]) == pytest.approx(force, rel=1e-5)
     assert f'{force / 1e3:.1f} kN/m' in solution.summary()
     # the CLI's JSON carries the same peaks
@@ -104,9 +107,7 @@ def test_no_peak_force_is_interpolated_through_a_rear_fold():
                      SolverSettings(modes=3))
     largest = solution.peak('force_per_span')[0]
     j = solution._beside(np.argsort(-np.abs(solution.force_per_span))[:4])
-    h, ends = solution._hermite_ends(j)
-    u = np.linspace(0.0, 1.0, 33)[1:-1, None]
-    second = sum(w * v for w, v in zip(quintic_hermite(u, derivative=2), ends)) / (h * h)
+    _times, second = solution._between(j, 32, derivative=2)          # a'' between the samples
     model = solution._model
     through = np.max(np.abs(np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0]))
     assert fold_samples(solution)[np.concatenate([j, j + 1])].any()
@@ -138,9 +139,7 @@ def test_the_peak_at_the_supports_between_the_samples_is_what_a_solve_landing_th
     sigma, moment, t_peak, end = solution.peak_support()
     largest = np.max(np.abs(solution.sigma_supports))
     assert sigma > largest * (1.0 + 1e-4) and end in (0.0, 1.0)
-    landed = solve(problem, settings, pressure_times=(t_peak,))
-    i = int(np.argmin(np.abs(landed.t - t_peak)))
-    assert landed.t[i] == pytest.approx(t_peak, abs=1e-12)
+    landed, i = _landed(problem, settings, t_peak)
     assert abs(landed.sigma_supports[i, int(end)]) == pytest.approx(sigma, rel=1e-5)
     # the moment there is the stress's, as the samples' series are (theta zeta'' at an end)
     k = np.unravel_index(np.argmax(np.abs(solution.sigma_supports)),

@@ -279,16 +279,26 @@ class Solution:
         return np.array([j for i in candidates for j in (i - 1, i) if j >= 0 and j + 1 < count],
                         dtype=int)
 
-    def _hermite_ends(self, j):
-        """Return ``(h, ends)``: the intervals' lengths and their quintic Hermite data.
+    def _between(self, j, points, derivative=0, ends=False):
+        """Return ``(times, values)``: ``a`` (or ``a''``) between the samples, intervals ``j``.
 
-        ``ends = (a_j, h a'_j, h^2 a''_j, a_(j+1), h a'_(j+1), h^2 a''_(j+1))`` for the
-        intervals ``j`` (``quintic_hermite``), arrays of shape ``(intervals, 1, M)``.
+        The quintic Hermite interpolant (``quintic_hermite``) of ``a, a', a''`` at both ends
+        of each interval (the interval ``j`` from sample ``j`` to ``j + 1``), at ``points - 1``
+        inner times of each, or at ``points + 1`` with its ends (``ends``): ``values`` of
+        shape ``(intervals, times, M)``, ``times`` of shape ``(intervals, times)``.
         """
+        u = np.linspace(0.0, 1.0, points + 1)[:, None]
+        if not ends:
+            u = u[1:-1]
         h = (self.t[j + 1] - self.t[j])[:, None, None]
-        return h, (self.a[j][:, None], h * self.a_dot[j][:, None],
-                   h * h * self.a_ddot[j][:, None], self.a[j + 1][:, None],
-                   h * self.a_dot[j + 1][:, None], h * h * self.a_ddot[j + 1][:, None])
+        data = (self.a[j][:, None], h * self.a_dot[j][:, None], h * h * self.a_ddot[j][:, None],
+                self.a[j + 1][:, None], h * self.a_dot[j + 1][:, None],
+                h * h * self.a_ddot[j + 1][:, None])
+        values = sum(weight * value for weight, value in zip(quintic_hermite(u, derivative),
+                                                             data))
+        if derivative == 2:
+            values = values / (h * h)
+        return self.t[j][:, None] + u[:, 0] * h[:, 0], values
 
     def peak_stress(self, candidates=4, points=32):
         """Return ``(sigma, t, s)``: the peak bending stress between the samples too [Pa].
@@ -304,14 +314,11 @@ class Solution:
         if len(self.t) == 0:
             return math.nan, math.nan, math.nan
         stations = np.linspace(0.0, 1.0, self.settings.stress_stations)
-        u = np.linspace(0.0, 1.0, points + 1)[:, None]
         best = (float(self.sigma_max.max()), float(self.t[int(self.sigma_max.argmax())]),
                 float(self.sigma_max_position[int(self.sigma_max.argmax())]))
         j = self._beside(np.argsort(-self.sigma_max)[:candidates])
         if j.size:
-            h, ends = self._hermite_ends(j)
-            rows = sum(weight * value for weight, value in zip(quintic_hermite(u), ends))
-            times = self.t[j][:, None] + u[:, 0] * h[:, 0]
+            times, rows = self._between(j, points, ends=True)
             peaks, where = self._stress_max(stations, rows.reshape(-1, rows.shape[-1]))
             k = int(np.argmax(peaks))
             if peaks[k] > best[0]:
@@ -347,17 +354,13 @@ class Solution:
         j = j[~fold[j] & ~fold[j + 1]]
         if j.size == 0:
             return best
-        h, ends = self._hermite_ends(j)
-        u = np.linspace(0.0, 1.0, points + 1)[1:-1, None]      # the samples excluded
-        second = sum(weight * value for weight, value in
-                     zip(quintic_hermite(u, derivative=2), ends)) / (h * h)     # a''
+        times, second = self._between(j, points, derivative=2)     # a'', the samples excluded
         # einsum, not a BLAS product (its threads spin on the other core after a call)
         between = np.abs((np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0])
                          * self.groups['force_scale'])
         k = int(np.argmax(np.nan_to_num(between, nan=-1.0)))  # a NaN never wins
         if between.flat[k] > best[0]:
-            best = (float(between.flat[k]),
-                    float((self.t[j][:, None] + u[:, 0] * h[:, 0]).flat[k]))
+            best = (float(between.flat[k]), float(times.flat[k]))
         return best
 
     def peak_support(self, candidates=4, points=32):
@@ -380,9 +383,7 @@ class Solution:
         j = self._beside(np.argsort(-per_sample)[:candidates])
         if j.size == 0:
             return best
-        h, ends = self._hermite_ends(j)
-        u = np.linspace(0.0, 1.0, points + 1)[1:-1, None]      # the samples excluded
-        a = sum(weight * value for weight, value in zip(quintic_hermite(u), ends))
+        times, a = self._between(j, points)                     # the samples excluded
         model, groups = self._model, self.groups
         # the bending moment at s = 0, 1 as the samples' (loads.support_reactions)
         bending = model.theta * np.einsum('kum,em->kue', a, model.modes.values(
@@ -392,7 +393,7 @@ class Solution:
         if between.flat[k] > best[0]:
             interval, inner, end = np.unravel_index(k, between.shape)
             best = (float(between.flat[k]), float(abs(bending.flat[k] * groups['moment_scale'])),
-                    float(self.t[j[interval]] + u[inner, 0] * h[interval, 0, 0]), float(end))
+                    float(times[interval, inner]), float(end))
         return best
 
     def summary(self):
