@@ -179,9 +179,14 @@ def run_case(case, reference_factor=2.0):
 
 
 def key_outputs(solution):
-    """Return ``(peak force [N/m], t0 [L/U], peak stress [Pa])`` of a solution."""
-    force = solution.peak('force_per_span')[0]
-    stress = solution.peak('sigma_max')[0]
+    """Return ``(peak force [N/m], t0 [L/U], peak stress [Pa])`` of a solution.
+
+    The peaks between the samples (``Solution.peak_force``, ``Solution.peak_stress``), as the
+    summaries, the sweep rows and the node report them: a sampled peak would add the error of
+    where the samples fall, which differs between the case and its reference.
+    """
+    force = solution.peak_force()[0]
+    stress = solution.peak_stress()[0]
     return force, float(solution.t0_separation), stress
 
 

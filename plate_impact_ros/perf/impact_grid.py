@@ -5,7 +5,9 @@ eps 5, 8, 11 deg x U 15, 30 m/s x V 3, 9 m/s, the paper's steel plate otherwise,
 ventilated. The doc's test of a case is its quadrature check: the run with the adaptive
 Chebyshev rule and the run with 64 fixed nodes (everything else equal) must end with the
 same stop reason and the same number of regime switches; their peak force and peak stress
-are compared too (the doc discusses the cases whose loads differ). Here, per case:
+are compared too (the doc discusses the cases whose loads differ). The peak stress is the one
+between the samples (``Solution.peak_stress``), as the summaries and sweep rows report it;
+the peak force is the largest sample (see ``loads_agree``). Here, per case:
 
 * ``agree``: the doc's criterion (same stop reason, same switch count);
 * ``physical``: the stop is not ``numerical_failure`` (two runs that fail alike agree without
@@ -229,7 +231,7 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
             finer = solve(problem, SolverSettings(**dict(
                 base, dt=step / 2 ** k, max_steps=2 ** k * settings.max_steps)))
             rungs.append((finer.stop_reason, len(finer.switches),
-                          finer.peak('sigma_max')[0]))
+                          finer.peak_stress()[0]))
         half = rungs[0][:2]
         rungs = tuple(rungs) if ladder else None
 
@@ -241,7 +243,7 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
                     peak_force=pair(lambda s: s.peak('force_per_span')[0]),
                     peak_force_away=pair(peak_force_away),
                     fold_count=pair(lambda s: int(fold_samples(s).sum())),
-                    peak_stress=pair(lambda s: s.peak('sigma_max')[0]),
+                    peak_stress=pair(lambda s: s.peak_stress()[0]),
                     steps=pair(lambda s: s.steps), half_step=half, ladder=rungs,
                     phases=pair(regime_phases), step=nominal_step(problem, settings))
 
