@@ -1,7 +1,7 @@
 """The slamming node under storms and bad input: every trigger answered or counted.
 
-Same in-process harness as test_slamming_node.py (real rclpy context, real topics and
-services on the loopback).
+Same in-process harness as the other node tests (``node_harness.py``: a real rclpy context,
+real topics and services on the loopback).
 """
 
 import os
@@ -13,7 +13,7 @@ import pytest
 from rclpy.qos import QoSProfile
 from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
-from test_slamming_node import harness, SLOW_SOLVE
+from node_harness import harness, SLOW_SOLVE
 
 pytestmark = pytest.mark.ros
 __all__ = ['harness']  # the fixture, re-used
@@ -57,7 +57,7 @@ def test_a_storm_of_topic_triggers_is_counted(harness):
 
 
 def test_odometry_stamped_at_zero_backwards_or_far_from_the_clock_is_rejected(harness):
-    from test_slamming_node import odometry_msg
+    from node_harness import odometry_msg
     h = harness(**{'kinematics.max_clock_offset': 10.0})
     now = h.node.get_clock().now().nanoseconds
     cases = [(0, 'header.stamp is zero'),
@@ -163,7 +163,7 @@ def test_paced_publishing_of_an_impact_far_ahead_of_the_clock_goes_out_at_once(h
     # kinematics.max_clock_offset: paced, it would hold the worker 5 s; it is published at
     # once and counted (paced_too_far_ahead)
     from rosgraph_msgs.msg import Clock
-    from test_slamming_node import odometry_msg
+    from node_harness import odometry_msg
     from plate_impact_ros import conversions as conv
     h = harness(**{'use_sim_time': True, 'publish.mode': 'paced',
                    'kinematics.prediction_horizon': 0.0, 'kinematics.max_clock_offset': 10.0})
@@ -185,7 +185,7 @@ def test_odometry_is_not_dropped_while_a_solve_runs(harness):
     # 300 odometry samples at 200 Hz while a long impact is solved and published: every one
     # taken (the solve runs in its own thread, its kernels without the GIL; the input queue
     # holds 0.5 s of them); before, 47 % were dropped while a solve ran
-    from test_slamming_node import BASE_NS, odometry_msg
+    from node_harness import BASE_NS, odometry_msg
     long_solve = dict(SLOW_SOLVE, **{'solver.t_end': 0.6, 'impact.source': 'parameters',
                                      'publish.every': 250})
     h = harness(**long_solve)

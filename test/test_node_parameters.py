@@ -1,6 +1,7 @@
 """The slamming node's parameters: one check with the CLI, integers for floats, files.
 
-Same in-process harness as test_slamming_node.py (real rclpy context, real services).
+Same in-process harness as the other node tests (``node_harness.py``: a real rclpy context,
+real services).
 """
 
 import subprocess
@@ -11,7 +12,7 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from test_slamming_node import CHEAP, harness, MOUNT
+from node_harness import CHEAP, harness, MOUNT
 
 from plate_impact_ros import parameters
 from plate_impact_ros.slamming_node import SlammingNode

@@ -1,6 +1,7 @@
 """The slamming node with sim time and paced publishing, a solver failure, hull wrench, bag.
 
-Same in-process harness as test_slamming_node.py (real rclpy context, real topics).
+Same in-process harness as the other node tests (``node_harness.py``: a real rclpy context,
+real topics).
 """
 
 import math
@@ -13,8 +14,8 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
-from test_slamming_node import (BASE_NS, direct_solution, harness, MOUNT, odometry_msg,
-                                values_of)
+from node_harness import (BASE_NS, direct_solution, harness, MOUNT, odometry_msg,
+                          values_of)
 
 from plate_impact_ros import conversions as conv
 

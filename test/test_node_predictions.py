@@ -1,0 +1,105 @@
+"""The slamming node's predicted touchdowns: solved ahead, released by the clock, replaced.
+
+Same in-process harness as the other node tests (``node_harness.py``: a real rclpy context,
+real topics and services, cheap solver settings).
+"""
+
+import time
+
+import numpy as np
+import pytest
+
+from node_harness import BASE_NS, direct_solution, harness, MOUNT, odometry_msg, values_of
+
+from plate_impact_ros import conversions as conv
+
+pytestmark = pytest.mark.ros
+
+__all__ = ['harness']  # the fixture, re-used
+
+
+def test_a_predicted_touchdown_is_solved_ahead_and_published_from_the_crossing(harness):
+    # kinematics.prediction_horizon: the trailing edge closing on the water at 6 m/s is
+    # predicted to touch down 40 ms after the second sample; the impact is solved then and
+    # published from the crossing, which the straight descent makes exactly the predicted
+    # one: the same stamps and loads as the impact solved at the touchdown
+    h = harness(**{'kinematics.prediction_horizon': 0.3})
+    for k in range(21):
+        t = 0.01 * k
+        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
+        time.sleep(0.005)
+    assert h.wait_for(lambda: h.impact_statuses()), 'no impact'
+    reference = direct_solution()
+    n = len(reference.t)
+    assert h.wait_for(lambda: len(h.messages('wrench')) >= n)
+    time.sleep(0.3)
+    statuses = h.impact_statuses()
+    assert len(statuses) == 1 and h.node.counts().get('accepted_impacts') == 1
+    values = values_of(statuses[0])
+    assert values['source'] == 'predicted touchdown'
+    assert h.node.counts().get('discarded_predictions', 0) == 0
+    start_ns = BASE_NS + 50_000_000           # the crossing of the straight descent
+    first = conv.stamp_ns(h.messages('load')[0].header.stamp)   # its grid point (1 ms)
+    assert first % 1_000_000 == 0 and first <= start_ns + 1 < first + 1_000_000
+    assert abs(int(round(float(values['start']) * 1e9)) - start_ns) <= 1
+    force = np.array([w.wrench.force.z for w in h.messages('wrench')])
+    # the predicted eps, U, V of a straight descent are the touchdown's to round-off
+    np.testing.assert_allclose(force, reference.force_per_span * MOUNT['plate.span'],
+                               rtol=1e-9, atol=1e-6)
+
+
+def test_a_solved_prediction_is_released_by_the_clock_before_the_crossing(harness):
+    # on sim time: three samples of a straight descent put the crossing at T0 + 0.2 s (two
+    # predictions that agree: a steady one); the impact is solved ahead and held; with no
+    # further odometry, the node's clock reaching the crossing less kinematics.release_lead
+    # (20 ms) releases its load stream, stamped from the crossing: a simulator gets it
+    # before it needs it
+    from rosgraph_msgs.msg import Clock
+    h = harness(**{'use_sim_time': True})
+    clock = h.probe.create_publisher(Clock, '/clock', 10)
+    t0 = 100 * 10 ** 9
+
+    def at(ns):
+        clock.publish(Clock(clock=conv.time_msg(ns)))
+        assert h.wait_for(lambda: h.node.get_clock().now().nanoseconds == ns)
+    at(t0)
+    for k in range(3):          # the trailing edge 1.2, 1.14 and 1.08 m above the water
+        h.odometry.publish(odometry_msg(t0 + k * 10_000_000, 1.7 - 0.06 * k, x=0.25 * k))
+        assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) == k + 1)
+        at(t0 + (k + 1) * 10_000_000)
+    crossing = t0 + 200_000_000
+    assert h.wait_for(lambda: h.node.counts().get('accepted_impacts') == 1)
+    time.sleep(1.0)             # solved by now (a cheap case), held: nothing published
+    assert h.messages('load') == []
+    at(crossing - 21_000_000)
+    time.sleep(0.5)
+    assert h.messages('load') == []
+    at(crossing - 19_000_000)
+    assert h.wait_for(lambda: h.impact_statuses()), 'not released'
+    values = values_of(h.impact_statuses()[0])
+    assert values['source'] == 'predicted touchdown'
+    assert int(round(float(values['start']) * 1e9)) == crossing
+    assert h.wait_for(lambda: h.messages('load'))
+    first = conv.stamp_ns(h.messages('load')[0].header.stamp)
+    assert first == crossing                      # on the 1 ms grid
+    assert float(values['load_lead_min']) >= 0.019 - 1e-9
+
+
+def test_a_prediction_the_conditions_move_away_from_is_replaced(harness):
+    # the hull descends at 6 m/s, is predicted to touch down, then slows to 3 m/s: the
+    # impact solved ahead (V = 6 m/s) is discarded at the next prediction (V = 3 m/s), which
+    # is solved ahead in its place and confirmed by the touchdown
+    h = harness(**{'kinematics.prediction_horizon': 0.3})
+    z = 0.8
+    for k in range(30):
+        descent = 6.0 if k < 3 else 3.0
+        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, z, descent=descent,
+                                        x=0.25 * k))
+        z -= descent * 0.01
+        time.sleep(0.005)
+    assert h.wait_for(lambda: h.node.counts().get('discarded_predictions', 0) == 1)
+    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
+    values = values_of(h.impact_statuses()[0])
+    assert values['source'] == 'predicted touchdown'
+    assert float(values['V']) == pytest.approx(3.0, rel=1e-6)
+    assert h.node.counts().get('accepted_impacts') == 2       # the two predictions
