@@ -31,7 +31,7 @@ import time
 
 from plate_impact_ros import __version__, parameters, tables, water
 from plate_impact_ros.solver import ImpactProblem, kernel, SolverSettings, solve
-from plate_impact_ros.solver.checks import check_groups, nominal_step
+from plate_impact_ros.solver.checks import check_groups, fold_samples, nominal_step
 from plate_impact_ros.solver.nondim import SETTINGS_NAMES
 
 # The table's columns after the varied parameters, in order (SI; times from touchdown), with
@@ -40,6 +40,10 @@ COLUMN_TYPES = {
     'angle_deg': float, 'horizontal_speed_m_per_s': float, 'vertical_speed_m_per_s': float,
     'modes': int, 'ventilation': bool, 'supports': str, 'motion': str,
     'peak_force_N_per_m': float, 'peak_force_time_s': float,
+    # the peak force away from the samples at a rear fold of eq. (17) (Solution.peak_force with
+    # folds=False), where the force diverges, and the number of those samples
+    'peak_force_away_from_folds_N_per_m': float, 'peak_force_away_from_folds_time_s': float,
+    'fold_samples': int,
     # the peak bending stress between the samples too (Solution.peak_stress)
     'peak_stress_Pa': float, 'peak_stress_time_s': float, 'peak_stress_position_m': float,
     'peak_stress_s': float, 'yield_ratio': float,
@@ -165,6 +169,7 @@ def solution_row(solution):
     problem, settings = solution.problem, solution.settings
     scale = solution.time_scale
     force, t_force = solution.peak_force()                # between the samples too
+    away, t_away = solution.peak_force(folds=False)       # and away from the rear folds
     stress, t_stress, position = solution.peak_stress()
     if not stress > 0.0:          # rigid plate (M = 2): no bending, no time or place of a peak
         t_stress = position = math.nan
@@ -186,6 +191,9 @@ def solution_row(solution):
         'motion': problem.motion,
         'peak_force_N_per_m': force,
         'peak_force_time_s': t_force * scale,
+        'peak_force_away_from_folds_N_per_m': away,
+        'peak_force_away_from_folds_time_s': t_away * scale,
+        'fold_samples': int(fold_samples(solution).sum()),
         'peak_stress_Pa': stress,
         'peak_stress_time_s': t_stress * scale,
         'peak_stress_position_m': position * problem.plate_length,

@@ -22,6 +22,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from plate_impact_ros.kinematics import KinematicSample
+from plate_impact_ros.solver.checks import fold_samples
 
 #: the fields of ``slamming/stress``, all FLOAT64 (stress of order 1e8 Pa keeps its digits)
 CLOUD_FIELDS = ('x', 'y', 'z', 'deflection', 'stress', 'pressure')
@@ -348,7 +349,10 @@ def impact_summary(solution, span, yield_stress):
     dict
         ``peak_force`` [N] (``Solution.peak_force`` x span: between the samples too, where
         every sample is finite; else the largest finite |force_per_span| x span),
-        ``peak_force_time`` [s],
+        ``peak_force_time`` [s], ``peak_force_away_from_folds`` [N] and its time [s]
+        (``Solution.peak_force(folds=False)``: without the samples at a rear fold of eq. 17,
+        where the force diverges; the largest finite of the others where a sample is not
+        finite), ``fold_samples`` (their number),
         ``peak_stress`` [Pa] (``Solution.peak_stress``: between the samples too, where every
         sample is finite; else the largest finite ``sigma_max``), ``peak_stress_time`` [s],
         ``peak_stress_position`` (s), ``yield_ratio`` (peak stress / yield stress),
@@ -366,9 +370,16 @@ def impact_summary(solution, span, yield_stress):
     finite_stress = np.where(np.isfinite(stress), stress, -np.inf)
     k_force, k_stress = int(np.argmax(finite_force)), int(np.argmax(finite_stress))
     peak_force = float(force[k_force]), float(times[k_force])
+    fold = fold_samples(solution)
+    away = (math.nan, math.nan)
+    if not fold.all():
+        k_away = int(np.argmax(np.where(fold, -np.inf, finite_force)))
+        away = float(force[k_away]), float(times[k_away])
     if np.all(np.isfinite(force)):
         value, t_peak = solution.peak_force()
         peak_force = value * span, t_peak * solution.time_scale
+        value, t_peak = solution.peak_force(folds=False)
+        away = value * span, t_peak * solution.time_scale
     peak = (float(stress[k_stress]), float(times[k_stress]),
             float(np.asarray(solution.sigma_max_position)[k_stress]))
     if np.all(np.isfinite(stress)):
@@ -376,6 +387,8 @@ def impact_summary(solution, span, yield_stress):
         peak = sigma, t_peak * solution.time_scale, s_peak
     summary.update(
         peak_force=peak_force[0], peak_force_time=peak_force[1],
+        peak_force_away_from_folds=away[0], peak_force_away_from_folds_time=away[1],
+        fold_samples=int(fold.sum()),
         peak_stress=peak[0], peak_stress_time=peak[1], peak_stress_position=peak[2],
         yield_ratio=peak[0] / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))
@@ -445,9 +458,13 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
     if warnings:
         values['warnings'] = ' | '.join(warnings)
     ratio = summary['yield_ratio']
-    text = (f"peak force {summary['peak_force'] / 1e3:.4g} kN, peak stress "
-            f"{summary['peak_stress'] / 1e6:.4g} MPa ({100 * ratio:.1f} % of yield), "
-            f'stop: {solution.stop_reason}')
+    force = f"peak force {summary['peak_force'] / 1e3:.4g} kN"
+    if summary.get('fold_samples') and summary['peak_force_away_from_folds'] < \
+            summary['peak_force']:                  # the peak is a sample at a rear fold
+        force += (f" at a rear fold, {summary['peak_force_away_from_folds'] / 1e3:.4g} kN "
+                  f"without the {summary['fold_samples']} samples at rear folds")
+    text = (f"{force}, peak stress {summary['peak_stress'] / 1e6:.4g} MPa "
+            f"({100 * ratio:.1f} % of yield), stop: {solution.stop_reason}")
     if solution.stop_reason == 'numerical_failure':
         level = DiagnosticStatus.ERROR
         text = (f'solver failed after {summary["samples"]} samples (t = '

@@ -177,6 +177,45 @@ def test_impact_status_levels_against_yield(elastic):
     assert level == DiagnosticStatus.ERROR and 'above yield' in message
 
 
+def test_a_peak_force_at_a_rear_fold_is_reported_with_the_peak_away_from_the_folds(elastic):
+    # 6.5 deg, 15, 9 m/s, M = 3 (the bench's sweep): its rear phases pass folds of eq. (17),
+    # where d1' and the force diverge (docs/rear_fold.md); its largest force sample (935.6
+    # kN/m) is one of them, as in each run with the vertical speed scaled by 1 +- 1e-15 ...
+    # 1e-12, and the peak away from them is 829.68 kN/m in each
+    sol = solve(ImpactProblem(angle_deg=6.5, horizontal_speed=15.0, vertical_speed=9.0),
+                SolverSettings(modes=3))
+    # the fold samples by their definition (rear phase, |d1'| > 20), not by checks'
+    fold = np.array([regime == 'wagner_rear' and abs(rate) > 20.0
+                     for regime, rate in zip(sol.regime, sol.dd1)])
+    force = np.abs(sol.force_per_span)
+    assert fold.any() and fold[np.argmax(force)]
+    summary = conv.impact_summary(sol, SPAN, 250e6)
+    assert summary['fold_samples'] == fold.sum()
+    assert summary['peak_force'] == pytest.approx(force.max() * SPAN, rel=1e-12)
+    # between the samples too: at or above the largest other sample, by less than the largest
+    # such gain of the 700-impact survey (1.2e-3, docs/validation.md); not beside a fold
+    away = summary['peak_force_away_from_folds']
+    assert force[~fold].max() * SPAN <= away < force[~fold].max() * SPAN * (1.0 + 1.2e-3)
+    assert away < 0.9 * summary['peak_force']
+    t_away = summary['peak_force_away_from_folds_time'] / sol.time_scale
+    assert not fold[np.searchsorted(sol.t, t_away)]
+    _level, _values, message = levels(sol, 1e12)
+    assert (f'peak force {force.max() * SPAN / 1e3:.4g} kN at a rear fold, {away / 1e3:.4g} '
+            f'kN without the {fold.sum()} samples at rear folds') in message
+    # the CLI's JSON carries them too (per span, t in L/U)
+    data = sol.to_dict()
+    assert data['fold_samples'] == fold.sum()
+    assert data['peak_force_per_span'] == pytest.approx(force.max(), rel=1e-12)
+    assert data['peak_force_away_from_folds_per_span'] == pytest.approx(away / SPAN, rel=1e-12)
+    assert data['peak_force_away_from_folds_time'] == pytest.approx(t_away, rel=1e-12)
+    # an impact without folds: the two peaks are one
+    plain = conv.impact_summary(elastic, SPAN, 250e6)
+    assert plain['fold_samples'] == 0
+    assert plain['peak_force_away_from_folds'] == plain['peak_force']
+    assert plain['peak_force_away_from_folds_time'] == plain['peak_force_time']
+    assert 'rear fold' not in levels(elastic, 1e12)[2]
+
+
 def test_failed_solution_is_an_error_with_what_was_computed(elastic):
     failed = copy.copy(elastic)
     failed.stop_reason = 'numerical_failure'

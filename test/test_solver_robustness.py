@@ -294,6 +294,12 @@ def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
         assert fold.any() and np.array_equal(fold, checks.fold_samples(sol))
         away = force[~fold].max()
         aways.append(away)
+        # the peak away from the folds between the samples too (the note's, the sweep rows'
+        # and the summary's): at or above the largest of the other samples, by less than the
+        # largest such gain of the 700-impact survey (1.2e-3, docs/validation.md)
+        between, t_between = sol.peak_force(folds=False)
+        assert away <= between < away * (1.0 + 1.2e-3)
+        assert not fold[np.searchsorted(sol.t, t_between)]
         notes = [w for w in sol.warnings if 'fold of eq. (17)' in w]
         i = int(np.argmax(force))
         branches.add(bool(fold[i]))
@@ -301,7 +307,8 @@ def test_a_peak_force_at_a_rear_fold_is_named_with_the_peak_of_the_others():
             assert len(notes) == 1
             assert f'{force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
             assert f'{int(fold.sum())} samples have' in notes[0]
-            assert f'the peak force of the others is {away / 1e3:.4g} kN/m' in notes[0]
+            assert f'the peak force of the others is {between / 1e3:.4g} kN/m' in notes[0]
+            assert sol.peak_force()[0] == force[i]      # the peak of all: the fold sample
         else:
             assert notes == [] and force[i] == away
     assert len(aways) >= 5

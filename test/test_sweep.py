@@ -9,6 +9,7 @@ import pytest
 
 from plate_impact_ros import __version__, batch, parameters
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver.checks import fold_samples
 
 # a tiny, coarse grid: rigid plate, short runs (each solve ~0.05 s)
 COARSE = ['solver.modes=2', 'solver.t_end=0.08', 'solver.dt_max=0.002']
@@ -46,6 +47,12 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
         assert float(row['peak_force_time_s']) == pytest.approx(t_force * sol.time_scale,
                                                                 rel=1e-12)
         assert row['stop_reason'] == sol.stop_reason
+        away, t_away = sol.peak_force(folds=False)
+        assert float(row['peak_force_away_from_folds_N_per_m']) == pytest.approx(
+            away, rel=1e-12)
+        assert float(row['peak_force_away_from_folds_time_s']) == pytest.approx(
+            t_away * sol.time_scale, rel=1e-12)
+        assert int(row['fold_samples']) == int(fold_samples(sol).sum())
         assert float(row['stop_time_s']) == pytest.approx(sol.stop_time * sol.time_scale,
                                                           rel=1e-12)
         assert int(row['steps']) == sol.steps and int(row['switches']) == len(sol.switches)
@@ -77,6 +84,23 @@ def test_sweep_api_in_process_matches_elastic_solve():
         assert row['peak_stress_time_s'] == t_stress * sol.time_scale
         assert row['peak_stress_s'] == s_stress
         assert row['peak_stress_position_m'] == s_stress * 2.5
+
+
+def test_a_row_with_its_peak_force_at_a_rear_fold_gives_the_peak_away_from_the_folds():
+    # 6.5 deg, 15, 9 m/s, M = 3 (test_conversions.py): the largest force sample is at a fold
+    # of eq. (17), where the force diverges; the row keeps it as the peak force and gives the
+    # peak away from the folds and their number beside it
+    base = {'solver.modes': 3, 'impact.horizontal_speed': 15.0, 'impact.vertical_speed': 9.0}
+    row, = batch.run_sweep(base, {'impact.angle_deg': [6.5]}, jobs=1)
+    sol = solve(ImpactProblem(angle_deg=6.5, horizontal_speed=15.0, vertical_speed=9.0),
+                SolverSettings(modes=3))
+    fold = fold_samples(sol)
+    assert row['fold_samples'] == fold.sum() > 0
+    assert row['peak_force_N_per_m'] == sol.peak_force()[0] == np.abs(sol.force_per_span).max()
+    away, t_away = sol.peak_force(folds=False)        # same process: identical
+    assert row['peak_force_away_from_folds_N_per_m'] == away < 0.9 * row['peak_force_N_per_m']
+    assert row['peak_force_away_from_folds_time_s'] == t_away * sol.time_scale
+    assert 'a fold of eq. (17)' in row['notes']
 
 
 def test_other_varied_parameter_gets_its_column():

@@ -5,9 +5,9 @@ eps 5, 8, 11 deg x U 15, 30 m/s x V 3, 9 m/s, the paper's steel plate otherwise,
 ventilated. The doc's test of a case is its quadrature check: the run with the adaptive
 Chebyshev rule and the run with 64 fixed nodes (everything else equal) must end with the
 same stop reason and the same number of regime switches; their peak force and peak stress
-are compared too (the doc discusses the cases whose loads differ). The peak stress is the one
-between the samples (``Solution.peak_stress``), as the summaries and sweep rows report it;
-the peak force is the largest sample (see ``loads_agree``). Here, per case:
+are compared too (the doc discusses the cases whose loads differ). The peaks are those
+between the samples (``Solution.peak_stress``, ``Solution.peak_force``), as the summaries and
+sweep rows report them. Here, per case:
 
 * ``agree``: the doc's criterion (same stop reason, same switch count);
 * ``physical``: the stop is not ``numerical_failure`` (two runs that fail alike agree without
@@ -19,7 +19,8 @@ the peak force is the largest sample (see ``loads_agree``). Here, per case:
   the value extrapolated to the stop, not a converged load. The peak force compared is the
   peak of the samples away from rear folds (``checks.fold_samples``: the rear analogue of
   that turning point, where the force diverges too, ``docs/rear_fold.md``; the value the
-  solution's warning gives); ``peak_force`` keeps the peak of all samples;
+  solution's warning and the sweep rows give, ``Solution.peak_force(folds=False)``);
+  ``peak_force`` keeps the peak of all samples;
 * ``resolved``: all three;
 * ``episodes_agree``: the two runs' regime sequences are the same once the episodes shorter
   than ``EPISODE_STEPS`` nominal steps are dropped (``regimes_at_step``), and
@@ -97,7 +98,7 @@ class GridCase:
     peak_force: tuple      # N/m
     peak_stress: tuple     # Pa
     steps: tuple
-    peak_force_away: tuple = None   # N/m, the samples away from rear folds
+    peak_force_away: tuple = None   # N/m, away from rear folds (peak_force(folds=False))
     fold_count: tuple = (0, 0)      # samples at rear folds (checks.fold_samples)
     half_step: tuple = None   # (stop reason, switch count) of the adaptive run at h/2
     ladder: tuple = None      # ((stop reason, switch count, peak stress Pa), ...) at h/2^k
@@ -240,7 +241,7 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
     return GridCase(angle_deg, horizontal_speed, vertical_speed,
                     stop=pair(lambda s: s.stop_reason), stop_time=pair(lambda s: s.stop_time),
                     switches=pair(lambda s: len(s.switches)),
-                    peak_force=pair(lambda s: s.peak('force_per_span')[0]),
+                    peak_force=pair(lambda s: s.peak_force()[0]),
                     peak_force_away=pair(peak_force_away),
                     fold_count=pair(lambda s: int(fold_samples(s).sum())),
                     peak_stress=pair(lambda s: s.peak_stress()[0]),

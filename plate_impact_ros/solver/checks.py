@@ -210,15 +210,14 @@ def fold_samples(solution):
 
 
 def peak_force_away(solution):
-    """Return the peak ``|force per span|`` of the samples away from folds (N/m; NaN: none).
+    """Return the peak ``|force per span|`` away from the folds (N/m; NaN: none).
 
-    The samples not in :func:`fold_samples`: the peak force a fold's divergence leaves
-    defined, which ``rear_fold_note`` names and the 12-impact grid compares.
+    ``Solution.peak_force(folds=False)``: the samples not in :func:`fold_samples`, and between
+    them, the peak force a fold's divergence leaves defined, which ``rear_fold_note`` names,
+    the sweep rows and the node's summary report beside the peak of all samples, and the
+    12-impact grid compares.
     """
-    import numpy as np
-    force = np.abs(np.asarray(solution.force_per_span))
-    away = ~fold_samples(solution)
-    return float(force[away].max()) if away.any() else float('nan')
+    return solution.peak_force(folds=False)[0]
 
 
 def rear_fold_note(solution):

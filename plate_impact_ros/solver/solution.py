@@ -325,7 +325,7 @@ class Solution:
                 best = (float(peaks[k]), float(times.ravel()[k]), float(stations[where[k]]))
         return best
 
-    def peak_force(self, candidates=4, points=32):
+    def peak_force(self, candidates=4, points=32, folds=True):
         """Return ``(force, t)``: the peak ``|force per span|`` between the samples too [N/m].
 
         In free motion (eq. 31 solved from its first row) the force is Newton's law of the
@@ -340,16 +340,26 @@ class Solution:
         prescribed motion has no such law for the force (the supports take it: there
         Newton's law of a free heave gives up to 1.27 times the largest sample), so it
         reports the largest sample. NaN without samples.
+
+        ``folds = False``: the fold samples themselves are left out too, as candidates and as
+        the peak. At a fold the force diverges like ``(t* - t)^(-1/2)`` (``docs/rear_fold.md``
+        section 1) and a sample's value there is as large as it happens to lie close to it;
+        the peak of the others is the force the solution leaves defined (NaN if every sample
+        is a fold sample). ``checks.rear_fold_note`` gives it where a fold sample is the peak.
         """
         force = np.abs(self.force_per_span)
         if force.size == 0:
             return math.nan, math.nan
+        fold = fold_samples(self)
+        if not folds:
+            if fold.all():
+                return math.nan, math.nan
+            force = np.where(fold, -np.inf, force)   # neither the peak nor a candidate
         i = int(np.argmax(force))
         best = (float(force[i]), float(self.t[i]))
         model = self._model
         if model.first != 0:
             return best
-        fold = fold_samples(self)
         j = self._beside(np.argsort(-force)[:candidates])
         j = j[~fold[j] & ~fold[j + 1]]
         if j.size == 0:
@@ -433,11 +443,15 @@ class Solution:
                  for key, value in snap.items()} for snap in self.pressure_snapshots],
         })
         force, t_force = self.peak_force()
+        away, t_away = self.peak_force(folds=False)
         stress, t_stress, s_stress = self.peak_stress()
         if not stress > 0.0:      # a rigid plate: no bending, no time or place of a peak
             t_stress = s_stress = math.nan
         # the peaks between the samples, as the summaries report them (SI; t in L/U)
         out.update({'peak_force_per_span': force, 'peak_force_time': t_force,
+                    'peak_force_away_from_folds_per_span': away,
+                    'peak_force_away_from_folds_time': t_away,
+                    'fold_samples': int(fold_samples(self).sum()),
                     'peak_stress': stress, 'peak_stress_time': t_stress,
                     'peak_stress_position': s_stress})
         for name in ('t0_separation', 'switches', 'wetted_length_max', 'free_surface',
