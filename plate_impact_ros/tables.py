@@ -100,7 +100,8 @@ class PartStore:
 
     ``manifest`` is this sweep's (``fingerprint``, ``group_size``, ``total``, ``columns``);
     an existing manifest is an unfinished sweep: without ``resume`` that is an error (its
-    parts are computed work), with it the fingerprints must agree and the stored group size
+    parts are computed work), with it the fingerprints and the columns must agree (parts
+    written by a version with other columns cannot join one table) and the stored group size
     is kept, so that the groups are the same as in the first run.
     """
 
@@ -117,6 +118,14 @@ class PartStore:
             if stored.get('fingerprint') != manifest['fingerprint']:
                 raise TableError(f'{self.directory}: its parts are of a different sweep (the '
                                  'grid or the parameters differ); remove it or change --output')
+            if stored.get('columns', manifest['columns']) != manifest['columns']:
+                added = [c for c in manifest['columns'] if c not in stored['columns']]
+                gone = [c for c in stored['columns'] if c not in manifest['columns']]
+                raise TableError(
+                    f'{self.directory}: its parts have other columns than this version of '
+                    f'plate_impact_ros writes (new: {", ".join(added) or "none"}; gone: '
+                    f'{", ".join(gone) or "none"}, or another order): finish the sweep with '
+                    'the version that began it, or remove the directory and run it again')
             self.manifest = stored
             self.resumed = True
         else:

@@ -192,13 +192,23 @@ def test_parts_resume_and_refuse_an_unfinished_or_other_sweep(tmp_path):
     assert not parts.exists()                      # a finished sweep removes its parts
     # an unfinished sweep: its manifest and the first of its two parts
     _points, prepared = batch.prepare_points(base, axes)
-    store = tables.PartStore(parts, {'fingerprint': tables.fingerprint(prepared, list(axes)),
-                                     'group_size': 1, 'total': 2, 'columns': []})
+    manifest = {'fingerprint': tables.fingerprint(prepared, list(axes)), 'group_size': 1,
+                'total': 2, 'columns': batch.table_schema(axes).names}
+    store = tables.PartStore(parts, manifest)
     store.write(0, rows[:1], batch.table_schema(axes))
     with pytest.raises(tables.TableError, match='--resume'):
         batch.run_sweep(base, axes, parts=str(parts))
     with pytest.raises(tables.TableError, match='different sweep'):
         batch.run_sweep(base, {'impact.angle_deg': [6.0, 9.0]}, parts=str(parts), resume=True)
+    # the parts of a version whose rows had a column fewer cannot join this table: refused
+    # by name, and its parts stay (computed work)
+    old_parts = tmp_path / 'older.parquet.parts'
+    older = tables.PartStore(old_parts, dict(manifest, columns=[
+        c for c in manifest['columns'] if c != 'fold_samples']))
+    older.write(0, rows[:1], batch.table_schema(axes))
+    with pytest.raises(tables.TableError, match='other columns.*new: fold_samples; gone: none'):
+        batch.run_sweep(base, axes, parts=str(old_parts), resume=True)
+    assert older.done() == {0}
     resumed = batch.run_sweep(base, axes, parts=str(parts), resume=True)
     assert resumed[0]['wall_time_s'] == rows[0]['wall_time_s']   # read back, not solved
     assert resumed[1]['wall_time_s'] != rows[1]['wall_time_s']   # solved again
