@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 892681609
+    nanoseconds: 829751187
   starting_time:
-    nanoseconds_since_epoch: 1798135919095195109
-  message_count: 460
+    nanoseconds_since_epoch: 1798142421170746438
+  message_count: 458
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-    message_count: 47
+    message_count: 46
   - topic_metadata:
       name: /slamming/load_hull
       type: geometry_msgs/msg/WrenchStamped
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-    message_count: 47
+    message_count: 46
   - topic_metadata:
       name: /slamming/load_world
       type: geometry_msgs/msg/WrenchStamped
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-    message_count: 47
+    message_count: 46
   - topic_metadata:
       name: /slamming/markers
       type: visualization_msgs/msg/MarkerArray
@@ -270,7 +270,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 26
+    message_count: 27
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -278,9 +278,9 @@ rosbag2_bagfile_information:
   files:
   - path: steel_plate_non_ventilated_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798135919095195109
+      nanoseconds_since_epoch: 1798142421170746438
     duration:
-      nanoseconds: 892681609
-    message_count: 460
+      nanoseconds: 829751187
+    message_count: 458
   custom_data: null
   ros_distro: jazzy
