@@ -121,11 +121,12 @@ class PartStore:
             if stored.get('columns', manifest['columns']) != manifest['columns']:
                 added = [c for c in manifest['columns'] if c not in stored['columns']]
                 gone = [c for c in stored['columns'] if c not in manifest['columns']]
+                change = (f'new: {", ".join(added) or "none"}; gone: {", ".join(gone) or "none"}'
+                          if added or gone else 'the same columns in another order')
                 raise TableError(
                     f'{self.directory}: its parts have other columns than this version of '
-                    f'plate_impact_ros writes (new: {", ".join(added) or "none"}; gone: '
-                    f'{", ".join(gone) or "none"}, or another order): finish the sweep with '
-                    'the version that began it, or remove the directory and run it again')
+                    f'plate_impact_ros writes ({change}): finish the sweep with the version '
+                    'that began it, or remove the directory and run it again')
             self.manifest = stored
             self.resumed = True
         else:

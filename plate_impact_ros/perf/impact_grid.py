@@ -17,7 +17,7 @@ sweep rows report them. Here, per case:
   alone moves a peak by more, that peak is not known to the goal). At a
   ``free_surface_contact`` stop the force diverges (a Wagner turning point) and its peak is
   the value extrapolated to the stop, not a converged load. The peak force compared is the
-  peak of the samples away from rear folds (``checks.fold_samples``: the rear analogue of
+  peak away from the samples at rear folds (``checks.fold_samples``: the rear analogue of
   that turning point, where the force diverges too, ``docs/rear_fold.md``; the value the
   solution's warning and the sweep rows give, ``Solution.peak_force(folds=False)``);
   ``peak_force`` keeps the peak of all samples;
