@@ -32,6 +32,7 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
     assert done.returncode == 0, done.stderr
     assert '4/4 impacts' in done.stderr           # the progress bar reached the end
     assert 'Dask scheduler tcp://127.0.0.1:' in done.stderr     # a local cluster, loopback
+    assert 'rear fold' not in done.stderr          # no peak force at a fold in this grid
     with open(out, newline='', encoding='utf-8') as stream:
         rows = list(csv.DictReader(stream))
     # grid order: angle outer, vertical speed inner, whatever the worker finishing order
@@ -101,6 +102,14 @@ def test_a_row_with_its_peak_force_at_a_rear_fold_gives_the_peak_away_from_the_f
     assert row['peak_force_away_from_folds_N_per_m'] == away < 0.9 * row['peak_force_N_per_m']
     assert row['peak_force_away_from_folds_time_s'] == t_away * sol.time_scale
     assert 'a fold of eq. (17)' in row['notes']
+    # the command says how many of its rows that concerns, and where the other peak is
+    done = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'sweep', '--angle-deg',
+                           '6.5', '--horizontal-speed', '15', '--vertical-speed', '9', '--set',
+                           'solver.modes=3', '--jobs', '1', '--no-progress'],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert ('in 1 of 1 impacts the peak force is a sample at a rear fold' in done.stderr
+            and 'peak_force_away_from_folds_N_per_m' in done.stderr)
 
 
 def test_other_varied_parameter_gets_its_column():

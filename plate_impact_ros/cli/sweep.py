@@ -117,6 +117,13 @@ def run_sweep(args):
         return 130
     except (OSError, ValueError) as error:   # SweepError, TableError, ParameterError, ...
         return _fail(str(error))
+    folded = sum(row['peak_force_away_from_folds_N_per_m'] < row['peak_force_N_per_m']
+                 for row in rows)
+    if folded:      # the peak force is a sample where it diverges (docs/rear_fold.md)
+        print(f'plate-impact sweep: in {folded} of {len(rows)} impacts the peak force is a '
+              'sample at a rear fold of eq. (17), where the force diverges; '
+              'peak_force_away_from_folds_N_per_m gives the peak without those samples',
+              file=sys.stderr)
     failed = sum(row['stop_reason'] in batch.FAILURES for row in rows)
     if failed:
         reasons = sorted({row['stop_reason'] for row in rows
