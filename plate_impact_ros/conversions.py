@@ -344,72 +344,47 @@ def diagnostic_array_msg(stamp, statuses):
 def impact_summary(solution, span, yield_stress):
     """Peak loads and stress of an impact with their samples, as plain numbers.
 
+    The peaks are the ``Solution``'s between the samples too, which skip non-finite samples.
+
     Returns
     -------
     dict
-        ``peak_force`` [N] (``Solution.peak_force`` x span: between the samples too, where
-        every sample is finite; else the largest finite |force_per_span| x span),
-        ``peak_force_time`` [s], ``peak_force_away_from_folds`` [N] and its time [s]
-        (``Solution.peak_force(folds=False)``: without the samples at a rear fold of eq. 17,
-        where the force diverges; the largest finite of the others where a sample is not
-        finite), ``fold_samples`` (their number),
-        ``peak_stress`` [Pa] (``Solution.peak_stress``: between the samples too, where every
-        sample is finite; else the largest finite ``sigma_max``), ``peak_stress_time`` [s],
-        ``peak_stress_position`` (s), ``yield_ratio`` (peak stress / yield stress),
-        ``samples``, ``t_reached`` (L/U), ``duration`` [s].
+        ``peak_force`` [N] (``Solution.peak_force`` x span), ``peak_force_time`` [s],
+        ``peak_force_away_from_folds`` [N] and its time [s] (``Solution.peak_force(folds=
+        False)``: without the samples at a rear fold of eq. 17, where the force diverges),
+        ``fold_samples`` (their number), ``peak_stress`` [Pa] (``Solution.peak_stress``),
+        ``peak_stress_time`` [s], ``peak_stress_position`` (s), ``yield_ratio`` (peak stress /
+        yield stress), ``samples``, ``t_reached`` (L/U), ``duration`` [s]; for a plate held by
+        a hull ``peak_transmitted_force`` [N], and at held edges the supports' stress [Pa],
+        moment [N m] and shear [N] (``Solution.peak_support``; the shear, which takes the
+        loads, as sampled), also per span.
     """
-    force = np.abs(np.asarray(solution.force_per_span, dtype=float)) * span
-    stress = np.asarray(solution.sigma_max, dtype=float)
     times = np.asarray(solution.physical_time, dtype=float)
     summary = {'samples': int(times.size)}
     if times.size == 0:
         summary.update(peak_force=math.nan, peak_stress=math.nan, yield_ratio=math.nan,
                        t_reached=0.0, duration=0.0)
         return summary
-    finite_force = np.where(np.isfinite(force), force, -np.inf)
-    finite_stress = np.where(np.isfinite(stress), stress, -np.inf)
-    k_force, k_stress = int(np.argmax(finite_force)), int(np.argmax(finite_stress))
-    peak_force = float(force[k_force]), float(times[k_force])
-    fold = fold_samples(solution)
-    away = (math.nan, math.nan)
-    if not fold.all():
-        k_away = int(np.argmax(np.where(fold, -np.inf, finite_force)))
-        away = float(force[k_away]), float(times[k_away])
-    if np.all(np.isfinite(force)):
-        value, t_peak = solution.peak_force()
-        peak_force = value * span, t_peak * solution.time_scale
-        value, t_peak = solution.peak_force(folds=False)
-        away = value * span, t_peak * solution.time_scale
-    peak = (float(stress[k_stress]), float(times[k_stress]),
-            float(np.asarray(solution.sigma_max_position)[k_stress]))
-    if np.all(np.isfinite(stress)):
-        sigma, t_peak, s_peak = solution.peak_stress()
-        peak = sigma, t_peak * solution.time_scale, s_peak
+    scale = solution.time_scale
+    force, t_force = solution.peak_force()
+    away, t_away = solution.peak_force(folds=False)
+    stress, t_stress, s_stress = solution.peak_stress()
     summary.update(
-        peak_force=peak_force[0], peak_force_time=peak_force[1],
-        peak_force_away_from_folds=away[0], peak_force_away_from_folds_time=away[1],
-        fold_samples=int(fold.sum()),
-        peak_stress=peak[0], peak_stress_time=peak[1], peak_stress_position=peak[2],
-        yield_ratio=peak[0] / yield_stress,
+        peak_force=force * span, peak_force_time=t_force * scale,
+        peak_force_away_from_folds=away * span, peak_force_away_from_folds_time=t_away * scale,
+        fold_samples=int(fold_samples(solution).sum()),
+        peak_stress=stress, peak_stress_time=t_stress * scale, peak_stress_position=s_stress,
+        yield_ratio=stress / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))
     if held_by_hull(solution):
         transmitted = np.abs(np.asarray(solution.transmitted_force_per_span)) * span
         summary['peak_transmitted_force'] = float(np.nanmax(transmitted))
     if solution.problem.supports != 'free':
-        # what the supports receive, per span and times span; the stress at the supports
-        # (the stress and the moment between the samples too, Solution.peak_support, where
-        # every sample is finite; the shear, which takes the loads, as sampled)
-        for name, series, scale in (
-                ('support_stress', solution.sigma_supports, 1.0),
-                ('support_moment', solution.support_moment_per_span, span),
-                ('support_shear', solution.support_shear_per_span, span)):
-            magnitude = np.abs(np.asarray(series, dtype=float))
-            summary[f'peak_{name}'] = float(np.nanmax(magnitude)) * scale
-        if np.all(np.isfinite(np.asarray(solution.sigma_supports, dtype=float))):
-            sigma, moment, _t, _s = solution.peak_support()
-            summary['peak_support_stress'], summary['peak_support_moment'] = sigma, moment * span
-        summary['peak_support_moment_per_span'] = summary['peak_support_moment'] / span
-        summary['peak_support_shear_per_span'] = summary['peak_support_shear'] / span
+        sigma, moment, _t, _s = solution.peak_support()
+        shear = float(np.nanmax(np.abs(np.asarray(solution.support_shear_per_span))))
+        summary.update(peak_support_stress=sigma, peak_support_moment=moment * span,
+                       peak_support_shear=shear * span, peak_support_moment_per_span=moment,
+                       peak_support_shear_per_span=shear)
     return summary
 
 

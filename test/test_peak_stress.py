@@ -7,6 +7,7 @@ of the heave coordinate (free motion). A second solve told to land a sample at t
 (``pressure_times``) computes the load there from the equations, not by interpolation.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -169,3 +170,44 @@ def test_a_peak_at_the_supports_on_a_sample_is_that_sample():
 def test_a_free_plate_has_no_peak_at_supports():
     solution = solve(ImpactProblem(), SolverSettings(modes=4))
     assert all(math.isnan(value) for value in solution.peak_support())
+
+
+def test_the_peak_searches_skip_a_sample_that_is_not_finite():
+    # No valid input is known to give a sample that is not finite; one is put into a real
+    # solution here (a clamped plate on a carrier: its force, stress and supports are all
+    # searched between the samples). Such a sample is skipped as a value and as an
+    # interval's end: far from the peaks nothing changes; at a peak's sample the peak is the
+    # others' (a finite value at least their largest sample, outside the intervals beside
+    # it); the node's summary gives the methods' numbers
+    from plate_impact_ros import conversions
+    problem = ImpactProblem(supports='clamped', carrier_mass=1e5,
+                            carrier_pitch_inertia=1e5 * 2.5 ** 2 / 12.0)
+    clean = solve(problem, SolverSettings(modes=4))
+
+    def peaks(solution):
+        return solution.peak_force(), solution.peak_stress(), solution.peak_support()
+
+    def spoiled(i):
+        solution = copy.copy(clean)
+        for name in ('a', 'force_per_span', 'sigma_max', 'sigma_supports'):
+            values = np.array(getattr(clean, name), dtype=float)
+            values[i] = np.nan
+            setattr(solution, name, values)
+        return solution
+
+    assert peaks(spoiled(1)) == peaks(clean)          # an early sample, far from the peaks
+    series = (np.abs(clean.force_per_span), clean.sigma_max,
+              np.max(np.abs(clean.sigma_supports), axis=1))
+    for which, values in enumerate(series):
+        k = int(np.argmax(values))
+        solution = spoiled(k)
+        found = peaks(solution)[which]
+        value, t_peak = found[0], found[2 if which == 2 else 1]     # peak_support: (.., t, s)
+        assert math.isfinite(value) and value >= np.delete(values, k).max()
+        assert not clean.t[max(k - 1, 0)] < t_peak < clean.t[min(k + 1, len(clean) - 1)]
+        summary = conversions.impact_summary(solution, 1.0, 250e6)
+        assert summary[('peak_force', 'peak_stress', 'peak_support_stress')[which]] == value
+    # every sample not finite: no peak
+    nothing = copy.copy(clean)
+    nothing.sigma_max = np.full(len(clean), np.nan)
+    assert all(math.isnan(value) for value in nothing.peak_stress())

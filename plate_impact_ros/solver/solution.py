@@ -273,11 +273,26 @@ class Solution:
     def _beside(self, candidates):
         """Return the intervals beside the ``candidates`` samples, ``i - 1`` and ``i`` for each.
 
-        The interval ``j`` is the one from sample ``j`` to ``j + 1``.
+        The interval ``j`` is the one from sample ``j`` to ``j + 1``; only intervals whose two
+        samples have a finite state (``a, a', a''``) are returned, the others having no
+        interpolant.
         """
         count = len(self.t)
-        return np.array([j for i in candidates for j in (i - 1, i) if j >= 0 and j + 1 < count],
-                        dtype=int)
+        j = np.array([j for i in candidates for j in (i - 1, i) if j >= 0 and j + 1 < count],
+                     dtype=int)
+        finite = (np.isfinite(self.a).all(axis=1) & np.isfinite(self.a_dot).all(axis=1)
+                  & np.isfinite(self.a_ddot).all(axis=1))
+        return j[finite[j] & finite[j + 1]]
+
+    @staticmethod
+    def _usable(values, usable=True):
+        """Return ``values`` with its non-finite (and not ``usable``) entries at ``-inf``.
+
+        The peak searches skip such samples, as values and as candidates; ``None`` if none is
+        left.
+        """
+        usable = np.isfinite(values) & usable
+        return np.where(usable, values, -np.inf) if usable.any() else None
 
     def _between(self, j, points, derivative=0, ends=False):
         """Return ``(times, values)``: ``a`` (or ``a''``) between the samples, intervals ``j``.
@@ -309,14 +324,15 @@ class Solution:
         (the solver's own values; interpolation error ``O(h^6) a^(6)``); ``|sigma|`` is
         evaluated at ``points`` times of the two intervals beside each of the ``candidates``
         largest samples, at the ``stress_stations`` (``kernel.stress_peaks``, as the samples'
-        ``sigma_max``). NaN without samples.
+        ``sigma_max``). Non-finite samples are skipped; NaN without a finite one.
         """
-        if len(self.t) == 0:
+        sigma = self._usable(self.sigma_max)
+        if sigma is None:
             return math.nan, math.nan, math.nan
         stations = np.linspace(0.0, 1.0, self.settings.stress_stations)
-        best = (float(self.sigma_max.max()), float(self.t[int(self.sigma_max.argmax())]),
-                float(self.sigma_max_position[int(self.sigma_max.argmax())]))
-        j = self._beside(np.argsort(-self.sigma_max)[:candidates])
+        i = int(np.argmax(sigma))
+        best = (float(sigma[i]), float(self.t[i]), float(self.sigma_max_position[i]))
+        j = self._beside(np.argsort(-sigma)[:candidates])
         if j.size:
             times, rows = self._between(j, points, ends=True)
             peaks, where = self._stress_max(stations, rows.reshape(-1, rows.shape[-1]))
@@ -339,7 +355,7 @@ class Solution:
         through it reported up to 21 % above the largest sample, ``test_peak_stress.py``). A
         prescribed motion has no such law for the force (the supports take it: there
         Newton's law of a free heave gives up to 1.27 times the largest sample), so it
-        reports the largest sample. NaN without samples.
+        reports the largest sample. Non-finite samples are skipped; NaN without a finite one.
 
         ``folds = False``: the fold samples themselves are left out too, as candidates and as
         the peak. At a fold the force diverges like ``(t* - t)^(-1/2)`` (``docs/rear_fold.md``
@@ -347,14 +363,11 @@ class Solution:
         the peak of the others is the force the solution leaves defined (NaN if every sample
         is a fold sample). ``checks.rear_fold_note`` gives it where a fold sample is the peak.
         """
-        force = np.abs(self.force_per_span)
-        if force.size == 0:
-            return math.nan, math.nan
         fold = fold_samples(self)
-        if not folds:
-            if fold.all():
-                return math.nan, math.nan
-            force = np.where(fold, -np.inf, force)   # neither the peak nor a candidate
+        # without folds, the fold samples are neither the peak nor candidates
+        force = self._usable(np.abs(self.force_per_span), True if folds else ~fold)
+        if force is None:
+            return math.nan, math.nan
         i = int(np.argmax(force))
         best = (float(force[i]), float(self.t[i]))
         model = self._model
@@ -381,16 +394,15 @@ class Solution:
         ``theta zeta''`` at the ends (``loads.support_reactions``), a function of ``a``
         alone, so between two samples they follow from the quintic Hermite interpolant of
         ``a`` as ``peak_stress`` does, at the inner times of the two intervals beside each of
-        the ``candidates`` largest samples. NaN for free ends.
+        the ``candidates`` largest samples. Non-finite samples are skipped; NaN for free ends.
         """
-        stress = np.abs(self.sigma_supports)
-        if stress.size == 0 or not np.isfinite(stress).any():
+        stress = self._usable(np.abs(self.sigma_supports))
+        if stress is None:
             return math.nan, math.nan, math.nan, math.nan
-        i, end = np.unravel_index(np.nanargmax(stress), stress.shape)
+        i, end = np.unravel_index(np.argmax(stress), stress.shape)
         best = (float(stress[i, end]), float(abs(self.support_moment_per_span[i, end])),
                 float(self.t[i]), float(end))
-        per_sample = np.nan_to_num(np.max(stress, axis=1), nan=-1.0)
-        j = self._beside(np.argsort(-per_sample)[:candidates])
+        j = self._beside(np.argsort(-np.max(stress, axis=1))[:candidates])
         if j.size == 0:
             return best
         times, a = self._between(j, points)                     # the samples excluded
