@@ -202,7 +202,10 @@ def test_a_peak_force_at_a_rear_fold_is_reported_with_the_peak_away_from_the_fol
     _level, _values, message = levels(sol, 1e12)
     assert (f'peak force {force.max() * SPAN / 1e3:.4g} kN at a rear fold, {away / 1e3:.4g} '
             f'kN without the {fold.sum()} samples at rear folds') in message
-    # the CLI's JSON carries them too (per span, t in L/U)
+    # the CLI's summary line names both, and its JSON carries them (per span, t in L/U)
+    assert (f'{force.max() / 1e3:.1f} kN/m at t = {sol.peak_force()[1]:.4f} (a sample at a '
+            f'rear fold; {away / SPAN / 1e3:.1f} kN/m without those samples)') in sol.summary()
+    assert 'rear fold' not in elastic.summary()
     data = sol.to_dict()
     assert data['fold_samples'] == fold.sum()
     assert data['peak_force_per_span'] == pytest.approx(force.max(), rel=1e-12)

@@ -421,11 +421,14 @@ class Solution:
     def summary(self):
         """Return one line for humans: stop reason, peak force and stress in SI units."""
         force, t_force = self.peak_force()
+        away = self.peak_force(folds=False)[0]
         stress, t_stress, _s = self.peak_stress()
         yield_stress = self.problem.yield_stress
+        fold = (f' (a sample at a rear fold; {away / 1e3:.1f} kN/m without those samples)'
+                if away < force else '')
         return (f'stop: {self.stop_reason} at t = {self.stop_time:.4f} L/U '
                 f'({self.stop_time * self.time_scale * 1e3:.2f} ms); peak force '
-                f'{force / 1e3:.1f} kN/m at t = {t_force:.4f}; peak stress '
+                f'{force / 1e3:.1f} kN/m at t = {t_force:.4f}{fold}; peak stress '
                 f'{stress / 1e6:.1f} MPa at t = {t_stress:.4f} ({stress / yield_stress:.0%} of '
                 f'yield {yield_stress / 1e6:.0f} MPa); {len(self)} samples')
 
