@@ -47,7 +47,8 @@ COLUMN_TYPES = {
     # the peak bending stress between the samples too (Solution.peak_stress)
     'peak_stress_Pa': float, 'peak_stress_time_s': float, 'peak_stress_position_m': float,
     'peak_stress_s': float, 'yield_ratio': float,
-    # what the carrier receives, and at held edges the supports' reactions (loads.py)
+    # what the carrier receives, and at held edges the supports' reactions (loads.py; in free
+    # motion between the samples too, Solution.peak_carrier and peak_support)
     'peak_transmitted_force_N_per_m': float, 'peak_transmitted_moment_N_m_per_m': float,
     'peak_support_moment_N_m_per_m': float, 'peak_support_moment_time_s': float,
     'peak_support_moment_s': float, 'peak_support_shear_N_per_m': float,
@@ -145,20 +146,6 @@ def _prepare(base, point):
     return values
 
 
-def _peak(series, t):
-    """Return ``(value, time, column)`` of the largest ``|series|`` of an (n,) or (n, k) array.
-
-    NaN entries (a free edge's reactions) are skipped; all NaN (or none): ``(nan, nan, nan)``.
-    """
-    import numpy as np
-    values = np.abs(np.asarray(series, dtype=float))
-    if values.size == 0 or np.isnan(values).all():
-        return math.nan, math.nan, math.nan
-    flat = int(np.nanargmax(values))
-    row, column = divmod(flat, values.shape[1]) if values.ndim == 2 else (flat, 0)
-    return float(values.flat[flat]), float(t[row]), float(column)
-
-
 def solution_row(solution):
     """Return the table row (dict of ``COLUMNS``) of one ``Solution``: peaks in SI units.
 
@@ -174,10 +161,10 @@ def solution_row(solution):
     if not stress > 0.0:          # rigid plate (M = 2): no bending, no time or place of a peak
         t_stress = position = math.nan
     t0 = float(solution.t0_separation)
-    t = solution.t
-    # the stress and moment at the supports between the samples too; the shear as sampled
+    # the stress and moment at the supports between the samples too, and in free motion what
+    # the carrier and the supports receive
     support_stress, moment, t_moment, end = solution.peak_support()
-    shear = _peak(solution.support_shear_per_span, t)[0]
+    carrier = solution.peak_carrier()
     notes = list(solution.warnings) + water.impact_notes(
         {'wave_slope_x': 0.0, 'wave_slope_y': 0.0}, problem.horizontal_speed,
         problem.vertical_speed)
@@ -199,12 +186,12 @@ def solution_row(solution):
         'peak_stress_position_m': position * problem.plate_length,
         'peak_stress_s': position,
         'yield_ratio': stress / problem.yield_stress,
-        'peak_transmitted_force_N_per_m': _peak(solution.transmitted_force_per_span, t)[0],
-        'peak_transmitted_moment_N_m_per_m': _peak(solution.transmitted_moment_per_span, t)[0],
+        'peak_transmitted_force_N_per_m': carrier['transmitted_force'][0],
+        'peak_transmitted_moment_N_m_per_m': carrier['transmitted_moment'][0],
         'peak_support_moment_N_m_per_m': moment,
         'peak_support_moment_time_s': t_moment * scale,
         'peak_support_moment_s': end,               # the end s = 0 or 1 of the largest moment
-        'peak_support_shear_N_per_m': shear,
+        'peak_support_shear_N_per_m': carrier['support_shear'][0],
         'peak_support_stress_Pa': support_stress,
         'support_yield_ratio': support_stress / problem.yield_stress,
         't0_s': t0 * scale,

@@ -356,8 +356,9 @@ def impact_summary(solution, span, yield_stress):
         ``peak_stress_time`` [s], ``peak_stress_position`` (s), ``yield_ratio`` (peak stress /
         yield stress), ``samples``, ``t_reached`` (L/U), ``duration`` [s]; for a plate held by
         a hull ``peak_transmitted_force`` [N], and at held edges the supports' stress [Pa],
-        moment [N m] and shear [N] (``Solution.peak_support``; the shear, which takes the
-        loads, as sampled), also per span.
+        moment [N m] and shear [N] (``Solution.peak_support``, ``Solution.peak_carrier``:
+        the shear and the transmitted force between the samples too in free motion), also
+        per span.
     """
     times = np.asarray(solution.physical_time, dtype=float)
     summary = {'samples': int(times.size)}
@@ -376,12 +377,12 @@ def impact_summary(solution, span, yield_stress):
         peak_stress=stress, peak_stress_time=t_stress * scale, peak_stress_position=s_stress,
         yield_ratio=stress / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))
-    if held_by_hull(solution):
-        transmitted = np.abs(np.asarray(solution.transmitted_force_per_span)) * span
-        summary['peak_transmitted_force'] = float(np.nanmax(transmitted))
+    carrier = solution.peak_carrier() if held_by_hull(solution) else None
+    if carrier is not None:
+        summary['peak_transmitted_force'] = carrier['transmitted_force'][0] * span
     if solution.problem.supports != 'free':
         sigma, moment, _t, _s = solution.peak_support()
-        shear = float(np.nanmax(np.abs(np.asarray(solution.support_shear_per_span))))
+        shear = carrier['support_shear'][0]
         summary.update(peak_support_stress=sigma, peak_support_moment=moment * span,
                        peak_support_shear=shear * span, peak_support_moment_per_span=moment,
                        peak_support_shear_per_span=shear)

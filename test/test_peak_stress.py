@@ -211,3 +211,44 @@ def test_the_peak_searches_skip_a_sample_that_is_not_finite():
     nothing = copy.copy(clean)
     nothing.sigma_max = np.full(len(clean), np.nan)
     assert all(math.isnan(value) for value in nothing.peak_stress())
+
+
+def test_what_a_carrier_receives_between_the_samples_is_what_a_solve_landing_there_computes():
+    # A pinned plate on a carrier (1e5 kg/m), 3 deg, 10, 7 m/s, M = 8: in free motion the
+    # transmitted force and moment and the supports' shear are functions of a and a''
+    # (Solution.peak_carrier). Its transmitted force peaks 8.7e-4 above its largest sample,
+    # its shear 1.4e-3 (measured), and a solve landing a sample on each peak's time computes
+    # them within 6e-7. Allowed 1e-5, the landed steps' local error as for the force
+    from plate_impact_ros import batch, conversions
+    problem = ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=7.0,
+                            supports='pinned', carrier_mass=1e5,
+                            carrier_pitch_inertia=1e5 * 2.5 ** 2 / 12.0)
+    settings = SolverSettings(modes=8)
+    solution = solve(problem, settings)
+    carrier = solution.peak_carrier()
+    for name, series in (('transmitted_force', solution.transmitted_force_per_span),
+                         ('support_shear', solution.support_shear_per_span)):
+        value, t_peak = carrier[name][:2]
+        assert value > np.abs(series).max() * (1.0 + 5e-4)
+        assert not np.any(solution.t == t_peak)             # between two samples
+        landed, i = _landed(problem, settings, t_peak)
+        at = np.abs(getattr(landed, f'{name}_per_span')[i])
+        if name == 'support_shear':
+            at = at[int(carrier[name][2])]
+        assert at == pytest.approx(value, rel=1e-5)
+    moment = carrier['transmitted_moment'][0]
+    assert moment >= np.abs(solution.transmitted_moment_per_span).max()
+    # what the sweep row and the node's summary report
+    row = batch.solution_row(solution)
+    assert row['peak_transmitted_force_N_per_m'] == carrier['transmitted_force'][0]
+    assert row['peak_transmitted_moment_N_m_per_m'] == moment
+    assert row['peak_support_shear_N_per_m'] == carrier['support_shear'][0]
+    summary = conversions.impact_summary(solution, 2.0, 250e6)
+    assert summary['peak_transmitted_force'] == carrier['transmitted_force'][0] * 2.0
+    assert summary['peak_support_shear_per_span'] == carrier['support_shear'][0]
+    # in prescribed motion the water's loads are no function of the state: the largest samples
+    held = solve(ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=7.0,
+                               supports='pinned', motion='prescribed'), settings)
+    carrier = held.peak_carrier()
+    assert carrier['transmitted_force'][0] == np.abs(held.transmitted_force_per_span).max()
+    assert carrier['support_shear'][0] == np.abs(held.support_shear_per_span).max()

@@ -418,6 +418,65 @@ class Solution:
                     float(times[interval, inner]), float(end))
         return best
 
+    def peak_carrier(self, candidates=4, points=32):
+        """Return the peaks of what the carrier and the supports receive, between the samples.
+
+        ``{'transmitted_force': (F, t), 'transmitted_moment': (M, t), 'support_shear': (V, t,
+        s)}``: ``|transmitted_force_per_span|`` [N/m], ``|transmitted_moment_per_span|`` [N
+        m/m] and ``|support_shear_per_span|`` [N/m] at the end ``s`` (0 or 1; NaN for free
+        ends). In free motion every row of eq. (31) is solved, so the modal forces are ``f =
+        mass a'' + theta Lambda^4 a + g`` (``loads.modal_forces``), the water's force and
+        moment ``f_0`` and ``(f_1 / sqrt 3 + f_0) / 2``, and what is transmitted and the
+        supports' shear follow from them (``loads.transmitted``, ``loads.support_reactions``):
+        functions of ``a`` and ``a''``, which between two samples are the quintic Hermite
+        interpolant that ``peak_stress`` takes and its second derivative, searched at the
+        inner times of the intervals beside the ``candidates`` largest samples of each (but
+        those that end at a rear-fold sample, as ``peak_force``). In prescribed motion the
+        water's force and moment are no function of the state, so the largest samples; so
+        too for a free plate without a carrier, which transmits nothing (its samples are
+        round-off). Non-finite samples are skipped; NaN without a finite one.
+        """
+        model, groups = self._model, self.groups
+        series = {'transmitted_force': np.abs(self.transmitted_force_per_span)[:, None],
+                  'transmitted_moment': np.abs(self.transmitted_moment_per_span)[:, None],
+                  'support_shear': np.abs(self.support_shear_per_span)}
+        best, usable = {}, {}
+        for name, values in series.items():
+            usable[name] = self._usable(values)
+            if usable[name] is None:
+                best[name] = (math.nan,) * (3 if name == 'support_shear' else 2)
+                continue
+            i, end = np.unravel_index(np.argmax(usable[name]), values.shape)
+            best[name] = (float(values[i, end]), float(self.t[i])) + (
+                (float(end),) if name == 'support_shear' else ())
+        if model.first != 0 or not self.problem.held:   # prescribed; or no carrier: F_T = 0
+            return best
+        fold = fold_samples(self)
+        j = np.unique(np.concatenate([self._beside(np.argsort(-values.max(axis=1))[:candidates])
+                                      for values in usable.values() if values is not None]
+                                     or [np.zeros(0, dtype=int)]))
+        j = j[~fold[j] & ~fold[j + 1]]
+        if j.size == 0:
+            return best
+        times, a = self._between(j, points)                   # the samples excluded
+        second = self._between(j, points, derivative=2)[1]
+        a, second = a.reshape(-1, a.shape[-1]), second.reshape(-1, second.shape[-1])
+        f = loads.modal_forces(model, a, second, None, None)
+        load, moment = loads.transmitted(model, second, f[:, 0],
+                                         0.5 * (f[:, 1] / SQRT3 + f[:, 0]))
+        force_si, moment_si = transmitted_si(load, moment, groups)
+        between = {'transmitted_force': np.abs(force_si)[:, None],
+                   'transmitted_moment': np.abs(moment_si)[:, None]}
+        if model.modes.supports != 'free':
+            shear = loads.support_reactions(model, a, load, moment)[1]
+            between['support_shear'] = np.abs(shear * groups['force_scale'])
+        for name, values in between.items():
+            k, end = np.unravel_index(np.argmax(np.nan_to_num(values, nan=-1.0)), values.shape)
+            if values[k, end] > best[name][0]:
+                best[name] = (float(values[k, end]), float(times.flat[k])) + (
+                    (float(end),) if name == 'support_shear' else ())
+        return best
+
     def summary(self):
         """Return one line for humans: stop reason, peak force and stress in SI units."""
         force, t_force = self.peak_force()
