@@ -50,6 +50,11 @@ def transmitted(model, a_ddot, force, moment):
     return load, 0.5 * (load + second / SQRT3)
 
 
+def transmitted_si(load, moment, groups):
+    """Return what the carrier receives per span [N/m, N m/m] from ``transmitted``."""
+    return load * groups['force_scale'], moment * groups['moment_scale']
+
+
 def support_reactions(model, a, load, moment_t):
     """Return ``(m, shear)`` at the supports ``s = 0, 1``, each (n, 2).
 
