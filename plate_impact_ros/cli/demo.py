@@ -32,9 +32,18 @@ def register(subparsers):
 
 
 def run(args):
-    """Run the demo; exit code 0 when the impact was solved without an ERROR status."""
+    """Run the demo; exit code 0 when the impact was solved without an ERROR status.
+
+    This process holds the slamming node, as its own process (``slamming_node.main``)
+    does, so it takes the node's GIL switch interval (``GIL_SWITCH_INTERVAL``, 0.2 ms, not
+    Python's 5 ms): the solver thread, back from each compiled run, waits that long for the
+    interpreter at most while the simulator and the executor hold it (in the head-seas run
+    the median solve 0.25-0.35 s -> 0.08 s, `docs/performance.md`).
+    """
+    import sys
     from plate_impact_ros.demo import run_demo
-    from plate_impact_ros.slamming_node import ALL_PARAMETERS
+    from plate_impact_ros.slamming_node import ALL_PARAMETERS, GIL_SWITCH_INTERVAL
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL)
     try:
         if args.config:   # a bad file is one line here, not a traceback in the node
             parameters.read_parameters_file(args.config, 'slamming_node')
