@@ -120,6 +120,29 @@ def test_demo_default_is_the_clamped_hull_panel(tmp_path):
     assert result['elapsed'] < 40.0
 
 
+def test_demo_command_runs_at_the_nodes_switch_interval_and_restores_the_callers(capsys):
+    # the command holds the slamming node in its process, as slamming_node.main does, so it
+    # takes GIL_SWITCH_INTERVAL while the demo runs (docs/performance.md, the demo's slams)
+    # and gives an in-process caller its own back
+    from plate_impact_ros import demo
+    from plate_impact_ros.slamming_node import GIL_SWITCH_INTERVAL
+    seen = []
+    original = demo.prepare_kernel
+
+    def kernel_ready(out):                 # the demo's first step, with the interval it has
+        seen.append(sys.getswitchinterval())
+        return original(out)
+    before = sys.getswitchinterval()
+    demo.prepare_kernel = kernel_ready
+    try:
+        assert cli_main(['demo', '--calm', '--no-record', '--set', 'solver.modes=2']) == 0
+    finally:
+        demo.prepare_kernel = original
+    assert seen == [pytest.approx(GIL_SWITCH_INTERVAL)] and GIL_SWITCH_INTERVAL < before
+    assert sys.getswitchinterval() == before
+    assert 'demo: peak force' in capsys.readouterr().out
+
+
 def test_demo_rejects_unknown_parameters(capsys):
     assert cli_main(['demo', '--set', 'plate.colour=red', '--no-record']) == 2
     assert "unknown node parameter 'plate.colour'" in capsys.readouterr().out

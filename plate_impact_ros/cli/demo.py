@@ -1,5 +1,7 @@
 """``plate-impact demo``: the node demo (scenario + slamming node + summary), README's job."""
 
+import sys
+
 from plate_impact_ros import parameters
 
 
@@ -38,12 +40,10 @@ def run(args):
     does, so it takes the node's GIL switch interval (``GIL_SWITCH_INTERVAL``, 0.2 ms, not
     Python's 5 ms): the solver thread, back from each compiled run, waits that long for the
     interpreter at most while the simulator and the executor hold it (in the head-seas run
-    the median solve 0.25-0.35 s -> 0.08 s, `docs/performance.md`).
+    the median solve 0.10-0.29 s -> 0.08 s, ``docs/performance.md``). The caller's interval
+    is restored after the run.
     """
-    import sys
-    from plate_impact_ros.demo import run_demo
     from plate_impact_ros.slamming_node import ALL_PARAMETERS, GIL_SWITCH_INTERVAL
-    sys.setswitchinterval(GIL_SWITCH_INTERVAL)
     try:
         if args.config:   # a bad file is one line here, not a traceback in the node
             parameters.read_parameters_file(args.config, 'slamming_node')
@@ -56,6 +56,17 @@ def run(args):
     except parameters.ParameterError as error:
         print(f'plate-impact demo: {error}')
         return 2
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL)
+    try:
+        return _run(args, extra)
+    finally:
+        sys.setswitchinterval(previous)      # an in-process caller keeps its own
+
+
+def _run(args, extra):
+    """Run the head-seas or the calm demo with checked ``extra``; return the exit code."""
+    from plate_impact_ros.demo import run_demo
     record = None if args.no_record else args.record_dir
     if not args.calm:
         from plate_impact_ros.seaway_demo import run_seaway_demo
