@@ -155,8 +155,8 @@ def solution_row(solution):
     """
     problem, settings = solution.problem, solution.settings
     scale = solution.time_scale
-    force, t_force = solution.peak_force()                # between the samples too
-    away, t_away = solution.peak_force(folds=False)       # and away from the rear folds
+    # between the samples too, with and without the samples at rear folds
+    (force, t_force), (away, t_away) = solution.peak_forces()
     stress, t_stress, position = solution.peak_stress()
     if not stress > 0.0:          # rigid plate (M = 2): no bending, no time or place of a peak
         t_stress = position = math.nan

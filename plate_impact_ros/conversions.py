@@ -367,8 +367,7 @@ def impact_summary(solution, span, yield_stress):
                        t_reached=0.0, duration=0.0)
         return summary
     scale = solution.time_scale
-    force, t_force = solution.peak_force()
-    away, t_away = solution.peak_force(folds=False)
+    (force, t_force), (away, t_away) = solution.peak_forces()
     stress, t_stress, s_stress = solution.peak_stress()
     summary.update(
         peak_force=force * span, peak_force_time=t_force * scale,
@@ -377,8 +376,8 @@ def impact_summary(solution, span, yield_stress):
         peak_stress=stress, peak_stress_time=t_stress * scale, peak_stress_position=s_stress,
         yield_ratio=stress / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))
-    carrier = solution.peak_carrier() if held_by_hull(solution) else None
-    if carrier is not None:
+    carrier = solution.peak_carrier()
+    if held_by_hull(solution):
         summary['peak_transmitted_force'] = carrier['transmitted_force'][0] * span
     if solution.problem.supports != 'free':
         sigma, moment, _t, _s = solution.peak_support()

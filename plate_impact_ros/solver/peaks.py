@@ -168,6 +168,17 @@ class PeakSearches:
             best = (float(between.flat[k]), float(times.flat[k]))
         return best
 
+    def peak_forces(self, candidates=4, points=32):
+        """Return ``(peak_force(), peak_force(folds=False))``, the summaries' pair.
+
+        Without fold samples the two are one search (the same samples and intervals), made
+        once.
+        """
+        peak = self.peak_force(candidates, points)
+        if not fold_samples(self).any():
+            return peak, peak
+        return peak, self.peak_force(candidates, points, folds=False)
+
     def peak_support(self, candidates=4, points=32):
         """Return ``(sigma, moment, t, s)``: the peak at the supports between the samples too.
 

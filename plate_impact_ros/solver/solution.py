@@ -242,8 +242,7 @@ class Solution(PeakSearches):
 
     def summary(self):
         """Return one line for humans: stop reason, peak force and stress in SI units."""
-        force, t_force = self.peak_force()
-        away = self.peak_force(folds=False)[0]
+        (force, t_force), (away, _t) = self.peak_forces()
         stress, t_stress, _s = self.peak_stress()
         yield_stress = self.problem.yield_stress
         fold = (f' (a sample at a rear fold; {away / 1e3:.1f} kN/m without those samples)'
@@ -279,8 +278,7 @@ class Solution(PeakSearches):
                 {key: (np.asarray(value).tolist() if not np.isscalar(value) else value)
                  for key, value in snap.items()} for snap in self.pressure_snapshots],
         })
-        force, t_force = self.peak_force()
-        away, t_away = self.peak_force(folds=False)
+        (force, t_force), (away, t_away) = self.peak_forces()
         stress, t_stress, s_stress = self.peak_stress()
         if not stress > 0.0:      # a rigid plate: no bending, no time or place of a peak
             t_stress = s_stress = math.nan
