@@ -111,6 +111,35 @@ class Harness:
     def impact_statuses(self):
         return self.statuses('slamming_node: impact')
 
+    def descend(self):
+        """Publish the tests' straight descent, on their own clock (from ``BASE_NS``).
+
+        A level hull at 25 m/s forward and 6 m/s down, its trailing edge (hull z = -0.5) 0.3
+        m above the water at the first sample: it crosses z = 0 at 0.05 s. 21 samples 10 ms
+        apart, published 5 ms apart.
+        """
+        for k in range(21):
+            t = 0.01 * k
+            self.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t,
+                                               x=25.0 * t))
+            time.sleep(0.005)
+
+    def trigger_on(self, msg):
+        """Publish one odometry sample, trigger an impact on it; return its status's values.
+
+        Waits until the node has the sample, asserts that the trigger service accepts, and
+        waits for the one new impact status.
+        """
+        samples = self.node.counts().get('odometry_samples', 0)
+        before = len(self.impact_statuses())
+        self.odometry.publish(msg)
+        assert self.wait_for(
+            lambda: self.node.counts().get('odometry_samples', 0) >= samples + 1)
+        response = self.call(self.trigger, Trigger.Request())
+        assert response.success, response.message
+        assert self.wait_for(lambda: len(self.impact_statuses()) == before + 1)
+        return values_of(self.impact_statuses()[before])
+
     def _spin(self):
         while self._spinning:
             self.executor.spin_once(timeout_sec=0.05)

@@ -35,12 +35,7 @@ def test_a_hull_held_plate_turns_with_the_hull_and_loads_it(harness):
     now_ns = h.node.get_clock().now().nanoseconds
     msg = odometry_msg(now_ns, 5.0)
     msg.twist.twist.angular.y = -0.2                     # nose up (REP-103: y left)
-    h.odometry.publish(msg)
-    assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) >= 1)
-    response = h.call(h.trigger, Trigger.Request())
-    assert response.success, response.message
-    assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
-    values = values_of(h.impact_statuses()[0])
+    values = h.trigger_on(msg)
     assert values['source'] == 'kinematics'
     # the trailing edge (-2, 0, -0.5) of the turning hull: v = (25, 0, -6) + w x p_te
     assert (float(values['U']), float(values['V'])) == pytest.approx((25.1, 6.4), rel=1e-6)

@@ -24,10 +24,7 @@ def test_a_predicted_touchdown_is_solved_ahead_and_published_from_the_crossing(h
     # published from the crossing, which the straight descent makes exactly the predicted
     # one: the same stamps and loads as the impact solved at the touchdown
     h = harness(**{'kinematics.prediction_horizon': 0.3})
-    for k in range(21):
-        t = 0.01 * k
-        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
-        time.sleep(0.005)
+    h.descend()
     assert h.wait_for(lambda: h.impact_statuses()), 'no impact'
     reference = direct_solution()
     n = len(reference.t)

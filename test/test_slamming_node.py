@@ -52,10 +52,7 @@ def test_descending_odometry_gives_one_impact_matching_the_solver(harness, horiz
     h = harness(**({} if horizon is None else {'kinematics.prediction_horizon': horizon}))
     # level hull, 25 m/s forward, 6 m/s down; trailing edge (hull z = -0.5) starts 0.3 m
     # above the water: it crosses z = 0 at 0.05 s. Samples every 10 ms for 0.2 s.
-    for k in range(21):
-        t = 0.01 * k
-        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
-        time.sleep(0.005)
+    h.descend()
     assert h.wait_for(lambda: h.messages('summary')), 'no impact summary published'
     reference = direct_solution()
     n = len(reference.t)
@@ -117,13 +114,9 @@ def test_service_with_no_kinematics_fails_cleanly_then_both_sources_work(harness
     pitch = math.radians(2.0)
     quaternion = (0.0, math.sin(-pitch / 2), 0.0, math.cos(-pitch / 2))
     now_ns = h.node.get_clock().now().nanoseconds
-    h.odometry.publish(odometry_msg(now_ns, 5.0, forward=20.0, descent=4.0,
-                                    quaternion=quaternion))
-    assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) >= 1)
-    response = h.call(h.trigger, Trigger.Request())
-    assert response.success, response.message
-    assert h.wait_for(lambda: len(h.impact_statuses()) == 2)
-    values = values_of(h.impact_statuses()[1])
+    assert len(h.impact_statuses()) == 1
+    values = h.trigger_on(odometry_msg(now_ns, 5.0, forward=20.0, descent=4.0,
+                                       quaternion=quaternion))
     assert values['source'] == 'kinematics'
     # the plate's angle to the water is inclination + pitch = 10 deg; U and V are the
     # trailing edge's: with no rotation rate they are the hull's velocity turned by the pitch
@@ -325,10 +318,7 @@ def test_touchdown_outside_the_theory_is_reported_and_not_solved(harness):
     # the plate mounted at 25 deg: the trailing edge crosses the water going down and
     # forward, but the angle is beyond the small-angle theory (20 deg)
     h = harness(**{'plate.inclination_deg': 25.0})
-    for k in range(21):
-        t = 0.01 * k
-        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
-        time.sleep(0.005)
+    h.descend()
     assert h.wait_for(lambda: h.statuses('slamming_node: touchdown'))
     status = h.statuses('slamming_node: touchdown')[0]
     assert status.level == DiagnosticStatus.ERROR

@@ -14,8 +14,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
-from node_harness import (BASE_NS, direct_solution, harness, MOUNT, odometry_msg,
-                          values_of)
+from node_harness import direct_solution, harness, MOUNT, odometry_msg, values_of
 
 from plate_impact_ros import conversions as conv
 
@@ -95,10 +94,7 @@ def test_touchdown_recorded_to_a_bag_read_back_by_rosbags(harness, tmp_path):
                    'output.hull_wrench': True})
     recorder = h.node.recorder_
     assert h.wait_for(lambda: '/odometry' in recorder.recorded_topics)
-    for k in range(21):
-        t = 0.01 * k
-        h.odometry.publish(odometry_msg(BASE_NS + k * 10_000_000, 0.8 - 6.0 * t, x=25.0 * t))
-        time.sleep(0.005)
+    h.descend()
     assert h.wait_for(lambda: len(h.impact_statuses()) == 1)
     n = len(direct_solution().t)
     assert h.wait_for(lambda: len(h.messages('wrench')) == n)
