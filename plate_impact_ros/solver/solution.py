@@ -13,8 +13,8 @@ import numpy as np
 from plate_impact_ros.solver import kernel, loads
 from plate_impact_ros.solver.checks import fold_samples
 from plate_impact_ros.solver.modes import SQRT3
-from plate_impact_ros.solver.peaks import PeakSearches
 from plate_impact_ros.solver.nondim import SETTINGS_NAMES
+from plate_impact_ros.solver.peaks import PeakSearches
 
 
 STRESS_ROWS = 256         # samples per block of Solution.stress_envelope's products
