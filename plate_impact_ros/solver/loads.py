@@ -55,14 +55,23 @@ def transmitted_si(load, moment, groups):
     return load * groups['force_scale'], moment * groups['moment_scale']
 
 
+def support_moments(model, a):
+    """Return the bending moments ``m = theta zeta''`` at the supports ``s = 0, 1``.
+
+    The modal sums ``theta sum_k a_k psi_k''`` at the ends, shape ``a.shape[:-1] + (2,)``: of
+    samples (n, M), or of any leading shape (the peak searches' intervals and times).
+    """
+    ends = model.modes.values(np.array([0.0, 1.0]))[2]              # psi_k'' at the ends
+    return model.theta * (a @ ends.T)
+
+
 def support_reactions(model, a, load, moment_t):
     """Return ``(m, shear)`` at the supports ``s = 0, 1``, each (n, 2).
 
-    The bending moments ``theta zeta''`` (modal sums) and the forces the supports receive
-    (positive upward), by equilibrium.
+    The bending moments ``theta zeta''`` (``support_moments``) and the forces the supports
+    receive (positive upward), by equilibrium.
     """
-    ends = model.modes.values(np.array([0.0, 1.0]))[2]              # psi_k'' at the ends
-    m = model.theta * (a @ ends.T)
+    m = support_moments(model, a)
     v0 = m[:, 1] - m[:, 0] - load + moment_t
     return m, np.column_stack([-v0, v0 + load])
 

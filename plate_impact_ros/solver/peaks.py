@@ -126,18 +126,18 @@ class PeakSearches:
     def peak_force(self, candidates=4, points=32, folds=True):
         """Return ``(force, t)``: the peak ``|force per span|`` between the samples too [N/m].
 
-        In free motion (eq. 31 solved from its first row) the force is Newton's law of the
-        heave coordinate, ``F = (mass a'')_0 + mu kappa (1, psi_0)`` (``mass`` with the
-        carrier's; the heave has no stiffness, ``lambda_0 = 0``), which the samples satisfy to
-        round-off (``test_peak_stress.py``); between two samples ``a''`` is then the second
-        derivative of the quintic Hermite interpolant of ``a`` that ``peak_stress`` takes
-        (``O(h^4) a^(6)``), searched at ``points - 1`` inner times of the two intervals beside
-        each of the ``candidates`` largest samples, but for those that end at a sample at a
+        In free motion (eq. 31 solved from its first row) the force is Newton's law of the heave
+        coordinate, ``F = f_0 = (mass a'')_0 + mu kappa (1, psi_0)`` (``loads.modal_forces``;
+        ``mass`` with the carrier's; the heave has no stiffness, ``lambda_0 = 0``), which the
+        samples satisfy to round-off (``test_peak_stress.py``); between two samples ``a''`` is then
+        the second derivative of the quintic Hermite interpolant of ``a`` that ``peak_stress``
+        takes (``O(h^4) a^(6)``), searched at ``points - 1`` inner times of the two intervals
+        beside each of the ``candidates`` largest samples, but for those that end at a sample at a
         fold of eq. (17) (``checks.fold_samples``: ``a''`` diverges there, and an interpolant
         through it reported up to 21 % above the largest sample, ``test_peak_stress.py``). A
-        prescribed motion has no such law for the force (the supports take it: there
-        Newton's law of a free heave gives up to 1.27 times the largest sample), so it
-        reports the largest sample. Non-finite samples are skipped; NaN without a finite one.
+        prescribed motion has no such law for the force (the supports take it: there Newton's law
+        of a free heave gives up to 1.27 times the largest sample), so it reports the largest
+        sample. Non-finite samples are skipped; NaN without a finite one.
 
         ``folds = False``: the fold samples themselves are left out too, as candidates and as
         the peak. At a fold the force diverges like ``(t* - t)^(-1/2)`` (``docs/rear_fold.md``
@@ -159,10 +159,11 @@ class PeakSearches:
         j = j[~fold[j] & ~fold[j + 1]]
         if j.size == 0:
             return best
-        times, second = self._between(j, points, derivative=2)     # a'', the samples excluded
-        # einsum, not a BLAS product (its threads spin on the other core after a call)
-        between = np.abs((np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0])
-                         * self.groups['force_scale'])
+        times, a = self._between(j, points)                     # the samples excluded
+        second = self._between(j, points, derivative=2)[1]
+        f0 = loads.modal_forces(model, a.reshape(-1, a.shape[-1]),
+                                second.reshape(-1, second.shape[-1]), None, None)[:, 0]
+        between = np.abs(f0.reshape(times.shape) * self.groups['force_scale'])
         k = int(np.argmax(np.nan_to_num(between, nan=-1.0)))  # a NaN never wins
         if between.flat[k] > best[0]:
             best = (float(between.flat[k]), float(times.flat[k]))
@@ -184,7 +185,7 @@ class PeakSearches:
 
         The stress at the supports [Pa] and the bending moment there [N m/m], at the end
         ``s`` (0 or 1) and time ``t`` of the largest stress. Both are the bending moment
-        ``theta zeta''`` at the ends (``loads.support_reactions``), a function of ``a``
+        ``theta zeta''`` at the ends (``loads.support_moments``), a function of ``a``
         alone, so between two samples they follow from the quintic Hermite interpolant of
         ``a`` as ``peak_stress`` does, at the inner times of the two intervals beside each of
         the ``candidates`` largest samples. Non-finite samples are skipped; NaN for free ends.
@@ -200,9 +201,7 @@ class PeakSearches:
             return best
         times, a = self._between(j, points)                     # the samples excluded
         model, groups = self._model, self.groups
-        # the bending moment at s = 0, 1 as the samples' (loads.support_reactions)
-        bending = model.theta * np.einsum('kum,em->kue', a, model.modes.values(
-            np.array([0.0, 1.0]))[2])
+        bending = loads.support_moments(model, a)               # as the samples'
         between = np.abs(bending / model.theta * groups['stress_scale'])
         k = int(np.argmax(np.nan_to_num(between, nan=-1.0)))  # a NaN never wins
         if between.flat[k] > best[0]:
