@@ -31,7 +31,8 @@ import time
 
 from plate_impact_ros import __version__, parameters, tables, water
 from plate_impact_ros.solver import ImpactProblem, kernel, SolverSettings, solve
-from plate_impact_ros.solver.checks import check_groups, fold_samples, nominal_step
+from plate_impact_ros.solver.checks import (check_groups, fold_samples, nominal_step,
+                                            rear_suction_time)
 from plate_impact_ros.solver.nondim import SETTINGS_NAMES
 
 # The table's columns after the varied parameters, in order (SI; times from touchdown), with
@@ -53,7 +54,11 @@ COLUMN_TYPES = {
     'peak_support_moment_N_m_per_m': float, 'peak_support_moment_time_s': float,
     'peak_support_moment_s': float, 'peak_support_shear_N_per_m': float,
     'peak_support_stress_Pa': float, 'support_yield_ratio': float,
-    't0_s': float, 't0': float, 'switches': int, 'stop_reason': str, 'stop_time_s': float,
+    't0_s': float, 't0': float, 'switches': int,
+    # how long the rear point had suction at it (eq. 12 violated; checks.rear_suction_time):
+    # the impacts whose regime sequence, and so loads, may move with the step
+    'rear_suction_time_s': float,
+    'stop_reason': str, 'stop_time_s': float,
     'message': str, 'notes': str, 'steps': int, 'wall_time_s': float,
     # provenance: the code and the solver settings that computed the row
     'package_version': str, 'git_commit': str, 'kernel': str, 't_end': float,
@@ -197,6 +202,7 @@ def solution_row(solution):
         't0_s': t0 * scale,
         't0': t0,
         'switches': len(solution.switches),
+        'rear_suction_time_s': rear_suction_time(solution) * scale,
         'stop_reason': solution.stop_reason,
         'stop_time_s': solution.stop_time * scale,
         'message': solution.message or '',

@@ -22,7 +22,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from plate_impact_ros.kinematics import KinematicSample
-from plate_impact_ros.solver.checks import fold_samples
+from plate_impact_ros.solver.checks import fold_samples, rear_suction_time
 
 #: the fields of ``slamming/stress``, all FLOAT64 (stress of order 1e8 Pa keeps its digits)
 CLOUD_FIELDS = ('x', 'y', 'z', 'deflection', 'stress', 'pressure')
@@ -352,7 +352,9 @@ def impact_summary(solution, span, yield_stress):
         ``peak_force`` [N] (``Solution.peak_force`` x span), ``peak_force_time`` [s],
         ``peak_force_away_from_folds`` [N] and its time [s] (``Solution.peak_force(folds=
         False)``: without the samples at a rear fold of eq. 17, where the force diverges),
-        ``fold_samples`` (their number), ``peak_stress`` [Pa] (``Solution.peak_stress``),
+        ``fold_samples`` (their number), ``rear_suction_time`` [s] (``checks.
+        rear_suction_time``: eq. 12 violated at the rear point, where the loads may move with
+        the step), ``peak_stress`` [Pa] (``Solution.peak_stress``),
         ``peak_stress_time`` [s], ``peak_stress_position`` (s), ``yield_ratio`` (peak stress /
         yield stress), ``samples``, ``t_reached`` (L/U), ``duration`` [s]; for a plate held by
         a hull ``peak_transmitted_force`` [N], and at held edges the supports' stress [Pa],
@@ -373,6 +375,7 @@ def impact_summary(solution, span, yield_stress):
         peak_force=force * span, peak_force_time=t_force * scale,
         peak_force_away_from_folds=away * span, peak_force_away_from_folds_time=t_away * scale,
         fold_samples=int(fold_samples(solution).sum()),
+        rear_suction_time=rear_suction_time(solution) * scale,
         peak_stress=stress, peak_stress_time=t_stress * scale, peak_stress_position=s_stress,
         yield_ratio=stress / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))

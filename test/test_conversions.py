@@ -13,7 +13,7 @@ from visualization_msgs.msg import MarkerArray
 
 from plate_impact_ros import conversions as conv
 from plate_impact_ros import parameters
-from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
 
 SPAN = 3.0
 START_NS = 1_700_000_000 * 10 ** 9 + 123_456_789
@@ -217,6 +217,36 @@ def test_a_peak_force_at_a_rear_fold_is_reported_with_the_peak_away_from_the_fol
     assert plain['peak_force_away_from_folds'] == plain['peak_force']
     assert plain['peak_force_away_from_folds_time'] == plain['peak_force_time']
     assert 'rear fold' not in levels(elastic, 1e12)[2]
+
+
+def test_the_time_with_suction_at_the_rear_point_is_reported():
+    # 6.5 deg, 15, 9 m/s, M = 3 creeps in its rear phases with a negative rear coefficient
+    # (eq. 12 violated; docs/rear_fold.md section 3), the branch whose choice moves the loads
+    # of such impacts with the step (docs/validation.md); the time it does so is reported
+    sol = solve(ImpactProblem(angle_deg=6.5, horizontal_speed=15.0, vertical_speed=9.0),
+                SolverSettings(modes=3))
+    suction = checks.rear_suction_time(sol)                 # units of L/U
+    assert suction > 0.01                                   # measured 0.0211
+    # against the episodes the solve itself recorded (records.record_suction, another path):
+    # each lasts from its first sample to its last, and the time also counts the step into
+    # it, at most dt_max (round-off entries, below 1e-9 of the front coefficient, left out)
+    episodes = [v for v in sol.violations
+                if v['where'] == 'separation_pressure' and v['relative'] < -1e-9]
+    within = sum(v['t_end'] - v['t'] for v in episodes)
+    assert episodes and within <= suction + 1e-12
+    assert suction <= within + len(episodes) * sol.settings.dt_max + 1e-12
+    # in the summary (s), the node's status values and the CLI's JSON (L/U)
+    summary = conv.impact_summary(sol, SPAN, 250e6)
+    assert summary['rear_suction_time'] == pytest.approx(suction * sol.time_scale, rel=1e-12)
+    assert float(levels(sol, 1e12)[1]['rear_suction_time']) == pytest.approx(
+        summary['rear_suction_time'], rel=1e-8)             # the status's 9 digits
+    assert sol.to_dict()['rear_suction_time'] == suction
+    # the paper's case at M = 3 enters its rear phase and recedes: none
+    paper = solve(ImpactProblem(), SolverSettings(modes=3))
+    assert 'wagner_rear' in paper.regime
+    assert conv.impact_summary(paper, SPAN, 250e6)['rear_suction_time'] == 0.0
+    assert not [v for v in paper.violations
+                if v['where'] == 'separation_pressure' and v['relative'] < -1e-9]
 
 
 def test_failed_solution_is_an_error_with_what_was_computed(elastic):

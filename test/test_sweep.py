@@ -9,6 +9,7 @@ import pytest
 
 from plate_impact_ros import __version__, batch, parameters
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import checks
 from plate_impact_ros.solver.checks import fold_samples
 
 # a tiny, coarse grid: rigid plate, short runs (each solve ~0.05 s)
@@ -102,6 +103,8 @@ def test_a_row_with_its_peak_force_at_a_rear_fold_gives_the_peak_away_from_the_f
     assert row['peak_force_away_from_folds_N_per_m'] == away < 0.9 * row['peak_force_N_per_m']
     assert row['peak_force_away_from_folds_time_s'] == t_away * sol.time_scale
     assert 'a fold of eq. (17)' in row['notes']
+    # and how long its rear point had suction at it (test_conversions.py)
+    assert row['rear_suction_time_s'] == checks.rear_suction_time(sol) * sol.time_scale > 0.0
     # the command says how many of its rows that concerns, and where the other peak is
     done = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'sweep', '--angle-deg',
                            '6.5', '--horizontal-speed', '15', '--vertical-speed', '9', '--set',

@@ -34,6 +34,9 @@ IMPACT_LENGTH = 0.5           # ... over this many L/U (the paper's impacts: 0.4
 # (Solution.peak_stress, 0.8 ms) decides the yield note; it lay at most 3.8e-3 above the
 # largest sample over the bench's sweeps (docs/validation.md), so a tenth is a wide margin
 YIELD_SEARCH = 0.9
+# a rear phase's first sample: the rear coefficient is round-off of the critical point K = S1 = 0
+# (measured below 1e-12 of the forward one at 291 of 304 entries, below 1e-9 at 300; M = 10)
+SUCTION_ROUNDOFF = 1e-9
 REAR_RATE_FOLD = 20.0         # |d1'| of a rear sample at a fold of eq. 17 (as d2' 20 at the front)
 
 
@@ -207,6 +210,28 @@ def fold_samples(solution):
     rate = np.abs(np.nan_to_num(np.asarray(solution.dd1, dtype=float)))
     rear = np.array([r == WAGNER_REAR for r in solution.regime], dtype=bool)
     return rear & (rate > REAR_RATE_FOLD)
+
+
+def rear_suction_time(solution):
+    """Return how long the rear point had suction at it (eq. 12 violated), in units of ``L/U``.
+
+    The sum of the intervals ``t_i - t_(i-1)`` that end at a rear sample with a negative rear
+    singular coefficient (``Solution.singular_rear``) beyond the round-off of a rear phase's
+    entry (``SUCTION_ROUNDOFF`` of the forward one: there ``K = 0`` and ``S1 = 0``, and the
+    first sample's coefficient is round-off of either sign), the episodes that ``records.
+    record_suction`` keeps. Such a rear point creeps forward (``d1' > 0`` with ``K < 0`` and
+    no Brillouin-Villat root ahead, ``docs/rear_fold.md`` section 3) where a receding root of
+    eq. (17) may exist: which branch the steps take there moves with the step, and so may the
+    loads after it (``docs/validation.md``, the sweep against finer runs). 0 without.
+    """
+    import numpy as np
+    from plate_impact_ros.solver.integrator import WAGNER_REAR
+    t = np.asarray(solution.t, dtype=float)
+    rear = np.array([r == WAGNER_REAR for r in solution.regime], dtype=bool)
+    c1 = np.asarray(solution.singular_rear, dtype=float)
+    c2 = np.asarray(solution.singular_front, dtype=float)
+    suction = rear & (c1 < -SUCTION_ROUNDOFF * np.abs(c2))
+    return float(np.diff(t)[suction[1:]].sum()) if t.size > 1 else 0.0
 
 
 def peak_force_away(solution):

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import kernel, loads
-from plate_impact_ros.solver.checks import fold_samples
+from plate_impact_ros.solver.checks import fold_samples, rear_suction_time
 from plate_impact_ros.solver.modes import SQRT3
 from plate_impact_ros.solver.nondim import SETTINGS_NAMES
 from plate_impact_ros.solver.peaks import PeakSearches
@@ -287,6 +287,7 @@ class Solution(PeakSearches):
                     'peak_force_away_from_folds_per_span': away,
                     'peak_force_away_from_folds_time': t_away,
                     'fold_samples': int(fold_samples(self).sum()),
+                    'rear_suction_time': rear_suction_time(self),
                     'peak_stress': stress, 'peak_stress_time': t_stress,
                     'peak_stress_position': s_stress})
         for name in ('t0_separation', 'switches', 'wetted_length_max', 'free_surface',
