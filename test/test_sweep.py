@@ -34,6 +34,7 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
     assert '4/4 impacts' in done.stderr           # the progress bar reached the end
     assert 'Dask scheduler tcp://127.0.0.1:' in done.stderr     # a local cluster, loopback
     assert 'rear fold' not in done.stderr          # no peak force at a fold in this grid
+    assert 'suction' not in done.stderr            # nor a rear point with suction
     with open(out, newline='', encoding='utf-8') as stream:
         rows = list(csv.DictReader(stream))
     # grid order: angle outer, vertical speed inner, whatever the worker finishing order
@@ -55,6 +56,7 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
         assert float(row['peak_force_away_from_folds_time_s']) == pytest.approx(
             t_away * sol.time_scale, rel=1e-12)
         assert int(row['fold_samples']) == int(fold_samples(sol).sum())
+        assert float(row['rear_suction_time_s']) == checks.rear_suction_time(sol) == 0.0
         assert float(row['stop_time_s']) == pytest.approx(sol.stop_time * sol.time_scale,
                                                           rel=1e-12)
         assert int(row['steps']) == sol.steps and int(row['switches']) == len(sol.switches)
@@ -113,6 +115,7 @@ def test_a_row_with_its_peak_force_at_a_rear_fold_gives_the_peak_away_from_the_f
     assert done.returncode == 0, done.stderr
     assert ('in 1 of 1 impacts the peak force is a sample at a rear fold' in done.stderr
             and 'peak_force_away_from_folds_N_per_m' in done.stderr)
+    assert 'in 1 of 1 impacts the rear contact point had suction at it' in done.stderr
 
 
 def test_other_varied_parameter_gets_its_column():
