@@ -127,8 +127,8 @@ def run_sweep(args):
     suction = sum(row['rear_suction_time_s'] > 0.0 for row in rows)
     if suction:     # a creeping rear point: the loads may move with the step (docs/validation.md)
         print(f'plate-impact sweep: in {suction} of {len(rows)} impacts the rear contact point '
-              'had suction at it (eq. 12 violated, rear_suction_time_s); such impacts are '
-              'those whose loads may move with the step (docs/validation.md)', file=sys.stderr)
+              'had suction at it (eq. 12 violated, rear_suction_time_s); the impacts whose loads '
+              'move with the step are among these (docs/validation.md)', file=sys.stderr)
     failed = sum(row['stop_reason'] in batch.FAILURES for row in rows)
     if failed:
         reasons = sorted({row['stop_reason'] for row in rows
