@@ -108,7 +108,7 @@ def test_no_peak_force_is_interpolated_through_a_rear_fold():
                      SolverSettings(modes=3))
     largest = solution.peak('force_per_span')[0]
     j = solution._beside(np.argsort(-np.abs(solution.force_per_span))[:4])
-    _times, second = solution._between(j, 32, derivative=2)          # a'' between the samples
+    _times, _a, second = solution._between(j, 32, second=True)    # a'' between the samples
     model = solution._model
     through = np.max(np.abs(np.einsum('kum,m->ku', second, model.mass[0]) + model.gravity[0]))
     assert fold_samples(solution)[np.concatenate([j, j + 1])].any()

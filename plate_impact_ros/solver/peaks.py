@@ -76,13 +76,14 @@ class PeakSearches:
         usable = np.isfinite(values) & usable
         return np.where(usable, values, -np.inf) if usable.any() else None
 
-    def _between(self, j, points, derivative=0, ends=False):
-        """Return ``(times, values)``: ``a`` (or ``a''``) between the samples, intervals ``j``.
+    def _between(self, j, points, ends=False, second=False):
+        """Return ``(times, a)``, or ``(times, a, a'')``: the state between the samples.
 
         The quintic Hermite interpolant (``quintic_hermite``) of ``a, a', a''`` at both ends
-        of each interval (the interval ``j`` from sample ``j`` to ``j + 1``), at ``points - 1``
-        inner times of each, or at ``points + 1`` with its ends (``ends``): ``values`` of
-        shape ``(intervals, times, M)``, ``times`` of shape ``(intervals, times)``.
+        of each interval ``j`` (from sample ``j`` to ``j + 1``), and with ``second`` its
+        second derivative, from the same end data, at ``points - 1`` inner times of each, or
+        at ``points + 1`` with its ends (``ends``): ``a`` and ``a''`` of shape ``(intervals,
+        times, M)``, ``times`` of shape ``(intervals, times)``.
         """
         u = np.linspace(0.0, 1.0, points + 1)[:, None]
         if not ends:
@@ -91,11 +92,12 @@ class PeakSearches:
         data = (self.a[j][:, None], h * self.a_dot[j][:, None], h * h * self.a_ddot[j][:, None],
                 self.a[j + 1][:, None], h * self.a_dot[j + 1][:, None],
                 h * h * self.a_ddot[j + 1][:, None])
-        values = sum(weight * value for weight, value in zip(quintic_hermite(u, derivative),
-                                                             data))
-        if derivative == 2:
-            values = values / (h * h)
-        return self.t[j][:, None] + u[:, 0] * h[:, 0], values
+        times = self.t[j][:, None] + u[:, 0] * h[:, 0]
+        a = sum(weight * value for weight, value in zip(quintic_hermite(u), data))
+        if not second:
+            return times, a
+        a_ddot = sum(weight * value for weight, value in zip(quintic_hermite(u, 2), data))
+        return times, a, a_ddot / (h * h)
 
     def peak_stress(self, candidates=4, points=32):
         """Return ``(sigma, t, s)``: the peak bending stress between the samples too [Pa].
@@ -159,8 +161,7 @@ class PeakSearches:
         j = j[~fold[j] & ~fold[j + 1]]
         if j.size == 0:
             return best
-        times, a = self._between(j, points)                     # the samples excluded
-        second = self._between(j, points, derivative=2)[1]
+        times, a, second = self._between(j, points, second=True)   # the samples excluded
         f0 = loads.modal_forces(model, a.reshape(-1, a.shape[-1]),
                                 second.reshape(-1, second.shape[-1]), None, None)[:, 0]
         between = np.abs(f0.reshape(times.shape) * self.groups['force_scale'])
@@ -250,8 +251,7 @@ class PeakSearches:
         j = j[~fold[j] & ~fold[j + 1]]
         if j.size == 0:
             return best
-        times, a = self._between(j, points)                   # the samples excluded
-        second = self._between(j, points, derivative=2)[1]
+        times, a, second = self._between(j, points, second=True)   # the samples excluded
         a, second = a.reshape(-1, a.shape[-1]), second.reshape(-1, second.shape[-1])
         f = loads.modal_forces(model, a, second, None, None)
         load, moment = loads.transmitted(model, second, f[:, 0],
