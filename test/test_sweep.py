@@ -56,6 +56,7 @@ def test_sweep_cli_rows_equal_direct_solves(tmp_path):
         assert float(row['peak_force_away_from_folds_time_s']) == pytest.approx(
             t_away * sol.time_scale, rel=1e-12)
         assert int(row['fold_samples']) == int(fold_samples(sol).sum())
+        # none of these short impacts (t_end 0.08) reaches a rear phase: 0 by construction
         assert float(row['rear_suction_time_s']) == checks.rear_suction_time(sol) == 0.0
         assert float(row['stop_time_s']) == pytest.approx(sol.stop_time * sol.time_scale,
                                                           rel=1e-12)
