@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.integrator import Stepper
 from plate_impact_ros.solver.free_surface import elevation, wake_arrays
@@ -266,6 +266,27 @@ def test_pin_rule_gives_the_same_run_at_5_5_degrees():
         during = (pinned.t >= episode['t'] - 1e-12) & (pinned.t <= episode['t_end'] + 1e-12)
         hold = np.trapezoid(np.abs(pinned.k1[during]), pinned.t[during])
         assert episode['value'] <= 1.5 * hold + 2.5e-7, episode
+
+
+def test_a_pinned_rear_point_is_released_onto_a_receding_point_not_a_fold():
+    # 3 deg, 10, 10 m/s, M = 10, pin: while held, S1 turns from negative to positive with K <
+    # 0, where d1' = K/S1 is a pole (docs/rear_fold.md). At a quarter of the default step a
+    # release at the first d1' <= 0 came at d1' = -8.4e4 and the next step left 0 < d1 < d2
+    # (numerical_failure at t = 0.0175, before the impact's peak); released only once
+    # |d1'| <= checks.REAR_RATE_FOLD, it ends as the runs at 1/2 and 1/8 of the step do
+    # (free-surface contact at t = 0.04017; peak stresses measured within 3e-5; 5e-4, the
+    # 0.05 % of issue 21, allows round-off to move a grazing episode)
+    problem = ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=10.0)
+    quarter, eighth = (solve(problem, SolverSettings(modes=10, rear_rule='pin', dt_max=dt,
+                                                     steps_per_period=spp))
+                       for dt, spp in ((2.2e-4, 160.0), (1.1e-4, 320.0)))
+    assert any(v['where'] == 'rear_pinned' for v in quarter.violations)
+    assert quarter.stop_reason == eighth.stop_reason == 'free_surface_contact'
+    assert abs(quarter.stop_time - eighth.stop_time) < 1e-4
+    assert abs(quarter.peak_stress()[0] / eighth.peak_stress()[0] - 1.0) < 5e-4
+    # no sample at a pole (the failing run's last one had d1' = -8.4e4): measured 5.5 at most
+    rear = np.array([r == 'wagner_rear' for r in quarter.regime])
+    assert np.nanmax(np.abs(quarter.dd1[rear])) <= checks.REAR_RATE_FOLD
 
 
 def test_conditions_hold_in_each_regime(elastic):

@@ -12,6 +12,7 @@ first other step here unapplied. ``commit`` applies an accepted step to the step
 """
 
 from plate_impact_ros.solver import kernel, records
+from plate_impact_ros.solver.checks import REAR_RATE_FOLD
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
 from plate_impact_ros.solver.integrator import (BRILLOUIN_VILLAT, CLOSING_FRACTION,
@@ -135,7 +136,8 @@ def commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
     """Commit an accepted step from ``ev`` to ``ev_new``; return ``(ev_new, rate)``.
 
     Records a regime switch (leaving a Kutta phase for the rear condition at the step's
-    start), releases a pin whose rear condition moves ``d1`` backwards again, records a
+    start), releases a pin whose rear condition moves ``d1`` backwards again at a rate
+    below ``checks.REAR_RATE_FOLD``, records a
     pinned step, commits the wake (the Kutta node, or the truncation at the rear point) and
     the Brillouin-Villat history; ``rate`` is ``d1'`` for the next step's bounds.
     """
@@ -143,7 +145,11 @@ def commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
         t_switch = t if regime_new == WAGNER_REAR else ev_new.t
         stepper.switches.append({'t': t_switch, 'from': regime, 'to': regime_new,
                                  'resolution': dt})
-    if stepper.pinned and regime_new == WAGNER_REAR and ev_new.rate_free <= 0.0:
+    if (stepper.pinned and regime_new == WAGNER_REAR
+            and -REAR_RATE_FOLD <= ev_new.rate_free <= 0.0):
+        # released onto a receding Wagner point, not onto a fold of eq. (17): where S1 has
+        # just turned positive with K < 0, d1' = K/S1 is a pole (docs/rear_fold.md), and the
+        # point stays held until the rate is below the folds' REAR_RATE_FOLD
         stepper.pinned = False
         ev_new = stepper.rear_eval(ev_new.t, ev_new.a, ev_new.ad, ev_new.d2, ev_new.d1)
     if stepper.pinned and regime_new == WAGNER_REAR:
