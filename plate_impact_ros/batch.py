@@ -63,7 +63,7 @@ COLUMN_TYPES = {
     # provenance: the code and the solver settings that computed the row
     'package_version': str, 'git_commit': str, 'kernel': str, 't_end': float,
     'dt_max': float, 'steps_per_period': float, 'dt': float, 'chebyshev_nodes': int,
-    'event_refinement': int, 'dt_max_trailing_edge': float,
+    'event_refinement': int, 'dt_max_trailing_edge': float, 'rear_rule': str,
 }
 COLUMNS = tuple(COLUMN_TYPES)
 
@@ -77,7 +77,7 @@ FAILURES = ('numerical_failure', ERROR, WORKER_LOST)
 #: the solver settings each row records (provenance): the column is the ``SolverSettings``
 #: field, its parameter ``SETTINGS_NAMES[field]``
 SETTINGS_COLUMNS = ('t_end', 'dt_max', 'steps_per_period', 'dt', 'chebyshev_nodes',
-                    'event_refinement', 'dt_max_trailing_edge')
+                    'event_refinement', 'dt_max_trailing_edge', 'rear_rule')
 
 # varied parameters that already have a column of their own
 COLUMN_OF = {'impact.angle_deg': 'angle_deg',

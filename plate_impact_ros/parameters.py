@@ -172,6 +172,14 @@ SOLVER = (
                   choices=('etd4',),
                   retired=(('heun', "Heun's method was replaced by the exponential integrator "
                                     '(more accurate at a longer step)'),)),
+    ParameterSpec('solver.rear_rule', str, 'creep',
+                  description='a rear phase whose contact point would move forward with no '
+                              "Brillouin-Villat root ahead: 'creep' keeps Wagner's rear "
+                              'condition (eq. 17; suction at the rear point, eq. 12 violated), '
+                              "'pin' holds the point until the condition moves it backwards "
+                              '(eq. 17 drifts); the loads of impacts with such phases move less '
+                              "with the step under 'pin' (docs/validation.md, the open question)",
+                  choices=('creep', 'pin')),
     ParameterSpec('solver.chebyshev_nodes', int, 0, 0, 256, '',
                   'Chebyshev nodes on the wetted interval (hydrodynamic quadrature); 0 = '
                   'adaptive: 8 to 96 nodes by the wetted length and the highest mode; '

@@ -16,6 +16,7 @@ from node_harness import CHEAP, harness, MOUNT
 
 from plate_impact_ros import parameters
 from plate_impact_ros.slamming_node import SlammingNode
+from plate_impact_ros.solver import SolverSettings
 
 pytestmark = pytest.mark.ros
 __all__ = ['harness']  # the fixture, re-used
@@ -88,6 +89,20 @@ def test_the_event_refinement_is_a_node_parameter(harness):
     result = h.node.set_parameters([Parameter('solver.event_refinement', value=1)])[0]
     assert not result.successful and 'Min: 2, Max: 65536' in result.reason
     assert h.node.get_parameter('solver.event_refinement').value == 512
+
+
+def test_the_rear_rule_is_a_node_parameter(harness):
+    # solver.rear_rule (docs/validation.md, the open question): 'creep' by default, 'pin' set
+    # over ROS reaches the solver's settings, another value refused naming the choices, the
+    # old value kept
+    h = harness()
+    assert h.node.get_parameter('solver.rear_rule').value == 'creep'
+    result = h.node.set_parameters([Parameter('solver.rear_rule', value='pin')])[0]
+    assert result.successful and h.node.get_parameter('solver.rear_rule').value == 'pin'
+    result = h.node.set_parameters([Parameter('solver.rear_rule', value='jump')])[0]
+    assert not result.successful and 'creep, pin' in result.reason
+    assert h.node.get_parameter('solver.rear_rule').value == 'pin'
+    assert SolverSettings.from_parameters({'solver.rear_rule': 'pin'}).rear_rule == 'pin'
 
 
 def test_the_longer_step_until_the_first_switch_is_a_node_parameter(harness):

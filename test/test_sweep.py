@@ -119,6 +119,21 @@ def test_a_row_with_its_peak_force_at_a_rear_fold_gives_the_peak_away_from_the_f
     assert 'in 1 of 1 impacts the rear contact point had suction at it' in done.stderr
 
 
+def test_the_rear_rule_is_an_axis_and_a_provenance_column():
+    # solver.rear_rule: the impact of the test above creeps with suction at its rear point
+    # under 'creep' and is held there under 'pin' (no suction by construction); each row
+    # records its rule and equals a direct solve with it
+    base = {'solver.modes': 3, 'impact.angle_deg': 6.5, 'impact.horizontal_speed': 15.0,
+            'impact.vertical_speed': 9.0}
+    creep, pin = batch.run_sweep(base, {'solver.rear_rule': ['creep', 'pin']}, jobs=1)
+    assert (creep['rear_rule'], pin['rear_rule']) == ('creep', 'pin')
+    assert creep['rear_suction_time_s'] > 0.0 == pin['rear_suction_time_s']
+    sol = solve(ImpactProblem(angle_deg=6.5, horizontal_speed=15.0, vertical_speed=9.0),
+                SolverSettings(modes=3, rear_rule='pin'))
+    assert any(v['where'] == 'rear_pinned' for v in sol.violations)
+    assert pin['peak_stress_Pa'] == sol.peak_stress()[0]      # same process: identical
+
+
 def test_other_varied_parameter_gets_its_column():
     rows = batch.run_sweep({'solver.modes': 2, 'solver.t_end': 0.02},
                            {'plate.thickness': [0.04, 0.05]})

@@ -35,6 +35,7 @@ SETTINGS_NAMES = {
     'chebyshev_nodes': 'solver.chebyshev_nodes',
     'integrator': 'solver.integrator',
     'event_refinement': 'solver.event_refinement',
+    'rear_rule': 'solver.rear_rule',
 }
 
 PROBLEM_NAMES = {
