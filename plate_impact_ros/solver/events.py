@@ -136,10 +136,10 @@ def commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
     """Commit an accepted step from ``ev`` to ``ev_new``; return ``(ev_new, rate)``.
 
     Records a regime switch (leaving a Kutta phase for the rear condition at the step's
-    start), releases a pin whose rear condition moves ``d1`` backwards again at a rate
-    below ``checks.REAR_RATE_FOLD``, records a
-    pinned step, commits the wake (the Kutta node, or the truncation at the rear point) and
-    the Brillouin-Villat history; ``rate`` is ``d1'`` for the next step's bounds.
+    start), releases a pin whose rear condition moves ``d1`` backwards again at a rate below
+    ``checks.REAR_RATE_FOLD``, records a pinned step, commits the wake (the Kutta node, or the
+    truncation at the rear point) and the Brillouin-Villat history; ``rate`` is ``d1'`` for
+    the next step's bounds.
     """
     if regime_new != regime:
         t_switch = t if regime_new == WAGNER_REAR else ev_new.t
