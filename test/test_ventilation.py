@@ -225,9 +225,14 @@ def elastic_5_5():
 
 def test_creep_rule_at_5_5_degrees(elastic_5_5):
     # the open question of model.md: d1' > 0 in a rear phase with no Brillouin-Villat root
-    # ahead. At 5.5 deg the state occurs (7 episodes); the solver neither fails nor loops
+    # ahead. At 5.5 deg the state occurs (7 episodes); the solver neither fails nor loops.
+    # It ends where the free surface ahead of d2 and the wetted region reach the leading edge
+    # together, which the default step does not resolve (docs/validation.md): with eps scaled
+    # by 1 + k 1e-15 (|k| <= 6) measured at the edge at 0.32601-0.32607 in 9 of 13 runs and at
+    # a contact 5e-4 before it (0.32485-0.32508) in 4, a draw of round-off; 2e-3 covers that
     sol = elastic_5_5
-    assert sol.stop_reason in ('alpha_negative', 'leading_edge_wetted'), sol.message
+    assert sol.stop_reason in ('leading_edge_wetted', 'free_surface_contact'), sol.message
+    assert abs(sol.stop_time - 0.32601) < 2e-3, sol.message
     rear = np.array([regime == 'wagner_rear' for regime in sol.regime])
     creeping = rear & (sol.dd1 > 0.0)
     assert creeping.sum() > 10
