@@ -251,7 +251,8 @@ def test_pin_rule_gives_the_same_run_at_5_5_degrees():
     # default step the pin run ends 1.9e-3 earlier, at a free-surface contact 5e-4 from the
     # leading edge (gap -1.0e-4), the creep run at the leading edge (docs/validation.md,
     # "Early water detachment"). Here both reach the edge at 0.32601, their peak stresses
-    # 4e-6 apart; the switch counts differ (21 creep, 19 pin: short episodes)
+    # 4e-6 apart; the switch counts differ (21 or, under round-off, 23 creep; 19 pin: short
+    # episodes)
     creep, pinned = (solve(ImpactProblem(angle_deg=5.5),
                            SolverSettings(modes=10, rear_rule=rule, dt_max=2.2e-4))
                      for rule in ('creep', 'pin'))
@@ -279,8 +280,12 @@ def test_a_pinned_rear_point_is_released_onto_a_receding_point_not_a_fold():
     # release at the first d1' <= 0 came at d1' = -8.4e4 and the next step left 0 < d1 < d2
     # (numerical_failure at t = 0.0175, before the impact's peak); released only once
     # |d1'| <= checks.REAR_RATE_FOLD, it ends as the runs at 1/2 and 1/8 of the step do
-    # (free-surface contact at t = 0.04017; peak stresses measured within 3e-5; 5e-4, the
-    # 0.05 % of issue 21, allows round-off to move a grazing episode)
+    # (free-surface contact at t = 0.04017). The peak stress comes at the contact; round-off
+    # ends the second pinned episode one step apart at 1/4 of the step (t = 0.028208 or
+    # 0.028328; measured with eps or V scaled by 1 + k 1e-15, |k| <= 6: 21 of 26 runs on the
+    # first, 5 on the second, the run at 1/8 the same in all), and the two peaks differ from
+    # the run at 1/8 by 3.0e-5 and 5.5e-4; 1e-3 takes both (the failure it cures: 187 against
+    # 401.5 MPa)
     problem = ImpactProblem(angle_deg=3.0, horizontal_speed=10.0, vertical_speed=10.0)
     quarter, eighth = (solve(problem, SolverSettings(modes=10, rear_rule='pin', dt_max=dt,
                                                      steps_per_period=spp))
@@ -288,7 +293,7 @@ def test_a_pinned_rear_point_is_released_onto_a_receding_point_not_a_fold():
     assert any(v['where'] == 'rear_pinned' for v in quarter.violations)
     assert quarter.stop_reason == eighth.stop_reason == 'free_surface_contact'
     assert abs(quarter.stop_time - eighth.stop_time) < 1e-4
-    assert abs(quarter.peak_stress()[0] / eighth.peak_stress()[0] - 1.0) < 5e-4
+    assert abs(quarter.peak_stress()[0] / eighth.peak_stress()[0] - 1.0) < 1e-3
     # no sample at a pole (the failing run's last one had d1' = -8.4e4): measured 5.5 at most
     rear = np.array([r == 'wagner_rear' for r in quarter.regime])
     assert np.nanmax(np.abs(quarter.dd1[rear])) <= checks.REAR_RATE_FOLD
