@@ -151,11 +151,15 @@ def test_ventilation_false_keeps_trailing_edge_model(elastic_no_vent):
 
 @pytest.mark.slow
 def test_t0_and_switch_times_converge_in_time_step():
-    runs = [solve(ImpactProblem(), SolverSettings(modes=10, steps_per_period=spp))
-            for spp in (40, 80, 160)]
+    # the default step, 1/2 and 1/4 of it (dt_max, which binds here, scaled with the steps
+    # per period: with dt_max left at 8.8e-4 the three runs were the same run)
+    runs = [solve(ImpactProblem(), SolverSettings(modes=10, steps_per_period=40 * f,
+                                                  dt_max=8.8e-4 / f))
+            for f in (1, 2, 4)]
     t0 = [sol.t0_separation for sol in runs]
-    # measured 0.16396, 0.16389, 0.16388 (docs/validation.md)
-    assert abs(t0[1] - t0[2]) < abs(t0[0] - t0[1]) + 1e-6 and abs(t0[0] - t0[2]) < 2e-4
+    # measured 0.1638889, 0.1638830, 0.1638791 (docs/validation.md): differences 5.9e-6 and
+    # 3.9e-6, shrinking; 2e-5 is twice the measured 9.8e-6 between the default and 1/4
+    assert abs(t0[1] - t0[2]) < abs(t0[0] - t0[1]) and abs(t0[0] - t0[2]) < 2e-5
     counts = [len(sol.switches) for sol in runs]
     assert counts[0] == counts[1] == counts[2]
     for a, b in zip(runs[1].switches, runs[2].switches):
