@@ -170,7 +170,7 @@ def test_t0_and_switch_times_converge_in_time_step():
 def test_t0_converges_in_modes():
     t0 = {m: solve(ImpactProblem(), SolverSettings(modes=m, dt=1.8e-4)).t0_separation
           for m in (6, 8, 10, 12)}
-    # measured 0.16545, 0.16437, 0.16396, 0.16369: differences shrink with M
+    # measured 0.16546, 0.16441, 0.16388, 0.16393 (etd4): differences 1.0e-3, 5.3e-4, 5.3e-5
     diffs = [abs(t0[m + 2] - t0[m]) for m in (6, 8, 10)]
     assert diffs[2] < diffs[0] and max(diffs) < 2e-3
 
