@@ -303,6 +303,27 @@ def test_a_pinned_rear_point_is_released_onto_a_receding_point_not_a_fold():
     assert np.nanmax(np.abs(quarter.dd1[rear])) <= checks.REAR_RATE_FOLD
 
 
+def test_a_pinned_rear_point_jumps_ahead_without_rewriting_the_wake():
+    # 9 deg, 30, 3.33 m/s, M = 10, pin: at the end of the impact (0.0054 of the plate wetted)
+    # a hold ends in a jump to a Brillouin-Villat root ahead of the held point. The root
+    # search's first trial lay within NODE_TOL of the held node, and the Kutta evaluation
+    # wrote that node's values (-56 against 0.35 beside it): d2' < 0 a step later
+    # (numerical_failure at t = 0.7169, at the default step and at 1/4 of it). Searched from
+    # just ahead of the node, the run ends as creep's does: at alpha = 0, which the rotation
+    # of the plate sets (measured within 1.4e-9 of creep's stop at both steps; 1e-4 is a
+    # tenth of the default step), the peak stress, at t = 0.16 long before the hold, equal
+    problem = ImpactProblem(angle_deg=9.0, horizontal_speed=30.0, vertical_speed=10.0 / 3.0)
+    for factor in (1.0, 4.0):
+        pinned, creep = (solve(problem, SolverSettings(modes=10, rear_rule=rule,
+                                                       dt_max=8.8e-4 / factor,
+                                                       steps_per_period=40.0 * factor))
+                         for rule in ('pin', 'creep'))
+        assert any(v['where'] == 'rear_pinned' and v['t'] > 0.69 for v in pinned.violations)
+        assert pinned.stop_reason == creep.stop_reason == 'alpha_negative', pinned.message
+        assert abs(pinned.stop_time - creep.stop_time) < 1e-4
+        assert abs(pinned.peak_stress()[0] / creep.peak_stress()[0] - 1.0) < 1e-9
+
+
 def test_conditions_hold_in_each_regime(elastic):
     sol = elastic
     bv = np.array([regime == 'brillouin_villat' for regime in sol.regime])

@@ -15,7 +15,7 @@ from plate_impact_ros.solver import kernel, records
 from plate_impact_ros.solver.checks import REAR_RATE_FOLD
 from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
 from plate_impact_ros.solver.hydro import StateOutOfDomain
-from plate_impact_ros.solver.integrator import (BRILLOUIN_VILLAT, CLOSING_FRACTION,
+from plate_impact_ros.solver.integrator import (BRILLOUIN_VILLAT, CLOSING_FRACTION, NODE_TOL,
                                                 TRAILING_EDGE, WAGNER_REAR)
 
 
@@ -104,8 +104,17 @@ def try_kutta(stepper, t1, ev_rear, dt):
     """
     saved = stepper.wake.copy()
     stepper.wake.truncate(ev_rear.d1)
+    low = ev_rear.d1
+    if stepper.pinned:
+        # the search's first trial (u_small^2, ~3e-14 ahead) would be the held node itself
+        # (within NODE_TOL), and a Kutta evaluation solves and writes the last node's
+        # values: eqs. (17) and (19) with the hold's residual of (17) on a segment as short
+        # as the hold's first step (4e-11), values of -56 against 0.35 beside it, and d2' < 0
+        # a step later. Searched from just ahead of it, the held node keeps the wake's
+        # values and each trial has a node of its own (creep: docs/validation.md)
+        low += 2.0 * NODE_TOL
     _kind, ev_k = stepper.brillouin_villat_root(
-        t1, ev_rear.a, ev_rear.ad, ev_rear.d2, ev_rear.d1, None)
+        t1, ev_rear.a, ev_rear.ad, ev_rear.d2, low, None)
     if ev_k is not None:
         stepper.pinned = False
         return ev_k, BRILLOUIN_VILLAT, dt
