@@ -197,6 +197,13 @@ def result_warnings(solution):
     return notes
 
 
+def rear_samples(solution):
+    """Return the mask of the samples in the rear Wagner phase (``regime == 'wagner_rear'``)."""
+    import numpy as np
+    from plate_impact_ros.solver.integrator import WAGNER_REAR
+    return np.array([r == WAGNER_REAR for r in solution.regime], dtype=bool)
+
+
 def fold_samples(solution):
     """Return the mask of the samples at a fold of eq. (17): rear, ``|d1'| > REAR_RATE_FOLD``.
 
@@ -206,10 +213,8 @@ def fold_samples(solution):
     large as the sample happens to lie close.
     """
     import numpy as np
-    from plate_impact_ros.solver.integrator import WAGNER_REAR
     rate = np.abs(np.nan_to_num(np.asarray(solution.dd1, dtype=float)))
-    rear = np.array([r == WAGNER_REAR for r in solution.regime], dtype=bool)
-    return rear & (rate > REAR_RATE_FOLD)
+    return rear_samples(solution) & (rate > REAR_RATE_FOLD)
 
 
 def rear_suction_time(solution):
@@ -225,12 +230,10 @@ def rear_suction_time(solution):
     loads after it (``docs/validation.md``, the sweep against finer runs). 0 without.
     """
     import numpy as np
-    from plate_impact_ros.solver.integrator import WAGNER_REAR
     t = np.asarray(solution.t, dtype=float)
-    rear = np.array([r == WAGNER_REAR for r in solution.regime], dtype=bool)
     c1 = np.asarray(solution.singular_rear, dtype=float)
     c2 = np.asarray(solution.singular_front, dtype=float)
-    suction = rear & (c1 < -SUCTION_ROUNDOFF * np.abs(c2))
+    suction = rear_samples(solution) & (c1 < -SUCTION_ROUNDOFF * np.abs(c2))
     return float(np.diff(t)[suction[1:]].sum()) if t.size > 1 else 0.0
 
 
