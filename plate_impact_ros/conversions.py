@@ -379,10 +379,11 @@ def impact_summary(solution, span, yield_stress):
         peak_stress=stress, peak_stress_time=t_stress * scale, peak_stress_position=s_stress,
         yield_ratio=stress / yield_stress,
         t_reached=float(np.asarray(solution.t)[-1]), duration=float(times[-1]))
+    if not held_by_hull(solution):        # a free plate transmits nothing
+        return summary
     carrier = solution.peak_carrier()
-    if held_by_hull(solution):
-        summary['peak_transmitted_force'] = carrier['transmitted_force'][0] * span
-    if solution.problem.supports != 'free':
+    summary['peak_transmitted_force'] = carrier['transmitted_force'][0] * span
+    if solution.problem.supports != 'free':     # held edges (supports imply held_by_hull)
         sigma, moment, _t, _s = solution.peak_support()
         shear = carrier['support_shear'][0]
         summary.update(peak_support_stress=sigma, peak_support_moment=moment * span,
