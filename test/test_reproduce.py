@@ -11,6 +11,7 @@ import pytest
 
 from plate_impact_ros import parameters
 from plate_impact_ros.cli import main
+from plate_impact_ros.report.cases import paper_cases
 from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
 
 # Reduced settings: 4 modes (6 in the "M + 2" twin), 10 steps per shortest period, a coarse
@@ -103,6 +104,10 @@ def test_report_has_the_table_claims_and_parameters(report_dir):
                     '## The paper\'s qualitative statements', '## Parameters'):
         assert heading in text
     assert re.search(r'git commit `[0-9a-f]{40}`', text)
+    # every solver setting that shapes the results is named, the rear rule among them
+    for setting in ('integrator = etd4', 'event_refinement = 64', 'rear_rule = creep',
+                    'dt_max_trailing_edge = 0', 'wake_compression = on'):
+        assert setting in text, setting
     # uncommitted solver files, if any, are named by their paths in the repository
     dirty = re.search(r'with uncommitted changes to ([^)]*)\)', text)
     for path in (dirty.group(1).split(', ') if dirty else ()):
@@ -173,6 +178,13 @@ def test_bad_options_name_the_option(tmp_path, capsys, argv, words):
     for word in words:
         assert word in error
     assert not os.path.exists(out / 'report.md')
+
+
+def test_the_rear_rule_is_an_adjustable_setting_of_every_case():
+    cases = paper_cases({'solver.rear_rule': 'pin'}, elastic_modes=MODES)
+    assert {case.values()['solver.rear_rule'] for case in cases} == {'pin'}
+    with pytest.raises(parameters.ParameterError, match='creep, pin'):
+        paper_cases({'solver.rear_rule': 'hold'}, elastic_modes=MODES)
 
 
 def test_unknown_solver_outputs_are_reported_not_invented(report_dir):

@@ -46,6 +46,9 @@ def _cases(runs):
 
 
 INTEGRATORS = {'etd4': 'the exponential integrator of docs/integrator2.md'}
+REAR_RULES = {'creep': 'a rear point that would move forward with no Brillouin-Villat root '
+                       'ahead creeps forward, with suction at it',
+              'pin': 'such a rear point is held where it is'}
 
 
 def _settings(runs):
@@ -59,7 +62,10 @@ def _settings(runs):
             f'steps_per_period = {st.steps_per_period:g}, dt = {st.dt:g} (0 = automatic: '
             f'min(dt_max, T_2 / steps_per_period)), chebyshev_nodes = '
             f'{st.chebyshev_nodes}{adaptive}, wake_gauss = {st.wake_gauss}, '
-            f't_start = {st.t_start:g}.')
+            f't_start = {st.t_start:g}, event_refinement = {st.event_refinement} (switches '
+            f'located to the step over it), dt_max_trailing_edge = {st.dt_max_trailing_edge:g} '
+            f'(0 = dt_max), rear_rule = {st.rear_rule} ({REAR_RULES.get(st.rear_rule, "")}), '
+            f'wake_compression = {"on" if st.wake_compression else "off"}.')
 
 
 def render(runs, rows, claims, figures, revision, command, beyond=()):
