@@ -117,6 +117,7 @@ def test_a_row_with_its_peak_force_at_a_rear_fold_gives_the_peak_away_from_the_f
     assert ('in 1 of 1 impacts the peak force is a sample at a rear fold' in done.stderr
             and 'peak_force_away_from_folds_N_per_m' in done.stderr)
     assert 'in 1 of 1 impacts the rear contact point had suction at it' in done.stderr
+    assert '--set solver.rear_rule=pin holds such a point instead' in done.stderr
 
 
 def test_the_rear_rule_is_an_axis_and_a_provenance_column():

@@ -128,7 +128,9 @@ def run_sweep(args):
     if suction:     # a creeping rear point: the loads may move with the step (docs/validation.md)
         print(f'plate-impact sweep: in {suction} of {len(rows)} impacts the rear contact point '
               'had suction at it (eq. 12 violated, rear_suction_time_s); the impacts whose loads '
-              'move with the step are among these (docs/validation.md)', file=sys.stderr)
+              'move with the step are among these (docs/validation.md); '
+              '--set solver.rear_rule=pin holds such a point instead, the rule whose loads move '
+              'least with the step (docs/rear_fold.md)', file=sys.stderr)
     failed = sum(row['stop_reason'] in batch.FAILURES for row in rows)
     if failed:
         reasons = sorted({row['stop_reason'] for row in rows
