@@ -249,6 +249,36 @@ def test_creep_rule_at_5_5_degrees(elastic_5_5):
     assert 150e6 < sol.sigma_max.max() < 250e6
 
 
+def test_the_creep_follows_the_cusp_of_the_wake_continued_beyond_its_truncation(elastic_5_5):
+    # docs/rear_fold.md section 1, "What the creep follows": a rear point that creeps forward
+    # after receding moves into the wake continued by its end values beyond the truncation at
+    # the episode's least d1, x_end, where S1 = S1(x_end) + C sqrt(d1 - x_end) + D (d1 - x_end)
+    # with C < 0 (the continuation's kink). The fit with the square root is measured 63 times
+    # closer than the best line through the same samples at 5.5 deg (the episode from
+    # t = 0.1762, 8 samples, C = -0.373; the same under eps scaled by 1 + k 1e-15, |k| <= 5);
+    # a tenth is asserted. A continuation with the last segment's slope has no such term.
+    sol = elastic_5_5
+    d1, dd1 = np.asarray(sol.d1), np.asarray(sol.dd1)
+    s1 = np.asarray(sol.k1) / dd1                              # d1' = K / S1
+    rear = np.flatnonzero(np.array([regime == 'wagner_rear' for regime in sol.regime]))
+    fitted = 0
+    for episode in np.split(rear, np.flatnonzero(np.diff(rear) != 1) + 1):
+        least = int(np.argmin(d1[episode]))
+        creep = [i for i in episode[least + 1:] if dd1[i] > 0.0][:20]
+        if len(creep) < 6:
+            continue
+        delta = d1[creep] - d1[episode[least]]
+        root = np.column_stack([np.ones_like(delta), np.sqrt(delta), delta])
+        line = np.column_stack([np.ones_like(delta), delta])
+        c_root = np.linalg.lstsq(root, s1[creep], rcond=None)[0]
+        c_line = np.linalg.lstsq(line, s1[creep], rcond=None)[0]
+        miss_root = np.abs(s1[creep] - root @ c_root).max()
+        miss_line = np.abs(s1[creep] - line @ c_line).max()
+        assert c_root[1] < 0.0 and miss_root < 0.1 * miss_line, (sol.t[episode[0]], c_root)
+        fitted += 1
+    assert fitted >= 1
+
+
 @pytest.mark.slow
 def test_pin_rule_gives_the_same_run_at_5_5_degrees():
     # at a quarter of the default step, where the end of this impact is resolved: at the
