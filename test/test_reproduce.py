@@ -4,6 +4,7 @@ import json
 import math
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
@@ -162,6 +163,57 @@ def test_report_is_deterministic(report_dir, tmp_path):
         return [line for line in text.splitlines() if not line.startswith('Produced by')]
     assert body(tmp_path) == body(report_dir)
     assert len(body(report_dir)) == len((report_dir / 'report.md').read_text().splitlines()) - 1
+
+
+COMMITTED = Path(__file__).resolve().parent.parent / 'docs' / 'report'
+#: the run-table row whose end is a draw of round-off (docs/validation.md, the 5.5 deg claim;
+#: test_ventilation.py::test_creep_rule_at_5_5_degrees): the leading edge at 0.3260 or a
+#: free-surface contact at 0.3250, with 491 or 463 samples, the same peak stress
+ROUND_OFF_END = 'ventilated elastic, 5.5 deg (M = 10)'
+
+
+def test_the_committed_report_is_the_codes(tmp_path):
+    # docs/report as `plate-impact reproduce --output docs/report` makes it now (issue 21: the
+    # report's numbers unchanged within their stated digits): its text the same to the
+    # digits it prints, and table.json within 1e-6 relative (a hundredth of the printed
+    # digits' resolution; between this machine's kernels and kernels compiled for a generic
+    # CPU they differ by at most 1e-9). After a solver change that moves them, regenerate it.
+    assert main(['reproduce', '--output', str(tmp_path), '--jobs', '2']) == 0
+
+    def lines(directory):
+        text = (directory / 'report.md').read_text(encoding='utf-8')
+        return [line for line in text.splitlines() if not line.startswith('Produced by')]
+    new, committed = lines(tmp_path), lines(COMMITTED)
+    assert len(new) == len(committed)
+    for line, old in zip(new, committed):
+        if line.startswith(f'| {ROUND_OFF_END} |') and line != old:
+            cells, old_cells = line.split(' | '), old.split(' | ')
+            assert cells[:-2] == old_cells[:-2], (line, old)
+            for cell in (cells[-1], old_cells[-1]):
+                reason, _, time = cell.rstrip(' |').partition(' at t = ')
+                assert reason in ('leading_edge_wetted', 'free_surface_contact'), cell
+                assert abs(float(time) - 0.32601) < 2e-3, cell
+            continue
+        assert line == old
+
+    def close(a, b, where):
+        if isinstance(a, dict):
+            assert a.keys() == b.keys(), where
+            for key in a:
+                close(a[key], b[key], f'{where}/{key}')
+        elif isinstance(a, list):
+            assert len(a) == len(b), where
+            for i, (u, v) in enumerate(zip(a, b)):
+                close(u, v, f'{where}[{i}]')
+        elif isinstance(a, float) and isinstance(b, float):
+            both_nan = math.isnan(a) and math.isnan(b)
+            assert both_nan or a == pytest.approx(b, rel=1e-6, abs=1e-12), where
+        else:
+            assert a == b, where
+    with open(tmp_path / 'table.json', encoding='utf-8') as stream:
+        table = json.load(stream)
+    with open(COMMITTED / 'table.json', encoding='utf-8') as stream:
+        close(table, json.load(stream), 'table.json')
 
 
 @pytest.mark.parametrize('argv, words', [
