@@ -77,6 +77,12 @@ def _table(report_dir):
         return {row['key']: row for row in json.load(stream)}
 
 
+def _body(directory):
+    """Return the lines of ``report.md`` but its "Produced by" line (directory and commit)."""
+    text = (directory / 'report.md').read_text(encoding='utf-8')
+    return [line for line in text.splitlines() if not line.startswith('Produced by')]
+
+
 def _markdown_row(text, quantity, case):
     for line in text.splitlines():
         cells = [cell.strip() for cell in line.strip().strip('|').split(' | ')]
@@ -157,12 +163,8 @@ def test_report_is_deterministic(report_dir, tmp_path):
         assert (tmp_path / name).read_bytes() == (report_dir / name).read_bytes(), name
     # report.md: the same apart from its "Produced by" line, which names the output directory
     # and the git commit (which may move on between the two runs in a shared checkout)
-
-    def body(directory):
-        text = (directory / 'report.md').read_text(encoding='utf-8')
-        return [line for line in text.splitlines() if not line.startswith('Produced by')]
-    assert body(tmp_path) == body(report_dir)
-    assert len(body(report_dir)) == len((report_dir / 'report.md').read_text().splitlines()) - 1
+    assert _body(tmp_path) == _body(report_dir)
+    assert len(_body(report_dir)) == len((report_dir / 'report.md').read_text().splitlines()) - 1
 
 
 COMMITTED = Path(__file__).resolve().parent.parent / 'docs' / 'report'
@@ -179,11 +181,7 @@ def test_the_committed_report_is_the_codes(tmp_path):
     # digits' resolution; between this machine's kernels and kernels compiled for a generic
     # CPU they differ by at most 1e-9). After a solver change that moves them, regenerate it.
     assert main(['reproduce', '--output', str(tmp_path), '--jobs', '2']) == 0
-
-    def lines(directory):
-        text = (directory / 'report.md').read_text(encoding='utf-8')
-        return [line for line in text.splitlines() if not line.startswith('Produced by')]
-    new, committed = lines(tmp_path), lines(COMMITTED)
+    new, committed = _body(tmp_path), _body(COMMITTED)
     assert len(new) == len(committed)
     for line, old in zip(new, committed):
         if line.startswith(f'| {ROUND_OFF_END} |') and line != old:
@@ -210,10 +208,7 @@ def test_the_committed_report_is_the_codes(tmp_path):
             assert both_nan or a == pytest.approx(b, rel=1e-6, abs=1e-12), where
         else:
             assert a == b, where
-    with open(tmp_path / 'table.json', encoding='utf-8') as stream:
-        table = json.load(stream)
-    with open(COMMITTED / 'table.json', encoding='utf-8') as stream:
-        close(table, json.load(stream), 'table.json')
+    close(_table(tmp_path), _table(COMMITTED), 'table.json')
 
 
 @pytest.mark.parametrize('argv, words', [

@@ -237,8 +237,7 @@ def test_creep_rule_at_5_5_degrees(elastic_5_5):
     sol = elastic_5_5
     assert sol.stop_reason in ('leading_edge_wetted', 'free_surface_contact'), sol.message
     assert abs(sol.stop_time - 0.32601) < 2e-3, sol.message
-    rear = np.array([regime == 'wagner_rear' for regime in sol.regime])
-    creeping = rear & (sol.dd1 > 0.0)
+    creeping = checks.rear_samples(sol) & (sol.dd1 > 0.0)
     assert creeping.sum() > 10
     assert sol.steps < 5000                  # no collapse of the step while creeping
     # the price of creeping: a small suction singularity at d1 (eq. 12), reported, at most
@@ -260,7 +259,7 @@ def test_the_creep_follows_the_cusp_of_the_wake_continued_beyond_its_truncation(
     sol = elastic_5_5
     d1, dd1 = np.asarray(sol.d1), np.asarray(sol.dd1)
     s1 = np.asarray(sol.k1) / dd1                              # d1' = K / S1
-    rear = np.flatnonzero(np.array([regime == 'wagner_rear' for regime in sol.regime]))
+    rear = np.flatnonzero(checks.rear_samples(sol))
     fitted = 0
     for episode in np.split(rear, np.flatnonzero(np.diff(rear) != 1) + 1):
         least = int(np.argmin(d1[episode]))
@@ -329,8 +328,7 @@ def test_a_pinned_rear_point_is_released_onto_a_receding_point_not_a_fold():
     assert abs(quarter.stop_time - eighth.stop_time) < 1e-4
     assert abs(quarter.peak_stress()[0] / eighth.peak_stress()[0] - 1.0) < 1e-3
     # no sample at a pole (the failing run's last one had d1' = -8.4e4): measured 5.5 at most
-    rear = np.array([r == 'wagner_rear' for r in quarter.regime])
-    assert np.nanmax(np.abs(quarter.dd1[rear])) <= checks.REAR_RATE_FOLD
+    assert not checks.fold_samples(quarter).any()       # |d1'| <= REAR_RATE_FOLD, rear
 
 
 def test_a_pinned_rear_point_jumps_ahead_without_rewriting_the_wake():
