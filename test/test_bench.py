@@ -7,7 +7,9 @@ from plate_impact_ros.perf import bench
 
 CASES = ('rigid M=2 non-vent', 'rigid M=2 vent', 'elastic M=10 non-vent', 'elastic M=10 vent',
          'elastic M=10 non-vent, dt_max_te 0.0029',
-         'elastic M=20 vent', 'free ends M=10 prescribed', 'clamped M=10 prescribed',
+         'elastic M=20 vent', 'elastic M=10 vent, frozen_mass_steps 5',
+         'elastic M=20 vent, frozen_mass_steps 5', 'free ends M=10 prescribed',
+         'clamped M=10 prescribed',
          'pinned M=10 prescribed', 'clamped M=10 carrier x100', 'hull panel M=10',
          'hull panel, its file')
 

@@ -73,9 +73,11 @@ def test_phi_functions_equal_their_series():
 
 
 def test_the_frozen_mass_is_decomposed_once_per_start():
-    # etd._frozen: the attempts from one start (the halvings at an event) reuse its
-    # decomposition from the memo; a memo holding another start's mass is not used
-    from plate_impact_ros.solver.kernel.etd import _frozen, _oscillators, frozen_memo
+    # etd._frozen with no age (frozen_mass_steps 1, the default): the attempts from one start
+    # (the halvings at an event) reuse its decomposition from the memo; a memo holding
+    # another start's mass is not used
+    from plate_impact_ros.solver.kernel.etd import (_frozen, _oscillators, frozen_memo,
+                                                    MEMO_DECOMPOSITIONS, MEMO_HEAD)
     rng = np.random.default_rng(7)
     stiffness = np.array([0.0, 0.0, 5.0, 40.0, 300.0, 2000.0])
     masses = []
@@ -83,21 +85,84 @@ def test_the_frozen_mass_is_decomposed_once_per_start():
         b = rng.standard_normal((6, 6))
         masses.append(b @ b.T + 6.0 * np.eye(6))
     memo = frozen_memo(6)
-    first = _frozen(masses[0], stiffness, 0, memo)
-    omega2, vectors, _to_q = first
+    first = _frozen(masses[0], stiffness, 0, memo, 0.1, True)
+    omega2, vectors, _to_q, held = first
     # the generalised eigenproblem K V = M V Omega^2 with V^T M V = I (round-off of 6 x 6)
     assert np.allclose(vectors.T @ masses[0] @ vectors, np.eye(6), atol=1e-12)
     assert np.allclose(vectors.T @ np.diag(stiffness) @ vectors, np.diag(omega2), atol=1e-9)
+    assert np.array_equal(held, masses[0])
     # the same code path, copied: equal to the decomposition made afresh, bit for bit
-    for held, fresh in zip(first, _oscillators(masses[0], stiffness, 0)):
-        assert np.array_equal(held, fresh)
-    memo[1 + 36 + 6] = 123.0                   # V[0, 0] as held: the next call returns it
-    assert _frozen(masses[0].copy(), stiffness, 0, memo)[1][0, 0] == 123.0
-    for held, fresh in zip(_frozen(masses[1], stiffness, 0, memo),
+    for kept, fresh in zip(first[:3], _oscillators(masses[0], stiffness, 0)):
+        assert np.array_equal(kept, fresh)
+    memo[MEMO_HEAD + 36 + 6] = 123.0         # V[0, 0] as held: the next call returns it
+    assert _frozen(masses[0].copy(), stiffness, 0, memo, 0.1, True)[1][0, 0] == 123.0
+    for kept, fresh in zip(_frozen(masses[1], stiffness, 0, memo, 0.1, True)[:3],
                            _oscillators(masses[1], stiffness, 0)):
-        assert np.array_equal(held, fresh)
+        assert np.array_equal(kept, fresh)
+    assert memo[MEMO_DECOMPOSITIONS] == 2
     with pytest.raises(ValueError, match='too small'):
-        _frozen(masses[0], stiffness, 0, frozen_memo(5))
+        _frozen(masses[0], stiffness, 0, frozen_memo(5), 0.1, True)
+
+
+def test_the_frozen_mass_is_kept_by_the_later_starts_within_its_age_and_change():
+    # frozen_memo(age, change) (frozen_mass_steps - 1/2 nominal steps, 2e-2;
+    # docs/integrator2.md section 2): a later start of a Kutta phase (kept True) keeps the
+    # held mass and its decomposition, returned with it (the forcing is r = M_f a'' + K a
+    # with the same M_f), while it is younger than the age and its wet mass differs by at
+    # most the change relative to the held diagonal; beyond either, before the held start
+    # (a driver gone back), or in a rear step (kept False) it freezes and decomposes its own
+    from plate_impact_ros.solver.kernel.etd import (_frozen, _mass_change, _oscillators,
+                                                    frozen_memo, MEMO_DECOMPOSITIONS)
+    rng = np.random.default_rng(11)
+    stiffness = np.array([0.0, 0.0, 5.0, 40.0, 300.0, 2000.0])
+    b = rng.standard_normal((6, 6))
+    mass = b @ b.T + 6.0 * np.eye(6)
+    scale = np.sqrt(np.outer(np.diag(mass), np.diag(mass)))
+    near = mass + 0.9e-2 * scale * np.sign(rng.standard_normal((6, 6)))
+    near = 0.5 * (near + near.T)
+    far = mass.copy()
+    far[2, 4] = far[4, 2] = mass[2, 4] + 1.1e-2 * scale[2, 4]
+
+    def fresh_memo():
+        memo = frozen_memo(6, 4.5e-3, 1e-2)
+        _frozen(mass, stiffness, 0, memo, 0.1, True)
+        return memo
+
+    memo = fresh_memo()
+    assert 0.0 < _mass_change(memo, near, 6) <= 0.9e-2 * (1 + 1e-12)
+    assert _mass_change(memo, far, 6) == pytest.approx(1.1e-2, rel=1e-12)
+    omega2, vectors, _to_q, held = _frozen(near, stiffness, 0, memo, 0.104, True)
+    assert memo[MEMO_DECOMPOSITIONS] == 1
+    assert np.array_equal(held, mass)             # the held mass, not the start's
+    assert np.allclose(vectors.T @ mass @ vectors, np.eye(6), atol=1e-12)
+    for t, wet, kept in ((0.1046, near, True), (0.104, far, True), (0.099, near, True),
+                         (0.104, near, False)):
+        memo = fresh_memo()
+        result = _frozen(wet, stiffness, 0, memo, t, kept)
+        assert memo[MEMO_DECOMPOSITIONS] == 2, (t, kept)
+        assert np.array_equal(result[3], wet)
+        for new, made in zip(result[:3], _oscillators(wet, stiffness, 0)):
+            assert np.array_equal(new, made)
+
+
+def test_the_phi_tables_are_kept_for_the_same_step_and_decomposition():
+    # etd._phi_tables: the tables of omega h / 2 and omega h, recomputed when h changes or a
+    # new decomposition clears them; kept ones equal phi_table's bit for bit
+    from plate_impact_ros.solver.kernel.etd import (_frozen, _phi_tables, frozen_memo,
+                                                    MEMO_PHI_STEP, phi_table)
+    stiffness = np.array([0.0, 0.0, 5.0, 40.0, 300.0, 2000.0])
+    mass = np.eye(6) + 0.1 * np.ones((6, 6))
+    memo = frozen_memo(6)
+    omega2 = _frozen(mass, stiffness, 0, memo, 0.1, True)[0]
+    assert math.isnan(memo[MEMO_PHI_STEP])
+    for h in (1e-3, 1e-3, 5e-4):
+        half, full = _phi_tables(omega2, h, memo)
+        assert memo[MEMO_PHI_STEP] == h
+        omega = np.sqrt(omega2)
+        assert np.array_equal(half, phi_table(omega * (0.5 * h)))
+        assert np.array_equal(full, phi_table(omega * h))
+    _frozen(2.0 * mass, stiffness, 0, memo, 0.1, True)   # a new decomposition clears the step
+    assert math.isnan(memo[MEMO_PHI_STEP])
 
 
 def _at(solution, t):
@@ -118,13 +183,43 @@ def test_etd4_default_step_matches_the_converged_solution():
     assert abs(solution.stop_time / stop - 1.0) < 2e-5
 
 
+def test_keeping_the_frozen_mass_moves_the_paper_case_by_round_off_of_the_goal():
+    # frozen_mass_steps 5 (the option: a Kutta phase's steps keep a decomposition up to 4.5
+    # nominal steps old; the rear phase's decompose their own) against 1 (the default, every
+    # start decomposed): measured 187 against 556 decompositions, the same 15 switches and
+    # stop, F(0.3) -3.7e-9, the peak stress +7.0e-9, the stop +5.3e-10 (docs/integrator2.md
+    # section 2). Bound 1e-6: a sixth of the default step's own error in F(0.3) (6.1e-6), so
+    # that the kept mass cannot hide a loss of accuracy; the decompositions at most half
+    every, kept = [solve(ImpactProblem(), SolverSettings(frozen_mass_steps=steps),
+                         pressure_times=(0.3,)) for steps in (1, 5)]
+    assert every.decompositions >= every.steps
+    assert kept.decompositions < 0.5 * every.decompositions
+    assert kept.stop_reason == every.stop_reason == 'alpha_negative'
+    assert len(kept.switches) == len(every.switches) == 15
+    assert abs(_at(kept, 0.3) / _at(every, 0.3) - 1.0) < 1e-6
+    assert abs(kept.peak_stress()[0] / every.peak_stress()[0] - 1.0) < 1e-6
+    assert abs(kept.t0_separation / every.t0_separation - 1.0) < 1e-6
+    assert abs(kept.stop_time / every.stop_time - 1.0) < 1e-6
+
+
 def test_etd4_order_is_above_two():
+    # the order of the splitting of section 3 (every start decomposed, the default): measured
+    # 3.4 here (2.8 for the next halving; docs/integrator2.md); Heun's was 2.0
     problem = ImpactProblem()
-    forces = [_at(solve(problem, SolverSettings(ventilation=False, integrator='etd4', dt=dt),
-                        pressure_times=(0.3,)), 0.3) for dt in (2.88e-3, 1.44e-3, 7.2e-4)]
-    order = math.log2(abs(forces[0] - forces[1]) / abs(forces[1] - forces[2]))
-    # measured 2.7 here (3.3 for the next halving; docs/integrator2.md); Heun's was 2.0
-    assert 2.4 < order < 5.0, (order, forces)
+    steps = (2.88e-3, 1.44e-3, 7.2e-4)
+    every, kept = [[_at(solve(problem, SolverSettings(ventilation=False, dt=dt,
+                                                      frozen_mass_steps=kept_steps),
+                              pressure_times=(0.3,)), 0.3) for dt in steps]
+                   for kept_steps in (1, 5)]
+    order = math.log2(abs(every[0] - every[1]) / abs(every[1] - every[2]))
+    assert 2.4 < order < 5.0, (order, every)
+    # the frozen mass kept over 5 steps converges to the same limit: its difference from
+    # every start decomposed shrinks with the step, measured 4.2e-6, 6.0e-7, 2.1e-8 relative
+    # (its own errors against h = 9e-5: +3.3e-6, +1.7e-7, +9.1e-8, against +7.5e-6,
+    # +7.6e-7, +1.1e-7); bounds: 2e-7 at the finest (10 times the measured), 20 times below
+    # the first
+    differences = [abs(k / e - 1.0) for k, e in zip(kept, every)]
+    assert differences[2] < 2e-7 and differences[2] < differences[0] / 20.0, differences
 
 
 def test_etd4_steps_far_beyond_the_highest_modes_period():

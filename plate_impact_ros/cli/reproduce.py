@@ -28,7 +28,8 @@ def register(subparsers):
                            help='solver setting for every case (repeatable): solver.t_end, '
                                 'solver.dt_max, solver.steps_per_period, solver.dt, '
                                 'solver.chebyshev_nodes, solver.event_refinement, '
-                                'solver.dt_max_trailing_edge')
+                                'solver.dt_max_trailing_edge, solver.rear_rule, '
+                                'solver.frozen_mass_steps')
     reproduce.add_argument('--quiet', action='store_true', help='no progress output')
     reproduce.set_defaults(func=run_reproduce)
 

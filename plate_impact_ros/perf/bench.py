@@ -78,7 +78,9 @@ def fixed_cases(quick=False, repeat=None):
     prescribed motion with free, clamped and pinned ends, clamped in free motion with a
     carrier 100 times its mass) and the bottom panel of ``config/hull_panel.yaml``, at the
     package's defaults and with its file's solver settings; the non-ventilated plate also with
-    ``solver.dt_max_trailing_edge`` (``docs/integrator2.md``, the step until the first switch).
+    ``solver.dt_max_trailing_edge`` (``docs/integrator2.md``, the step until the first switch),
+    and the ventilated plates with the frozen mass kept over five steps
+    (``solver.frozen_mass_steps``, section 2 there).
     """
     runs = repeat or (3 if quick else 5)
     short = {'t_end': 0.05} if quick else {}
@@ -95,6 +97,11 @@ def fixed_cases(quick=False, repeat=None):
              dict(short, modes=10, ventilation=False, dt_max_trailing_edge=0.0029), runs),
         Case('elastic M=20 vent', dict({'t_end': 0.02} if quick else {}, modes=20,
                                        ventilation=True), 1 if not quick else runs),
+        Case('elastic M=10 vent, frozen_mass_steps 5',
+             dict(short, modes=10, ventilation=True, frozen_mass_steps=5), runs),
+        Case('elastic M=20 vent, frozen_mass_steps 5',
+             dict({'t_end': 0.02} if quick else {}, modes=20, ventilation=True,
+                  frozen_mass_steps=5), 1 if not quick else runs),
         Case('free ends M=10 prescribed', dict(short, modes=10), runs, problem=prescribed),
         Case('clamped M=10 prescribed', dict(short, modes=10), runs,
              problem=dict(prescribed, supports='clamped')),

@@ -38,7 +38,8 @@ PAPER_ELASTIC_MODES = 10          # "we use 8 elastic modes (M = 10)"
 # The solver settings a user may change for every case (the others define the cases).
 ADJUSTABLE_SETTINGS = ('solver.t_end', 'solver.dt_max', 'solver.steps_per_period', 'solver.dt',
                        'solver.chebyshev_nodes', 'solver.event_refinement',
-                       'solver.dt_max_trailing_edge', 'solver.rear_rule')
+                       'solver.dt_max_trailing_edge', 'solver.rear_rule',
+                       'solver.frozen_mass_steps')
 
 
 @dataclass(frozen=True)

@@ -65,7 +65,9 @@ def _settings(runs):
             f't_start = {st.t_start:g}, event_refinement = {st.event_refinement} (switches '
             f'located to the step over it), dt_max_trailing_edge = {st.dt_max_trailing_edge:g} '
             f'(0 = dt_max), rear_rule = {st.rear_rule} ({REAR_RULES.get(st.rear_rule, "")}), '
-            f'wake_compression = {"on" if st.wake_compression else "off"}.')
+            f'wake_compression = {"on" if st.wake_compression else "off"}, '
+            f'frozen_mass_steps = {st.frozen_mass_steps} (a step of a Kutta phase keeps the '
+            f'decomposed wet mass of a start up to this many steps earlier).')
 
 
 def render(runs, rows, claims, figures, revision, command, beyond=()):

@@ -561,6 +561,7 @@ class Integration:
                 self.stop('numerical_failure', t, str(failure))
         extras = {'wall_time': time.perf_counter() - self.clock, 'steps': self.steps,
                   'evaluations': stepper.model.evaluations, 'wake_nodes': stepper.wake.count,
+                  'decompositions': stepper.decompositions,
                   'step_nominal': self.step, 'switches': stepper.switches,
                   'free_surface': self.surfaces, 'violations': self.violations,
                   'contact_after': self.contact_after}

@@ -8,12 +8,14 @@ Scheme (``docs/integrator2.md``: exponential time integration, ETDRK4). The prin
 coordinates obey eq. (31), ``M(t) a'' + K a = g``, with the stiffness ``K = theta Lambda^4``
 (the dry modes' oscillators, stiff: the highest retained mode's period set the step of
 Heun's method, the integrator this one replaced) and the mass ``M = mu G + M_add(d1, d2)``
-(the plate's and the water's). Over a step from ``t_n`` the mass is frozen at ``M_n``; then
+(the plate's and the water's). Over a step from ``t_n`` the mass is frozen at ``M_f``, the
+start's ``M_n`` or, in a Kutta phase, an earlier start's at most
+``settings.frozen_mass_steps`` nominal steps old (``kernel/etd.py``'s ``_frozen``); then
 
-    M_n a'' + K a = r,     r = M_n a''(evaluated) + K a  (= g + (M_n - M(t)) a''),
+    M_f a'' + K a = r,     r = M_f a''(evaluated) + K a  (= g + (M_f - M(t)) a''),
 
-and in the coordinates ``q`` of the generalised eigenproblem ``K V = M_n V Omega^2``,
-``V^T M_n V = I`` (``a = V q``), the oscillators decouple, ``q_j'' + omega_j^2 q_j =
+and in the coordinates ``q`` of the generalised eigenproblem ``K V = M_f V Omega^2``,
+``V^T M_f V = I`` (``a = V q``), the oscillators decouple, ``q_j'' + omega_j^2 q_j =
 (V^T r)_j``: a linear part integrated exactly (its phi-functions) and a slowly varying
 forcing ``r`` sampled at the stages of Cox & Matthews' ETDRK4. The contact points ``d2`` (and
 ``d1`` in the rear Wagner phase) have no linear part: their components are classical RK4.
@@ -123,9 +125,17 @@ class Stepper:
         # compiled (driver.integrate; tests set this False to compare)
         self.plain_run = True
         self.run_steps = 0        # steps taken by kernel.kutta_run and rear_run (tests)
-        # the last start's decomposed wet mass (kernel/etd.py's _frozen), shared by the steps
-        # and the runs: the attempts from one start decompose it once
-        self.memo = kernel.frozen_memo(self.model.modes.count)
+        # the frozen wet mass and its decomposition (kernel/etd.py's _frozen), shared by the
+        # steps and the runs: kept by the starts less than frozen_mass_steps - 1/2 nominal
+        # steps later (the half: no tie at a whole number of steps)
+        kept = settings.frozen_mass_steps
+        self.memo = kernel.frozen_memo(self.model.modes.count,
+                                       (kept - 0.5) * self.step_nominal if kept > 1 else 0.0)
+
+    @property
+    def decompositions(self):
+        """The frozen wet masses decomposed so far (``kernel/etd.py``'s ``_frozen``)."""
+        return int(self.memo[kernel.MEMO_DECOMPOSITIONS])
 
     # --- evaluations ---------------------------------------------------------------------
     def start_state(self):

@@ -36,6 +36,7 @@ SETTINGS_NAMES = {
     'integrator': 'solver.integrator',
     'event_refinement': 'solver.event_refinement',
     'rear_rule': 'solver.rear_rule',
+    'frozen_mass_steps': 'solver.frozen_mass_steps',
 }
 
 PROBLEM_NAMES = {
@@ -247,6 +248,10 @@ class SolverSettings:
     # a regime switch and a Wagner turning point are located to dt_nominal / event_refinement
     # (the step halved while the regime changes; docs/validation.md, the grid)
     event_refinement: int = 64
+    # a step of a Kutta phase keeps the frozen wet mass and its decomposition of a start up to
+    # this many nominal steps earlier (1, the default: each start its own; docs/integrator2.md
+    # section 2)
+    frozen_mass_steps: int = 1
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""
@@ -260,7 +265,7 @@ class SolverSettings:
         for field, name in SETTINGS_NAMES.items():
             if name in values:
                 kwargs[field] = values[name]
-        for name in ('modes', 'chebyshev_nodes', 'event_refinement'):
+        for name in ('modes', 'chebyshev_nodes', 'event_refinement', 'frozen_mass_steps'):
             if name in kwargs:
                 kwargs[name] = int(kwargs[name])
         if 'ventilation' in kwargs:

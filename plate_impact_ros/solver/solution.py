@@ -78,7 +78,8 @@ class Solution(PeakSearches):
       ``message``, ``stop_time``, ``t0_separation``, ``wetted_length_max``, ``switches``,
       ``free_surface``, ``violations``, ``pressure_snapshots``, ``warnings``, ``groups``,
       ``problem``, ``settings``, and the cost ``wall_time``, ``steps``, ``evaluations``,
-      ``wake_nodes``, ``step_nominal``, ``kernel`` (``'numba'``: the compiled kernel, the one
+      ``decompositions`` (of the frozen wet mass, ``kernel/etd.py``), ``wake_nodes``,
+      ``step_nominal``, ``kernel`` (``'numba'``: the compiled kernel, the one
       implementation).
 
     ``plate_state(i, s)`` gives deflection, stress and pressure along the plate in SI units;
@@ -131,8 +132,8 @@ class Solution(PeakSearches):
         self.sigma_max, where = self._stress_max(stations)
         self.sigma_max_position = stations[where]
         self._carrier_loads(groups)
-        defaults = {'wall_time': 0.0, 'steps': 0, 'evaluations': 0, 'wake_nodes': 0,
-                    'step_nominal': math.nan, 'switches': [],
+        defaults = {'wall_time': 0.0, 'steps': 0, 'evaluations': 0, 'decompositions': 0,
+                    'wake_nodes': 0, 'step_nominal': math.nan, 'switches': [],
                     'free_surface': [], 'violations': [], 't0_separation': math.nan,
                     'wetted_length_max': math.nan,
                     'kernel': 'numba', 'contact_after': None}

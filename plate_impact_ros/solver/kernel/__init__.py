@@ -116,7 +116,7 @@ from plate_impact_ros.solver.kernel.runs import (ALPHA_END, contact_gaps, EDGE_E
                                                  rear_run, _record_sample, _run_check,
                                                  _step_bounds)
 from plate_impact_ros.solver.kernel.etd import (etd_kutta_step, etd_rear_step, frozen_memo,
-                                                phi_table)
+                                                MEMO_DECOMPOSITIONS, phi_table)
 
 __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_gauss_point',
            'KUTTA_CODE', '_mass_system', '_modes', '_near_wake', 'PINNED_CODE', 'REAR_CODE',
@@ -133,7 +133,7 @@ __all__ = ['AVAILABLE', 'compiled', 'njit', 'evaluate_compiled', '_far_wake', '_
            '_first_argmin', 'kutta_run', '_plain_after',
            '_plain_step_size', 'rear_run', '_record_sample', '_run_check', '_step_bounds',
            'etd_kutta_step',
-           'etd_rear_step', 'frozen_memo', 'phi_table']
+           'etd_rear_step', 'frozen_memo', 'MEMO_DECOMPOSITIONS', 'phi_table']
 
 _MODULES = (cache, evaluation, elevation, blocks, stress, steps, runs, etd)
 

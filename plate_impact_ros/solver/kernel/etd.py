@@ -3,15 +3,18 @@
 One source for both paths: these functions are what ``integrator.Stepper`` runs,
 compiled, or as plain Python under ``NUMBA_DISABLE_JIT=1`` (for stepping through them).
 
-Over a step from ``t_n`` the wet mass of eq. (31), ``M_n = mass + M_add`` (the first
-evaluation's, ``evaluate_compiled``'s last block), is frozen; the oscillators ``M_n a'' + K a
-= h`` decouple in ``q = V^T M_n a`` (``K V = M_n V Omega^2``, ``V^T M_n V = I``:
-``_oscillators``) and are integrated exactly; the forcing ``r = M_n a'' + K a`` of each
-stage's evaluation is the slow part of Cox & Matthews' ETDRK4. The coordinates before
-``first`` (prescribed motion) and the contact points have no linear part: classical RK4.
-In a Kutta phase each stage solves its regime and ``E(d1) = 0`` (``_resolve_kutta``) from the
-best guess at hand (``_guess``); in the rear phase the wake is truncated at the stage's
-``d1`` (``_rear_eval``).
+Over a step from ``t_n`` a wet mass of eq. (31), ``M_f = mass + M_add``, is frozen: the
+first evaluation's (``evaluate_compiled``'s last block), or in a Kutta phase an earlier
+start's at most ``SolverSettings.frozen_mass_steps`` nominal steps old that differs little
+from it (``_frozen``); the oscillators ``M_f a'' + K a = r`` decouple in ``q = V^T M_f a``
+(``K V = M_f V Omega^2``, ``V^T M_f V = I``: ``_oscillators``) and are integrated exactly;
+the forcing ``r = M_f a'' + K a`` of each stage's evaluation is the slow part of Cox &
+Matthews' ETDRK4 (the splitting is exact for any frozen ``M_f``: ``docs/integrator2.md``
+section 2, "The frozen mass kept over steps"). The coordinates before ``first`` (prescribed
+motion) and the contact points have no linear part: classical RK4. In a Kutta phase each
+stage solves its regime and ``E(d1) = 0`` (``_resolve_kutta``) from the best guess at hand
+(``_guess``); in the rear phase the wake is truncated at the stage's ``d1``
+(``_rear_eval``).
 """
 
 import math
@@ -29,6 +32,13 @@ PHI_COUNT = 5             # g_0 .. g_4: phi_1 .. phi_3 of the oscillator blocks
 GUESS_POINTS = 4          # Brillouin-Villat roots through which a stage's guess is extrapolated
 STAGE_A, STAGE_B, STAGE_C, STAGE_END = 0, 1, 2, 3
 STAGE_LOOSER = 1e4        # the inner stages' root tolerances, times the end's (the end commits)
+# the memo's head (``frozen_memo``): held, its start's time, the kept mass's age and change,
+# decompositions, the phi step
+(MEMO_HELD, MEMO_HELD_TIME, MEMO_AGE, MEMO_CHANGE, MEMO_DECOMPOSITIONS, MEMO_PHI_STEP,
+ MEMO_HEAD) = range(7)
+# the largest change of the wet mass a kept frozen mass may have (``_mass_change``): the largest
+# between consecutive starts in the paper's case (2.0e-2; docs/integrator2.md section 2)
+KEPT_CHANGE = 2e-2
 
 
 @compiled()
@@ -100,58 +110,109 @@ def _oscillators(wet, stiffness, first):
     return omega2, vectors, to_q
 
 
-def frozen_memo(modes):
-    """Return the memo of ``_frozen`` for ``modes`` coordinates (zero: it holds nothing)."""
-    return np.zeros(1 + 3 * modes * modes + modes)
+def frozen_memo(modes, age=0.0, change=KEPT_CHANGE):
+    """Return the memo of ``_frozen`` for ``modes`` coordinates (it holds no start yet).
+
+    ``age``: how much later (in ``t``) a start may keep the held decomposition, ``change``:
+    by how much its wet mass may differ (``_mass_change``); ``integrator.Stepper`` sets the age
+    from ``SolverSettings.frozen_mass_steps`` (0: each start decomposes its own mass).
+    """
+    memo = np.zeros(MEMO_HEAD + 3 * modes * modes + modes + 2 * PHI_COUNT * modes)
+    memo[MEMO_AGE] = age
+    memo[MEMO_CHANGE] = change
+    memo[MEMO_PHI_STEP] = math.nan
+    return memo
 
 
 @compiled()
-def _frozen(wet, stiffness, first, memo):
-    """Return ``_oscillators(wet, ...)``, kept in ``memo`` for the next step from the same start.
+def _mass_change(held, wet, m):
+    """Return ``max_ij |wet_ij - held_ij| / sqrt(held_ii held_jj)``: the relative change.
 
-    A step's decomposition depends on its start's wet mass only, not on its length: the
-    attempts from one start (the halvings that locate an event, an abandoned attempt and its
-    repeat) decompose it once. ``memo`` (``frozen_memo``): ``[held, wet (M x M), omega^2
-    (n), V (n x n), V^T M_n (n x n)]``; it is used when ``wet`` equals the held one element
-    for element, so the values are those of ``_oscillators`` (the same function of the same
-    numbers).
+    ``held``: the memo's wet mass, ``m x m`` row by row from ``MEMO_HEAD``. The change of
+    ``D^-1/2 M D^-1/2`` (``D`` the held diagonal), so that each coordinate's change is
+    measured against its own mass, not against the largest entry.
+    """
+    change = 0.0
+    for i in range(m):
+        for j in range(m):
+            scale = math.sqrt(abs(held[MEMO_HEAD + i * (m + 1)] * held[MEMO_HEAD + j * (m + 1)]))
+            difference = abs(wet[i, j] - held[MEMO_HEAD + i * m + j])
+            if not difference <= change * scale:
+                change = difference / scale if scale > 0.0 else math.inf
+    return change
+
+
+@compiled()
+def _frozen(wet, stiffness, first, memo, t, kept):
+    """Return ``(omega^2, V, V^T M_f, M_f)``: the frozen wet mass ``M_f`` of a step, decomposed.
+
+    ``M_f`` is the held mass of ``memo`` when the step's start's ``wet`` equals it (the
+    attempts from one start: the halvings that locate an event, an abandoned attempt and its
+    repeat) or, if ``kept``, when the held start lies less than the memo's age before ``t``
+    and ``wet`` differs from it by at most the memo's change (``_mass_change``;
+    ``docs/integrator2.md`` section 2, "The frozen mass kept over steps"); otherwise ``wet``,
+    decomposed by ``_oscillators`` and held. ``memo`` (``frozen_memo``): ``[held, its time,
+    age, change, decompositions, phi step, M_f (M x M), omega^2 (n), V (n x n), V^T M_f (n x
+    n), the phi tables (2 x 5 x n)]``; a new decomposition counts itself and clears the phi
+    tables' step.
     """
     m = stiffness.size
     n = m - first
-    at_omega2 = 1 + m * m
+    at_omega2 = MEMO_HEAD + m * m
     at_vectors = at_omega2 + n
     at_to_q = at_vectors + n * n
     end = at_to_q + n * n
-    if memo.size < end:
+    if memo.size < end + 2 * PHI_COUNT * n:
         raise ValueError('the memo of the frozen mass is too small for its coordinates')
-    held = memo[0] == 1.0
-    for i in range(m):
-        if not held:
-            break
-        for j in range(m):
-            if memo[1 + i * m + j] != wet[i, j]:
-                held = False
-                break
+    held = memo[MEMO_HELD] == 1.0
+    if held:
+        change = _mass_change(memo, wet, m)
+        age = t - memo[MEMO_HELD_TIME]
+        held = change == 0.0 or (kept and 0.0 <= age < memo[MEMO_AGE]
+                                 and change <= memo[MEMO_CHANGE])
     if not held:
         omega2, vectors, to_q = _oscillators(wet, stiffness, first)
         for i in range(m):
             for j in range(m):
-                memo[1 + i * m + j] = wet[i, j]
+                memo[MEMO_HEAD + i * m + j] = wet[i, j]
         for i in range(n):
             memo[at_omega2 + i] = omega2[i]
             for j in range(n):
                 memo[at_vectors + i * n + j] = vectors[i, j]
                 memo[at_to_q + i * n + j] = to_q[i, j]
-        memo[0] = 1.0
+        memo[MEMO_HELD] = 1.0
+        memo[MEMO_HELD_TIME] = t
+        memo[MEMO_DECOMPOSITIONS] += 1.0
+        memo[MEMO_PHI_STEP] = math.nan
     return (memo[at_omega2:at_vectors], memo[at_vectors:at_to_q].reshape((n, n)),
-            memo[at_to_q:end].reshape((n, n)))
+            memo[at_to_q:end].reshape((n, n)), memo[MEMO_HEAD:at_omega2].reshape((m, m)))
+
+
+@compiled()
+def _phi_tables(omega2, h, memo):
+    """Return the phi-functions of ``omega h / 2`` and ``omega h`` (``phi_table``): (5, n) each.
+
+    Kept in the memo's last ``2 x 5 x n`` entries for the next step of the same length on the
+    same decomposition (the same function of the same numbers).
+    """
+    n = omega2.size
+    at = memo.size - 2 * PHI_COUNT * n
+    tables = memo[at:].reshape((2, PHI_COUNT, n))
+    if memo[MEMO_PHI_STEP] != h:
+        omega = np.empty(n)
+        for j in range(n):
+            omega[j] = math.sqrt(omega2[j])
+        tables[0] = phi_table(omega * (0.5 * h))
+        tables[1] = phi_table(omega * h)
+        memo[MEMO_PHI_STEP] = h
+    return tables[0], tables[1]
 
 
 @compiled()
 def _forcing(wet, vectors, stiffness, first, a, add):
-    """Return ``V^T r``, ``r = M_n a'' + K a`` on the solved rows (the stage's forcing).
+    """Return ``V^T r``, ``r = M_f a'' + K a`` on the solved rows (the stage's forcing).
 
-    ``M_n`` is the block of ``wet`` from coordinate ``first`` on (the start's wet mass).
+    ``M_f`` is the block of ``wet`` from coordinate ``first`` on (the step's frozen mass).
     """
     n = vectors.shape[0]
     h = np.empty(n)
@@ -250,31 +311,28 @@ def _guess(tc, history, roots_t, roots_d, count, d1, t, guess_rate):
 
 
 @compiled()
-def _begin(a, ad, add, contact, contact_rate, wet, memo, h, constants):
+def _begin(t, a, ad, add, contact, contact_rate, wet, memo, kept, h, constants):
     """Return a step's frozen oscillators and its RK4 part at the step's start.
 
     ``(stiffness, first, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
-    total)``: ``_oscillators``' decomposition (``_frozen``: once per start) with the
-    phi-functions of ``omega h / 2`` and ``omega h``, the oscillators' ``(q, q')``, the
-    forcings' rows (``N_n`` set), stage a's ``(q, q')`` (set by ``_stage_done``), and the
-    components without a linear part, ``y = (a, a', contact)`` (``contact``: ``d2``, and
-    ``d1`` in the rear phase), with their rate and RK4 sum.
+    total, M_f)``: the frozen mass ``M_f`` and its decomposition (``_frozen``, an earlier
+    start's if ``kept``) of the step from ``t``, with the
+    phi-functions of ``omega h / 2`` and ``omega h`` (``_phi_tables``), the oscillators'
+    ``(q, q')``, the forcings' rows (``N_n`` set), stage a's ``(q, q')`` (set by
+    ``_stage_done``), and the components without a linear part, ``y = (a, a', contact)``
+    (``contact``: ``d2``, and ``d1`` in the rear phase), with their rate and RK4 sum.
     """
     first = int(constants[3])
     stiffness = _unpack(constants[0], constants[1], constants[2], 0.0)[8]
-    omega2, vectors, to_q = _frozen(wet, stiffness, first, memo)
+    omega2, vectors, to_q, wet = _frozen(wet, stiffness, first, memo, t, kept)
     n = omega2.size
-    omega = np.empty(n)
-    for j in range(n):
-        omega[j] = math.sqrt(omega2[j])
-    half = phi_table(omega * (0.5 * h))
-    full = phi_table(omega * h)
+    half, full = _phi_tables(omega2, h, memo)
     forcings = np.zeros((4, n))
     forcings[0] = _forcing(wet, vectors, stiffness, first, a, add)
     y = np.concatenate((a, ad, contact))
     rate = np.concatenate((ad, add, contact_rate))
     return (stiffness, first, omega2, vectors, half, full, to_q @ a[first:],
-            to_q @ ad[first:], forcings, np.zeros((2, n)), y, rate, rate.copy())
+            to_q @ ad[first:], forcings, np.zeros((2, n)), y, rate, rate.copy(), wet)
 
 
 @compiled()
@@ -333,8 +391,8 @@ def etd_kutta_step(t, a, ad, add, d1, d2, dd2, wet, memo, dt, guess_rate, histor
     """
     h = dt
     (stiffness, first, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
-     total) = _begin(a, ad, add, np.array([d2]), np.array([dd2]), wet, memo, h,
-                     constants)
+     total, wet) = _begin(t, a, ad, add, np.array([d2]), np.array([dd2]), wet, memo, True,
+                          h, constants)
     empty = np.empty(0)
     roots_t = np.empty(4)
     roots_d = np.empty(4)
@@ -381,12 +439,14 @@ def etd_rear_step(t, a, ad, add, d1, d2, dd1, dd2, wet, memo, dt, kind, wake, bl
                   constants, status):
     """One ETDRK4 step of the rear Wagner phase (``d1`` by RK4 with ``d1' = K(d1)/S1``).
 
-    Returns ``(out, a, a', d1, d2)`` of the end's evaluation; failures in ``status``.
+    Returns ``(out, a, a', d1, d2)`` of the end's evaluation; failures in ``status``. Its
+    start's own wet mass is frozen (no earlier start's kept: near a fold of eq. 17 ``d1'``,
+    and with it the mass's rate, diverge; ``docs/integrator2.md`` section 2).
     """
     h = dt
     (stiffness, first, omega2, vectors, half, full, q, p, forcings, stage_a, y, rate,
-     total) = _begin(a, ad, add, np.array([d2, d1]), np.array([dd2, dd1]), wet, memo, h,
-                     constants)
+     total, wet) = _begin(t, a, ad, add, np.array([d2, d1]), np.array([dd2, dd1]), wet,
+                          memo, False, h, constants)
     a_s, ad_s, d2_s, d1_s = a, ad, d2, d1
     out = np.empty(0)
     for stage in range(4):
