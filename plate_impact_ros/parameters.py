@@ -191,11 +191,12 @@ SOLVER = (
                   'evaluations (docs/validation.md, the 12-impact grid)'),
     ParameterSpec('solver.frozen_mass_steps', int, 1, 1, 100, '',
                   "the exponential integrator's steps of a Kutta phase keep the frozen wet "
-                  'mass and its decomposition of a start up to this many nominal steps '
-                  'earlier while the mass has changed by at most 2 % (1: every step '
-                  'decomposes its own); 5 saves 10-17 % of the CPU and moves the loads by '
-                  'about 1e-7, but makes the regime sequences of chaotic impacts a draw of '
-                  'round-off (docs/integrator2.md, section 2)'),
+                  'mass and its decomposition of a start less than this many nominal steps '
+                  'minus one half earlier, while the mass has changed by at most 2 % (one '
+                  'decomposition in this many steps; 1: every step decomposes its own); 5 '
+                  'saves 12-13 % of the CPU and moves the loads by about 1e-7, but makes '
+                  'the regime sequences of chaotic impacts a draw of round-off '
+                  '(docs/integrator2.md, section 2)'),
 )
 
 IMPACT_PARAMETERS = {spec.name: spec for spec in PHYSICAL + SOLVER}

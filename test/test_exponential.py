@@ -131,6 +131,9 @@ def test_the_frozen_mass_is_kept_by_the_later_starts_within_its_age_and_change()
     memo = fresh_memo()
     assert 0.0 < _mass_change(memo, near, 6) <= 0.9e-2 * (1 + 1e-12)
     assert _mass_change(memo, far, 6) == pytest.approx(1.1e-2, rel=1e-12)
+    broken = near.copy()
+    broken[3, 1] = math.nan                       # a NaN entry is never within the change
+    assert _mass_change(memo, broken, 6) == math.inf
     omega2, vectors, _to_q, held = _frozen(near, stiffness, 0, memo, 0.104, True)
     assert memo[MEMO_DECOMPOSITIONS] == 1
     assert np.array_equal(held, mass)             # the held mass, not the start's
@@ -143,6 +146,25 @@ def test_the_frozen_mass_is_kept_by_the_later_starts_within_its_age_and_change()
         assert np.array_equal(result[3], wet)
         for new, made in zip(result[:3], _oscillators(wet, stiffness, 0)):
             assert np.array_equal(new, made)
+
+
+def test_a_restored_stepper_holds_the_frozen_mass_it_held_at_its_checkpoint():
+    # Stepper.checkpoint / restore (the driver going back to a kept state, the contact
+    # check's second pass): the memo comes back with the state, so that with
+    # frozen_mass_steps > 1 the steps after it keep what the first pass kept; the count of
+    # decompositions is not restored (the work was done)
+    from plate_impact_ros.solver.integrator import Stepper
+    from plate_impact_ros.solver.kernel.etd import MEMO_DECOMPOSITIONS, MEMO_HEAD
+    stepper = Stepper(ImpactProblem(), SolverSettings(frozen_mass_steps=5), 8.8e-4)
+    stepper.memo[MEMO_HEAD:] = np.arange(stepper.memo.size - MEMO_HEAD)
+    held = stepper.memo.copy()
+    state = stepper.checkpoint()
+    stepper.memo[MEMO_HEAD:] = -1.0                 # the steps after the checkpoint
+    stepper.memo[MEMO_DECOMPOSITIONS] = 3.0
+    stepper.restore(state)
+    assert stepper.memo[MEMO_DECOMPOSITIONS] == 3.0
+    held[MEMO_DECOMPOSITIONS] = 3.0
+    assert np.array_equal(stepper.memo, held, equal_nan=True)      # the phi step: NaN, none
 
 
 def test_the_phi_tables_are_kept_for_the_same_step_and_decomposition():

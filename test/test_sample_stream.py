@@ -14,11 +14,14 @@ from plate_impact_ros.solver.samples import STREAM_STEPS
 #: the cases: the paper's ventilated plate (its Brillouin-Villat and rear phases, stop at
 #: alpha < 0, which drops the last sample), the non-ventilated one, a held plate (prescribed
 #: motion, clamped), a pinned plate on a carrier (free motion) and a free-surface contact
-#: ahead of the wetted region (found 0.007 after it, at a check: located by a second pass)
+#: ahead of the wetted region (found 0.007 after it, at a check: located by a second pass),
+#: also with the frozen mass kept over five steps (the option; the second pass restores the
+#: memo with the state it goes back to)
 CONTACT = (ImpactProblem(angle_deg=5.0, horizontal_speed=30.0, vertical_speed=9.0),
            SolverSettings(modes=6))
 CASES = {
     'contact ahead': CONTACT,
+    'contact ahead, mass kept': (CONTACT[0], SolverSettings(modes=6, frozen_mass_steps=5)),
     'paper ventilated': (ImpactProblem(), SolverSettings(modes=6)),
     'non-ventilated': (ImpactProblem(), SolverSettings(modes=6, ventilation=False)),
     'clamped, prescribed': (ImpactProblem(supports='clamped', motion='prescribed'),

@@ -410,16 +410,21 @@ class Stepper:
     def checkpoint(self):
         """Return what an accepted step changes in the stepper, for ``restore``.
 
-        The wake (a copy), the Brillouin-Villat history and slope, the pin and the switches'
-        count; the evaluation count is not restored (the work was done).
+        The wake (a copy), the Brillouin-Villat history and slope, the pin, the switches'
+        count and the frozen mass's memo (a copy: with ``frozen_mass_steps > 1`` the steps
+        after a restore keep what the first pass kept); the evaluation and decomposition
+        counts are not restored (the work was done).
         """
         return (self.wake.copy(), list(self.history), self._slope, self.pinned,
-                len(self.switches))
+                len(self.switches), self.memo.copy())
 
     def restore(self, state):
         """Put back the stepper of a ``checkpoint`` (the steps after it are undone)."""
-        self.wake, self.history, self._slope, self.pinned, switches = state
+        self.wake, self.history, self._slope, self.pinned, switches, memo = state
         del self.switches[switches:]
+        decompositions = self.memo[kernel.MEMO_DECOMPOSITIONS]
+        self.memo[:] = memo
+        self.memo[kernel.MEMO_DECOMPOSITIONS] = decompositions
 
     def remember(self, regime, ev, continued):
         """Keep the accepted Brillouin-Villat samples of the current phase."""

@@ -248,9 +248,9 @@ class SolverSettings:
     # a regime switch and a Wagner turning point are located to dt_nominal / event_refinement
     # (the step halved while the regime changes; docs/validation.md, the grid)
     event_refinement: int = 64
-    # a step of a Kutta phase keeps the frozen wet mass and its decomposition of a start up to
-    # this many nominal steps earlier (1, the default: each start its own; docs/integrator2.md
-    # section 2)
+    # a step of a Kutta phase keeps the frozen wet mass and its decomposition of a start less
+    # than this many nominal steps minus a half earlier (one decomposition in this many steps;
+    # 1, the default: each start its own; docs/integrator2.md section 2)
     frozen_mass_steps: int = 1
 
     def __post_init__(self):

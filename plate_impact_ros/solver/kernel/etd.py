@@ -5,16 +5,16 @@ compiled, or as plain Python under ``NUMBA_DISABLE_JIT=1`` (for stepping through
 
 Over a step from ``t_n`` a wet mass of eq. (31), ``M_f = mass + M_add``, is frozen: the
 first evaluation's (``evaluate_compiled``'s last block), or in a Kutta phase an earlier
-start's at most ``SolverSettings.frozen_mass_steps`` nominal steps old that differs little
-from it (``_frozen``); the oscillators ``M_f a'' + K a = r`` decouple in ``q = V^T M_f a``
-(``K V = M_f V Omega^2``, ``V^T M_f V = I``: ``_oscillators``) and are integrated exactly;
-the forcing ``r = M_f a'' + K a`` of each stage's evaluation is the slow part of Cox &
-Matthews' ETDRK4 (the splitting is exact for any frozen ``M_f``: ``docs/integrator2.md``
-section 2, "The frozen mass kept over steps"). The coordinates before ``first`` (prescribed
-motion) and the contact points have no linear part: classical RK4. In a Kutta phase each
-stage solves its regime and ``E(d1) = 0`` (``_resolve_kutta``) from the best guess at hand
-(``_guess``); in the rear phase the wake is truncated at the stage's ``d1``
-(``_rear_eval``).
+start's less than ``SolverSettings.frozen_mass_steps - 1/2`` nominal steps before it that
+differs little from it (``_frozen``); the oscillators ``M_f a'' + K a = r`` decouple in
+``q = V^T M_f a`` (``K V = M_f V Omega^2``, ``V^T M_f V = I``: ``_oscillators``) and are
+integrated exactly; the forcing ``r = M_f a'' + K a`` of each stage's evaluation is the slow
+part of Cox & Matthews' ETDRK4 (the splitting is exact for any frozen ``M_f``:
+``docs/integrator2.md`` section 2, "The frozen mass kept over steps"). The coordinates
+before ``first`` (prescribed motion) and the contact points have no linear part: classical
+RK4. In a Kutta phase each stage solves its regime and ``E(d1) = 0`` (``_resolve_kutta``)
+from the best guess at hand (``_guess``); in the rear phase the wake is truncated at the
+stage's ``d1`` (``_rear_eval``).
 """
 
 import math
@@ -138,7 +138,9 @@ def _mass_change(held, wet, m):
             scale = math.sqrt(abs(held[MEMO_HEAD + i * (m + 1)] * held[MEMO_HEAD + j * (m + 1)]))
             difference = abs(wet[i, j] - held[MEMO_HEAD + i * m + j])
             if not difference <= change * scale:
-                change = difference / scale if scale > 0.0 else math.inf
+                if not (scale > 0.0 and difference < math.inf):
+                    return math.inf          # a zero diagonal, an infinite or NaN entry
+                change = difference / scale
     return change
 
 
@@ -165,11 +167,17 @@ def _frozen(wet, stiffness, first, memo, t, kept):
     if memo.size < end + 2 * PHI_COUNT * n:
         raise ValueError('the memo of the frozen mass is too small for its coordinates')
     held = memo[MEMO_HELD] == 1.0
-    if held:
-        change = _mass_change(memo, wet, m)
+    for i in range(m):                    # the same start: its wet mass element for element
+        if not held:
+            break
+        for j in range(m):
+            if memo[MEMO_HEAD + i * m + j] != wet[i, j]:
+                held = False
+                break
+    if not held and memo[MEMO_HELD] == 1.0 and kept:
         age = t - memo[MEMO_HELD_TIME]
-        held = change == 0.0 or (kept and 0.0 <= age < memo[MEMO_AGE]
-                                 and change <= memo[MEMO_CHANGE])
+        held = (0.0 <= age < memo[MEMO_AGE]
+                and _mass_change(memo, wet, m) <= memo[MEMO_CHANGE])
     if not held:
         omega2, vectors, to_q = _oscillators(wet, stiffness, first)
         for i in range(m):
