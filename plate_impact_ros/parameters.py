@@ -194,9 +194,9 @@ SOLVER = (
                   'mass and its decomposition of a start less than this many nominal steps '
                   'minus one half earlier, while the mass has changed by at most 2 % (one '
                   'decomposition in this many steps; 1: every step decomposes its own); 5 '
-                  'saves 12-13 % of the CPU and moves the loads by about 1e-7, but makes '
-                  'the regime sequences of chaotic impacts a draw of round-off '
-                  '(docs/integrator2.md, section 2)'),
+                  'saves 12-13 % of the CPU and moves the loads by about 1e-7, but the '
+                  'regime sequences of chaotic impacts are another draw, which round-off '
+                  'may decide (docs/integrator2.md, section 2)'),
 )
 
 IMPACT_PARAMETERS = {spec.name: spec for spec in PHYSICAL + SOLVER}
