@@ -72,6 +72,18 @@ def test_phi_functions_equal_their_series():
     assert worst < 1e-13, worst
 
 
+def _same_decomposition(kept, fresh):
+    """Assert that a held decomposition ``(omega^2, V, V^T M)`` is a fresh one's values.
+
+    The held values are ``_oscillators``' own, copied; a fresh call may take other paths in
+    LAPACK and BLAS (alignment): round-off of a 6 x 6 decomposition, 1e-12 of each array's
+    largest entry.
+    """
+    for held, made in zip(kept, fresh):
+        np.testing.assert_allclose(held, made, rtol=0.0,
+                                   atol=1e-12 * max(np.max(np.abs(made)), 1.0))
+
+
 def test_the_frozen_mass_is_decomposed_once_per_start():
     # etd._frozen with no age (frozen_mass_steps 1, the default): the attempts from one start
     # (the halvings at an event) reuse its decomposition from the memo; a memo holding
@@ -91,14 +103,11 @@ def test_the_frozen_mass_is_decomposed_once_per_start():
     assert np.allclose(vectors.T @ masses[0] @ vectors, np.eye(6), atol=1e-12)
     assert np.allclose(vectors.T @ np.diag(stiffness) @ vectors, np.diag(omega2), atol=1e-9)
     assert np.array_equal(held, masses[0])
-    # the same code path, copied: equal to the decomposition made afresh, bit for bit
-    for kept, fresh in zip(first[:3], _oscillators(masses[0], stiffness, 0)):
-        assert np.array_equal(kept, fresh)
+    _same_decomposition(first[:3], _oscillators(masses[0], stiffness, 0))
     memo[MEMO_HEAD + 36 + 6] = 123.0         # V[0, 0] as held: the next call returns it
     assert _frozen(masses[0].copy(), stiffness, 0, memo, 0.1, True)[1][0, 0] == 123.0
-    for kept, fresh in zip(_frozen(masses[1], stiffness, 0, memo, 0.1, True)[:3],
-                           _oscillators(masses[1], stiffness, 0)):
-        assert np.array_equal(kept, fresh)
+    _same_decomposition(_frozen(masses[1], stiffness, 0, memo, 0.1, True)[:3],
+                        _oscillators(masses[1], stiffness, 0))
     assert memo[MEMO_DECOMPOSITIONS] == 2
     with pytest.raises(ValueError, match='too small'):
         _frozen(masses[0], stiffness, 0, frozen_memo(5), 0.1, True)
@@ -144,8 +153,7 @@ def test_the_frozen_mass_is_kept_by_the_later_starts_within_its_age_and_change()
         result = _frozen(wet, stiffness, 0, memo, t, kept)
         assert memo[MEMO_DECOMPOSITIONS] == 2, (t, kept)
         assert np.array_equal(result[3], wet)
-        for new, made in zip(result[:3], _oscillators(wet, stiffness, 0)):
-            assert np.array_equal(new, made)
+        _same_decomposition(result[:3], _oscillators(wet, stiffness, 0))
 
 
 def test_a_restored_stepper_holds_the_frozen_mass_it_held_at_its_checkpoint():
@@ -169,7 +177,8 @@ def test_a_restored_stepper_holds_the_frozen_mass_it_held_at_its_checkpoint():
 
 def test_the_phi_tables_are_kept_for_the_same_step_and_decomposition():
     # etd._phi_tables: the tables of omega h / 2 and omega h, recomputed when h changes or a
-    # new decomposition clears them; kept ones equal phi_table's bit for bit
+    # new decomposition clears them; kept ones are the values computed for that step, and
+    # those are phi_table's (compiled in another caller: round-off, 1e-15 for |g_k| <= 1)
     from plate_impact_ros.solver.kernel.etd import (_frozen, _phi_tables, frozen_memo,
                                                     MEMO_PHI_STEP, phi_table)
     stiffness = np.array([0.0, 0.0, 5.0, 40.0, 300.0, 2000.0])
@@ -177,12 +186,16 @@ def test_the_phi_tables_are_kept_for_the_same_step_and_decomposition():
     memo = frozen_memo(6)
     omega2 = _frozen(mass, stiffness, 0, memo, 0.1, True)[0]
     assert math.isnan(memo[MEMO_PHI_STEP])
+    computed = None
     for h in (1e-3, 1e-3, 5e-4):
         half, full = _phi_tables(omega2, h, memo)
         assert memo[MEMO_PHI_STEP] == h
+        if computed is not None and computed[0] == h:      # kept: the same numbers
+            assert np.array_equal(half, computed[1]) and np.array_equal(full, computed[2])
+        computed = (h, half.copy(), full.copy())
         omega = np.sqrt(omega2)
-        assert np.array_equal(half, phi_table(omega * (0.5 * h)))
-        assert np.array_equal(full, phi_table(omega * h))
+        np.testing.assert_allclose(half, phi_table(omega * (0.5 * h)), rtol=0.0, atol=1e-15)
+        np.testing.assert_allclose(full, phi_table(omega * h), rtol=0.0, atol=1e-15)
     _frozen(2.0 * mass, stiffness, 0, memo, 0.1, True)   # a new decomposition clears the step
     assert math.isnan(memo[MEMO_PHI_STEP])
 
