@@ -67,7 +67,8 @@ def _settings(runs):
             f'(0 = dt_max), rear_rule = {st.rear_rule} ({REAR_RULES.get(st.rear_rule, "")}), '
             f'wake_compression = {"on" if st.wake_compression else "off"}, '
             f'frozen_mass_steps = {st.frozen_mass_steps} (a step of a Kutta phase keeps the '
-            f'decomposed wet mass of a start up to this many steps earlier).')
+            f'decomposed wet mass of a start less than this many steps minus a half earlier; '
+            f'1: every step its own).')
 
 
 def render(runs, rows, claims, figures, revision, command, beyond=()):

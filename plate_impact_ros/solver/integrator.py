@@ -9,8 +9,8 @@ coordinates obey eq. (31), ``M(t) a'' + K a = g``, with the stiffness ``K = thet
 (the dry modes' oscillators, stiff: the highest retained mode's period set the step of
 Heun's method, the integrator this one replaced) and the mass ``M = mu G + M_add(d1, d2)``
 (the plate's and the water's). Over a step from ``t_n`` the mass is frozen at ``M_f``, the
-start's ``M_n`` or, in a Kutta phase, an earlier start's at most
-``settings.frozen_mass_steps`` nominal steps old (``kernel/etd.py``'s ``_frozen``); then
+start's ``M_n`` or, in a Kutta phase, an earlier start's less than
+``settings.frozen_mass_steps - 1/2`` nominal steps old (``kernel/etd.py``'s ``_frozen``); then
 
     M_f a'' + K a = r,     r = M_f a''(evaluated) + K a  (= g + (M_f - M(t)) a''),
 
