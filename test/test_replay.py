@@ -1,12 +1,18 @@
 """Replay publishes a bag's bytes in order, with the recorded spacing and QoS (real rclpy).
 
-Timing tolerance: each message's arrival, measured from the first one with the rmw receive
-timestamp, must lie within SPACING_TOLERANCE of the recorded log-time offset divided by the
-rate. The player sleeps in steps of at most 5 ms and loopback delivery plus executor wake-up
-add a few ms of jitter on a shared 2-core machine; 15 ms bounds the sum and is still below
-the smallest recorded gap (20 ms), so a wrong spacing cannot pass.
+Timing tolerance. The arrivals, measured with the rmw receive timestamp, are compared with the
+recorded log-time offsets divided by the rate, both counted from the first message; their
+differences are taken less their median (the first arrival's own delay). The median deviation
+must lie within SPACING_TOLERANCE (5 ms) and every deviation within LOAD_DELAY (0.1 s). The
+player sleeps in steps of at most 5 ms towards an absolute schedule, so a message that the
+machine's load delays moves only its own arrival: with the second core busy, one message of
+the recorded test came 31 ms late while the median deviation was 2.1 ms (a single 15 ms bound
+failed there). A wrong spacing moves most of them: a rate off by 10 % puts the median
+deviation at about 14 ms over the recorded test's 0.58 s, and playing at the recorded rate
+instead of twice it (``test_rate_and_topic_selection``) at 75 ms, so neither can pass.
 """
 
+import statistics
 import threading
 import time
 
@@ -25,7 +31,8 @@ from plate_impact_ros.io.recorder import TopicRecorder
 from test_bag_support import cdr, mcap_messages, T0, text, wrench
 
 pytestmark = pytest.mark.ros
-SPACING_TOLERANCE = 0.015  # s, see the module docstring
+SPACING_TOLERANCE = 0.005  # s: the median deviation from the spacing (module docstring)
+LOAD_DELAY = 0.1  # s: the largest deviation of one message (module docstring)
 TIMEOUT = 15.0  # s: discovery and delivery bound on a loaded machine
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
 STRING = 'std_msgs/msg/String'
@@ -74,8 +81,13 @@ def _synthetic_bag(path, offsets_ms, topic='/replay/a', other=None):
 def _assert_spacing(received, recorded, rate):
     got = [(t - received[0][1]) * 1e-9 for _d, t in received]
     want = [(t - recorded[0][1]) * 1e-9 / rate for _d, t in recorded]
-    worst = max(abs(g - w) for g, w in zip(got, want))
-    assert worst <= SPACING_TOLERANCE, f'spacing off by {worst * 1e3:.1f} ms: {got} vs {want}'
+    lag = [g - w for g, w in zip(got, want)]
+    offset = statistics.median(lag)
+    deviation = [abs(x - offset) for x in lag]
+    typical, worst = statistics.median(deviation), max(deviation)
+    assert typical <= SPACING_TOLERANCE and worst <= LOAD_DELAY, (
+        f'spacing off by {typical * 1e3:.1f} ms (median), {worst * 1e3:.1f} ms (largest): '
+        f'{got} vs {want}')
 
 
 def test_record_then_replay_gives_same_bytes_order_and_spacing(ros, tmp_path):
@@ -129,7 +141,8 @@ def test_start_offset_skips_the_beginning(ros, tmp_path):
     player.close()
     assert [d for d, _t in got] == [d for d, _t in recorded[3:]]
     # the first one (300 ms) comes 50 ms after the start point (250 ms)
-    assert abs((got[0][1] - start) * 1e-9 - 0.05) <= SPACING_TOLERANCE + 0.005
+    # not early; late by at most a loaded machine's delay of one message
+    assert -SPACING_TOLERANCE <= (got[0][1] - start) * 1e-9 - 0.05 <= LOAD_DELAY
     _assert_spacing(got, recorded[3:], rate=1.0)
 
 
