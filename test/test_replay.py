@@ -6,7 +6,7 @@ differences are taken less their median (the first arrival's own delay). The med
 must lie within SPACING_TOLERANCE (5 ms) and every deviation within LOAD_DELAY (0.1 s). The
 player sleeps in steps of at most 5 ms towards an absolute schedule, so a message that the
 machine's load delays moves only its own arrival: with the second core busy, one message of
-the recorded test came 31 ms late while the median deviation was 2.1 ms (a single 15 ms bound
+the recorded test came 30 ms late while the median deviation was 2.3 ms (a single 15 ms bound
 failed there). A wrong spacing moves most of them: a rate off by 10 % puts the median
 deviation at about 14 ms over the recorded test's 0.58 s, and playing at the recorded rate
 instead of twice it (``test_rate_and_topic_selection``) at 75 ms, so neither can pass.
