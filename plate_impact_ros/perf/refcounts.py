@@ -29,6 +29,7 @@ import collections
 import ctypes
 import importlib
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -160,7 +161,15 @@ def readable(symbol):
 
 def sites(modes, top=25):
     """Print the reference-count operations of one solve by the kernel function making them."""
-    os.environ['NUMBA_CACHE_DIR'] = tempfile.mkdtemp(prefix='refcounts_sites_')
+    cache = tempfile.mkdtemp(prefix='refcounts_sites_')
+    os.environ['NUMBA_CACHE_DIR'] = cache
+    try:
+        _sites(modes, top)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+
+
+def _sites(modes, top):
     recorded_counts()
     import numba
     from plate_impact_ros.perf import jit_map
@@ -201,8 +210,16 @@ def worker(build, modes):
     (ms), the evaluations, the last force sample's ``repr`` and numba's allocation
     statistics (allocations minus frees of memory and of meminfos).
     """
-    os.environ['NUMBA_CACHE_DIR'] = tempfile.mkdtemp(prefix=f'refcounts_{build}_')
+    cache = tempfile.mkdtemp(prefix=f'refcounts_{build}_')
+    os.environ['NUMBA_CACHE_DIR'] = cache
     os.environ['NUMBA_NRT_STATS'] = '1'
+    try:
+        _serve(build, modes)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+
+
+def _serve(build, modes):
     if build == 'plain':
         plain_counts()
     from numba.core.runtime import rtsys
@@ -253,6 +270,8 @@ def main(argv=None):
             process.stdin.write(f'{args.solves}\n')
             process.stdin.flush()
             fields = process.stdout.readline().split()
+            if len(fields) != args.solves + 4:
+                parser.error(f'the {build} worker stopped (exit code {process.poll()})')
             times[build] += [float(value) for value in fields[:args.solves]]
             answers[build] = fields[args.solves:]
     for process in workers.values():
