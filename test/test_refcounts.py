@@ -81,3 +81,20 @@ def test_symbols_read_as_their_functions():
     assert readable('_ZN16plate_impact_ros6solver6kernel10evaluation12_mass_systemB3v20B9') \
         == 'evaluation._mass_system'
     assert readable('NRT_MemInfo_alloc') == 'NRT_MemInfo_alloc'
+
+
+def test_the_fingerprint_sees_one_bit_of_any_array():
+    import types
+
+    import numpy as np
+    from plate_impact_ros.perf.refcounts import fingerprint
+
+    def solution(force):
+        return types.SimpleNamespace(stop_reason='alpha_negative', stop_time=0.42,
+                                     t=np.linspace(0.0, 0.42, 5), force=force, label='x')
+
+    force = np.array([1.0, 2.0, 3.0])
+    nudged = force.copy()
+    nudged[1] = np.nextafter(nudged[1], 3.0)        # one bit of one value
+    assert fingerprint(solution(force)) == fingerprint(solution(force.copy()))
+    assert fingerprint(solution(force)) != fingerprint(solution(nudged))

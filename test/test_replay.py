@@ -2,14 +2,21 @@
 
 Timing tolerance. The arrivals, measured with the rmw receive timestamp, are compared with the
 recorded log-time offsets divided by the rate, both counted from the first message; their
-differences are taken less their median (the first arrival's own delay). The median deviation
-must lie within SPACING_TOLERANCE (5 ms) and every deviation within LOAD_DELAY (0.1 s). The
-player sleeps in steps of at most 5 ms towards an absolute schedule, so a message that the
-machine's load delays moves only its own arrival: with the second core busy, one message of
-the recorded test came 30 ms late while the median deviation was 2.3 ms (a single 15 ms bound
-failed there). A wrong spacing moves most of them: a rate off by 10 % puts the median
-deviation at about 14 ms over the recorded test's 0.58 s, and playing at the recorded rate
-instead of twice it (``test_rate_and_topic_selection``) at 75 ms, so neither can pass.
+differences are taken less their median (the first arrival's own delay), the deviations.
+The player sleeps in steps of at most 5 ms towards an absolute schedule, so a message that
+the machine's load delays moves only its own arrival, and only later: with the second core
+busy, one message of the recorded test came 30 ms late while the median deviation was
+2.3 ms. So:
+
+* the median |deviation| is within SPACING_TOLERANCE (5 ms): a rate off by 10 % makes it
+  10-15 ms over the recorded test's 0.42-0.58 s and 7.5 ms over the rate test's 0.25 s;
+* no message is early by more than MESSAGE_TOLERANCE (15 ms, below the smallest gap of
+  20 ms), and at most LATE_ALLOWED (2) are late by more, each by at most LOAD_DELAY (0.1 s),
+  a loaded machine's delay of one message.
+
+A gap too short or too long moves every message after it against those before it, so it
+fails one of these unless it is within the first or the last two gaps, where the one or two
+messages it moves look like messages the load delayed.
 """
 
 import statistics
@@ -31,8 +38,10 @@ from plate_impact_ros.io.recorder import TopicRecorder
 from test_bag_support import cdr, mcap_messages, T0, text, wrench
 
 pytestmark = pytest.mark.ros
-SPACING_TOLERANCE = 0.005  # s: the median deviation from the spacing (module docstring)
-LOAD_DELAY = 0.1  # s: the largest deviation of one message (module docstring)
+SPACING_TOLERANCE = 0.005  # s: the median |deviation| (module docstring)
+MESSAGE_TOLERANCE = 0.015  # s: one message's deviation, early or late (module docstring)
+LATE_ALLOWED = 2           # messages later than MESSAGE_TOLERANCE, delayed by the load
+LOAD_DELAY = 0.1           # s: the latest one of them (module docstring)
 TIMEOUT = 15.0  # s: discovery and delivery bound on a loaded machine
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
 STRING = 'std_msgs/msg/String'
@@ -83,11 +92,40 @@ def _assert_spacing(received, recorded, rate):
     want = [(t - recorded[0][1]) * 1e-9 / rate for _d, t in recorded]
     lag = [g - w for g, w in zip(got, want)]
     offset = statistics.median(lag)
-    deviation = [abs(x - offset) for x in lag]
-    typical, worst = statistics.median(deviation), max(deviation)
-    assert typical <= SPACING_TOLERANCE and worst <= LOAD_DELAY, (
-        f'spacing off by {typical * 1e3:.1f} ms (median), {worst * 1e3:.1f} ms (largest): '
-        f'{got} vs {want}')
+    deviation = [x - offset for x in lag]
+    typical = statistics.median(abs(d) for d in deviation)
+    late = [d for d in deviation if d > MESSAGE_TOLERANCE]
+    assert (typical <= SPACING_TOLERANCE and min(deviation) >= -MESSAGE_TOLERANCE
+            and len(late) <= LATE_ALLOWED and max(deviation) <= LOAD_DELAY), (
+        f'spacing off: median deviation {typical * 1e3:.1f} ms, deviations (ms) '
+        f'{[round(d * 1e3, 1) for d in deviation]}: {got} vs {want}')
+
+
+def test_the_spacing_check_takes_a_delayed_message_and_refuses_a_wrong_spacing():
+    # the recorded offsets and the arrivals of a replay with the second core busy (s)
+    want = [0.0, 0.03346, 0.09166, 0.16087, 0.18260, 0.29434, 0.31802, 0.35175, 0.40161,
+            0.43887, 0.49828, 0.58484]
+    loaded = [0.0, 0.02266, 0.07786, 0.14930, 0.20345, 0.28224, 0.30828, 0.34235, 0.39397,
+              0.42513, 0.50032, 0.57608]
+
+    def passes(arrivals, rate=1.0):
+        as_ns = [(b'', round(x * 1e9)) for x in arrivals]
+        try:
+            _assert_spacing(as_ns, [(b'', round(x * 1e9)) for x in want], rate)
+        except AssertionError:
+            return False
+        return True
+
+    assert passes(want) and passes(loaded)          # one message 30 ms late: the load
+    assert passes([x / 2 for x in want], rate=2.0)
+    assert not passes(want, rate=2.0)               # the recorded spacing where twice the rate
+    assert not any(passes([x * scale for x in want]) for scale in (0.9, 1.1))
+    assert not passes([0.0] * len(want))            # all at once
+    for k in range(1, len(want)):                   # one gap dropped, one doubled
+        gap = want[k] - want[k - 1]
+        dropped = passes([x - gap * (i >= k) for i, x in enumerate(want)])
+        doubled = passes([x + gap * (i >= k) for i, x in enumerate(want)])
+        assert dropped == (k <= 2) and doubled == (k >= len(want) - 2), k  # the ends: docstring
 
 
 def test_record_then_replay_gives_same_bytes_order_and_spacing(ros, tmp_path):
@@ -140,9 +178,12 @@ def test_start_offset_skips_the_beginning(ros, tmp_path):
     _play(ros, player, lambda: len(got) == 3, 'the last three messages')
     player.close()
     assert [d for d, _t in got] == [d for d, _t in recorded[3:]]
-    # the first one (300 ms) comes 50 ms after the start point (250 ms)
-    # not early; late by at most a loaded machine's delay of one message
-    assert -SPACING_TOLERANCE <= (got[0][1] - start) * 1e-9 - 0.05 <= LOAD_DELAY
+    # the three (300, 400, 500 ms) come 50, 150, 250 ms after the start point (250 ms): the
+    # median of their lags (one message the load delays does not move it) not early, and
+    # late by at most 30 ms, the player's start in its thread on a loaded machine included
+    lags = [(t - start) * 1e-9 - (r - recorded[0][1]) * 1e-9 + 0.25
+            for (_d, t), (_r, r) in zip(got, recorded[3:])]
+    assert -SPACING_TOLERANCE <= statistics.median(lags) <= 0.03, lags
     _assert_spacing(got, recorded[3:], rate=1.0)
 
 

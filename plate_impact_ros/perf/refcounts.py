@@ -2,19 +2,21 @@
 
 numba counts the references of every array its compiled code holds with ``NRT_incref`` and
 ``NRT_decref``, each an atomic read-modify-write (``nrt_atomic_add``, ``nrt_atomic_sub`` of
-numba's runtime module). A sampling profile puts 15-20 % of a solve's samples in them
-(``perf/jit_map.py``), but a serialising instruction also collects the samples of the work
-that waits on it, so the share need not be their cost. This tool measures it: one worker process
-compiles the kernels as numba does, another with the two atomic functions replaced by a
-plain load, add and store (``plain_counts``: correct in a single thread, which a solve is),
-each in a new cache directory of its own (1.5-2 minutes, both at once), and they then solve
-the paper's case in turns, so that the machine's load falls on both alike::
+numba's runtime module). A sampling profile puts 8-20 % of a solve's samples in them
+(``perf/jit_map.py``, by machine), but a serialising instruction also collects the samples of
+the work that waits on it, so the share need not be their cost. This tool measures it: one
+worker process compiles the kernels as numba does, another with the two atomic functions
+replaced by a plain load, add and store (``plain_counts``: correct in a single thread, which a
+solve is), each in a new cache directory of its own (about 2 minutes, both at once), and they
+then solve the paper's case in turns, so that the machine's load falls on both alike::
 
     python -m plate_impact_ros.perf.refcounts --modes 10 --rounds 5 --solves 10
 
-It prints the CPU time of each build (minimum and median), their difference, and checks that
-both give the same solution to the last bit and free every allocation (numba's statistics,
-``NUMBA_NRT_STATS``). With ``--sites`` it counts instead where the counts are made: the kernels
+It prints the CPU time of each build (minimum and median) and their difference. It checks
+that both builds give the same solution to the last bit (``fingerprint``: the hash of the
+stop and of every numeric array of the solution) and that a solve frees every allocation
+(numba's statistics, switched on for one solve after each round's timed ones: they are atomic
+counters too). With ``--sites`` it counts instead where the counts are made: the kernels
 compiled with ``NRT_incref`` and ``NRT_decref`` recording their return addresses
 (``recorded_counts``), one solve, the operations by the kernel function that made them (named
 by ``perf.jit_map``'s map of the compiled code). numba 0.68.1's own switch for this measurement
@@ -27,6 +29,8 @@ import argparse
 import bisect
 import collections
 import ctypes
+import functools
+import hashlib
 import importlib
 import os
 import shutil
@@ -67,9 +71,9 @@ def plain_counts():
     nrtdynmod._define_atomic_inc_dec = define
 
 
-#: return addresses of the recorded counts (a ring of 2^22; ``recorded_counts``)
+#: return addresses of the recorded counts: a ring of 2^22 (32 MB, made by ``recorded_counts``)
 RECORD_SIZE = 1 << 22
-_RECORD = (ctypes.c_int64 * RECORD_SIZE)()
+_RECORD = None
 _RECORDED = ctypes.c_int64(0)
 
 
@@ -91,10 +95,15 @@ def recorded_counts():
     from llvmlite import ir
     from numba.core import cgutils
     from numba.core.runtime import nrtdynmod
+    global _RECORD
     names = ('_define_nrt_incref', '_define_nrt_decref', 'incref_decref_ty', '_pointer_type')
     if not all(hasattr(nrtdynmod, name) for name in names):
         raise RuntimeError('numba.core.runtime.nrtdynmod has no _define_nrt_incref: this '
                            'numba builds its reference counts otherwise')
+    if len(nrtdynmod.incref_decref_ty.args) != 1:
+        raise RuntimeError('numba traces its reference counts (NUMBA_DEBUG_NRT): unset it')
+    if _RECORD is None:
+        _RECORD = (ctypes.c_int64 * RECORD_SIZE)()
     word = ir.IntType(64)
 
     def begin(module, name):
@@ -138,6 +147,7 @@ def recorded_counts():
     nrtdynmod._define_nrt_decref = define_decref
 
 
+@functools.lru_cache(maxsize=None)
 def readable(symbol):
     """Return ``module.function`` of a kernel's symbol, ``numba.a.b.c`` of numba's, else it.
 
@@ -182,6 +192,8 @@ def _sites(modes, top):
         dispatchers += [value for value in vars(module).values()
                         if isinstance(value, numba.core.registry.CPUDispatcher)]
     entries = jit_map.map_entries(jit_map.dispatcher_libraries(dispatchers))
+    if not entries:
+        raise RuntimeError('no compiled function to name (the kernels came from a disk cache)')
     starts = [start for start, _size, _name in entries]
     before = _RECORDED.value
     solution = solve(problem, settings)
@@ -193,7 +205,7 @@ def _sites(modes, top):
         address = _RECORD[k % RECORD_SIZE]
         i = bisect.bisect_right(starts, address) - 1
         inside = i >= 0 and address < entries[i][0] + entries[i][1]
-        name = entries[i][2] if inside else 'outside the kernels (numba\'s C runtime)'
+        name = entries[i][2] if inside else 'outside the mapped kernel code'
         by_function[readable(name)] += 1
     print(f"the paper's case, M = {modes}: {total} reference-count operations in one solve, "
           f'{total / solution.evaluations:.1f} per evaluation ({solution.evaluations} '
@@ -203,16 +215,29 @@ def _sites(modes, top):
         print(f'| {name} | {count} | {count / total:.1%} |')
 
 
+def fingerprint(solution):
+    """Return the SHA-256 of a solution's stop and every numeric array it holds (bit for bit)."""
+    import numpy as np
+    digest = hashlib.sha256(repr((solution.stop_reason, solution.stop_time)).encode())
+    for name in sorted(vars(solution)):
+        value = getattr(solution, name)
+        if isinstance(value, np.ndarray) and value.dtype.kind in 'fiub':
+            digest.update(name.encode())
+            digest.update(np.ascontiguousarray(value).tobytes())
+    return digest.hexdigest()[:16]
+
+
 def worker(build, modes):
     """Compile the kernels (``build`` 'atomic' or 'plain'), then solve on request.
 
     Reads a count ``n`` per line from stdin and answers with the CPU times of ``n`` solves
-    (ms), the evaluations, the last force sample's ``repr`` and numba's allocation
-    statistics (allocations minus frees of memory and of meminfos).
+    (ms), the evaluations and the ``fingerprint`` of the last solution. Then one more solve
+    with numba's allocation statistics switched on (they are atomic counters themselves, so
+    the timed solves run without them): its allocations not freed, of memory and of
+    meminfos, with the solution before it released (0 and 0 when nothing leaks).
     """
     cache = tempfile.mkdtemp(prefix=f'refcounts_{build}_')
     os.environ['NUMBA_CACHE_DIR'] = cache
-    os.environ['NUMBA_NRT_STATS'] = '1'
     try:
         _serve(build, modes)
     finally:
@@ -222,10 +247,10 @@ def worker(build, modes):
 def _serve(build, modes):
     if build == 'plain':
         plain_counts()
-    from numba.core.runtime import rtsys
+    from numba.core.runtime import _nrt_python, rtsys
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
     problem, settings = ImpactProblem(), SolverSettings(modes=modes)
-    solve(problem, settings)
+    solution = solve(problem, settings)
     print('ready', flush=True)
     for line in sys.stdin:
         times = []
@@ -233,18 +258,30 @@ def _serve(build, modes):
             start = time.process_time()
             solution = solve(problem, settings)
             times.append((time.process_time() - start) * 1e3)
-        stats = rtsys.get_allocation_stats()
+        _nrt_python.memsys_enable_stats()
+        before = rtsys.get_allocation_stats()
+        solution = solve(problem, settings)
+        after = rtsys.get_allocation_stats()
+        _nrt_python.memsys_disable_stats()
+        leaked = ((after.alloc - after.free) - (before.alloc - before.free),
+                  (after.mi_alloc - after.mi_free) - (before.mi_alloc - before.mi_free))
         print(' '.join(f'{value:.3f}' for value in times), solution.evaluations,
-              repr(float(solution.force_per_span[-1])), stats.alloc - stats.free,
-              stats.mi_alloc - stats.mi_free, flush=True)
+              fingerprint(solution), *leaked, flush=True)
+
+
+def _positive(text):
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'{text} is not a positive integer')
+    return value
 
 
 def main(argv=None):
     """Time the two builds in turns; print their CPU times and checks."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--modes', type=int, default=10)
-    parser.add_argument('--rounds', type=int, default=5)
-    parser.add_argument('--solves', type=int, default=10, help='solves per build a round')
+    parser.add_argument('--modes', type=_positive, default=10)
+    parser.add_argument('--rounds', type=_positive, default=5)
+    parser.add_argument('--solves', type=_positive, default=10, help='solves per build a round')
     parser.add_argument('--sites', action='store_true',
                         help='count where the reference counts are made instead (one solve)')
     parser.add_argument('--worker', choices=('atomic', 'plain'), help=argparse.SUPPRESS)
@@ -256,41 +293,48 @@ def main(argv=None):
         worker(args.worker, args.modes)
         return 0
     environment = dict(os.environ, OPENBLAS_NUM_THREADS='1')
+    environment.pop('NUMBA_NRT_STATS', None)
     workers = {build: subprocess.Popen(
         [sys.executable, '-m', 'plate_impact_ros.perf.refcounts', '--worker', build,
          '--modes', str(args.modes)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
         text=True, env=environment) for build in ('atomic', 'plain')}
-    for build, process in workers.items():
-        if process.stdout.readline().strip() != 'ready':
-            parser.error(f'the {build} worker did not start')
     times = {build: [] for build in workers}
     answers = {}
-    for _ in range(args.rounds):
+    try:
         for build, process in workers.items():
-            process.stdin.write(f'{args.solves}\n')
-            process.stdin.flush()
-            fields = process.stdout.readline().split()
-            if len(fields) != args.solves + 4:
-                parser.error(f'the {build} worker stopped (exit code {process.poll()})')
-            times[build] += [float(value) for value in fields[:args.solves]]
-            answers[build] = fields[args.solves:]
-    for process in workers.values():
-        process.stdin.close()
-        process.wait(timeout=60)
-    print(f'the paper\'s case, M = {args.modes}: {args.rounds} rounds of {args.solves} '
+            if process.stdout.readline().strip() != 'ready':
+                parser.error(f'the {build} worker did not start')
+        for _ in range(args.rounds):
+            for build, process in workers.items():
+                process.stdin.write(f'{args.solves}\n')
+                process.stdin.flush()
+                fields = process.stdout.readline().split()
+                if len(fields) != args.solves + 4:
+                    parser.error(f'the {build} worker stopped')
+                times[build] += [float(value) for value in fields[:args.solves]]
+                answers.setdefault(build, []).append(fields[args.solves:])
+    finally:
+        for process in workers.values():
+            process.kill()
+            process.wait(timeout=60)
+    print(f"the paper's case, M = {args.modes}: {args.rounds} rounds of {args.solves} "
           'solves a build, in turns; CPU time (ms)')
-    print('| build | minimum | median | evaluations | last force (N/m) | allocations not '
-          'freed |\n|---|---|---|---|---|---|')
+    print('| build | minimum | median | evaluations | solution (SHA-256) | allocations not '
+          'freed by a solve (memory / meminfos) |\n|---|---|---|---|---|---|')
     for build in workers:
-        evaluations, force, memory, meminfos = answers[build]
+        evaluations, digest = answers[build][-1][:2]
+        leaks = sorted({f'{memory} / {meminfos}' for _e, _d, memory, meminfos in answers[build]})
         print(f'| {build} | {min(times[build]):.2f} | {statistics.median(times[build]):.2f} '
-              f'| {evaluations} | {force} | {memory} / {meminfos} |')
+              f'| {evaluations} | {digest} | {", ".join(leaks)} |')
     atomic, plain = times['atomic'], times['plain']
     print(f'atomic counts cost {1 - min(plain) / min(atomic):+.1%} of the minimum, '
           f'{1 - statistics.median(plain) / statistics.median(atomic):+.1%} of the median')
-    same = answers['atomic'][:2] == answers['plain'][:2]
-    print('the same solution to the last bit' if same else 'THE SOLUTIONS DIFFER')
-    return 0 if same else 1
+    outcomes = {tuple(answer[:2]) for build in workers for answer in answers[build]}
+    freed = all(answer[2:] == ['0', '0'] for build in workers for answer in answers[build])
+    print('the same solution to the last bit' if len(outcomes) == 1 else
+          'THE SOLUTIONS DIFFER')
+    print('every allocation freed' if freed else 'ALLOCATIONS NOT FREED')
+    return 0 if len(outcomes) == 1 and freed else 1
 
 
 if __name__ == '__main__':
