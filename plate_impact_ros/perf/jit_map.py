@@ -76,6 +76,17 @@ def map_entries(libraries):
     return entries
 
 
+def kernel_entries():
+    """Return ``map_entries`` of the dispatchers of the kernel modules (``KERNEL_MODULES``)."""
+    import numba
+    dispatchers = []
+    for name in KERNEL_MODULES:
+        module = importlib.import_module(f'plate_impact_ros.solver.kernel.{name}')
+        dispatchers += [value for value in vars(module).values()
+                        if isinstance(value, numba.core.registry.CPUDispatcher)]
+    return map_entries(dispatcher_libraries(dispatchers))
+
+
 def write_perf_map(entries, pid=None):
     """Write ``entries`` as ``/tmp/perf-<pid>.map`` (this process by default); return its path."""
     path = f'/tmp/perf-{os.getpid() if pid is None else pid}.map'
@@ -150,12 +161,7 @@ def main(argv=None):
     kernel.warm_up()
     problem, settings = ImpactProblem(), SolverSettings(modes=args.modes)
     solve(problem, settings)
-    dispatchers = []
-    for name in KERNEL_MODULES:
-        module = importlib.import_module(f'plate_impact_ros.solver.kernel.{name}')
-        dispatchers += [value for value in vars(module).values()
-                        if isinstance(value, numba.core.registry.CPUDispatcher)]
-    entries = map_entries(dispatcher_libraries(dispatchers))
+    entries = kernel_entries()
     if not entries:
         parser.error('no compiled function to name (the kernels came from a disk cache)')
     path = write_perf_map(entries)

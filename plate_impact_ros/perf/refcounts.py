@@ -31,7 +31,6 @@ import collections
 import ctypes
 import functools
 import hashlib
-import importlib
 import os
 import shutil
 import statistics
@@ -169,29 +168,31 @@ def readable(symbol):
     return '.'.join(parts) or symbol
 
 
-def sites(modes, top=25):
-    """Print the reference-count operations of one solve by the kernel function making them."""
-    cache = tempfile.mkdtemp(prefix='refcounts_sites_')
+def _in_new_cache(prefix, run, *args):
+    """Call ``run(*args)`` with numba's cache in a new directory, removed afterwards.
+
+    The kernels are then compiled in this process, with the counts patched before it.
+    """
+    cache = tempfile.mkdtemp(prefix=prefix)
     os.environ['NUMBA_CACHE_DIR'] = cache
     try:
-        _sites(modes, top)
+        run(*args)
     finally:
         shutil.rmtree(cache, ignore_errors=True)
 
 
+def sites(modes, top=25):
+    """Print the reference-count operations of one solve by the kernel function making them."""
+    _in_new_cache('refcounts_sites_', _sites, modes, top)
+
+
 def _sites(modes, top):
     recorded_counts()
-    import numba
     from plate_impact_ros.perf import jit_map
     from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
     problem, settings = ImpactProblem(), SolverSettings(modes=modes)
     solve(problem, settings)
-    dispatchers = []
-    for name in jit_map.KERNEL_MODULES:
-        module = importlib.import_module(f'plate_impact_ros.solver.kernel.{name}')
-        dispatchers += [value for value in vars(module).values()
-                        if isinstance(value, numba.core.registry.CPUDispatcher)]
-    entries = jit_map.map_entries(jit_map.dispatcher_libraries(dispatchers))
+    entries = jit_map.kernel_entries()
     if not entries:
         raise RuntimeError('no compiled function to name (the kernels came from a disk cache)')
     starts = [start for start, _size, _name in entries]
@@ -236,12 +237,7 @@ def worker(build, modes):
     the timed solves run without them): its allocations not freed, of memory and of
     meminfos, with the solution before it released (0 and 0 when nothing leaks).
     """
-    cache = tempfile.mkdtemp(prefix=f'refcounts_{build}_')
-    os.environ['NUMBA_CACHE_DIR'] = cache
-    try:
-        _serve(build, modes)
-    finally:
-        shutil.rmtree(cache, ignore_errors=True)
+    _in_new_cache(f'refcounts_{build}_', _serve, build, modes)
 
 
 def _serve(build, modes):
