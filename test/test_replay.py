@@ -180,10 +180,11 @@ def test_start_offset_skips_the_beginning(ros, tmp_path):
     assert [d for d, _t in got] == [d for d, _t in recorded[3:]]
     # the three (300, 400, 500 ms) come 50, 150, 250 ms after the start point (250 ms): the
     # median of their lags (one message the load delays does not move it) not early, and
-    # late by at most 30 ms, the player's start in its thread on a loaded machine included
+    # late by at most 20 ms, the player's start in its thread included (the bound this test
+    # had on the first message alone)
     lags = [(t - start) * 1e-9 - (r - recorded[0][1]) * 1e-9 + 0.25
             for (_d, t), (_r, r) in zip(got, recorded[3:])]
-    assert -SPACING_TOLERANCE <= statistics.median(lags) <= 0.03, lags
+    assert -SPACING_TOLERANCE <= statistics.median(lags) <= MESSAGE_TOLERANCE + 0.005, lags
     _assert_spacing(got, recorded[3:], rate=1.0)
 
 
