@@ -185,6 +185,41 @@ def test_light_flexible_plate_exits_without_premature_stop():
     assert sol.wetted_length_max < 3.2e-4
 
 
+def _front_stop_case():
+    # found by a sweep of 1000 random impacts (M = 3): one of the 15 that ended in
+    # 'numerical_failure: forward contact point stops (d2' <= 0, Wagner condition fails)', all
+    # non-ventilated, at t = 0.64-0.74 with a wetted length of 0.005-0.15 (M = 10: 19 of 1000)
+    return ImpactProblem(angle_deg=5.505, horizontal_speed=36.698, vertical_speed=2.617)
+
+
+def test_the_forward_contact_point_stopping_ends_the_entry_located():
+    # d2' falls smoothly through zero (no pole: 4.6 per unit time at the end, measured) while
+    # the trailing edge moves on at speed 1: the wetted region no longer grows, Wagner's
+    # condition (an advancing contact point) has no continuation, and the plate leaves the
+    # water. Located like a regime switch, to step_nominal / EVENT_REFINEMENT
+    settings = SolverSettings(modes=3, ventilation=False)
+    sol = solve(_front_stop_case(), settings)
+    assert sol.stop_reason == 'plate_exit', sol.message
+    assert 'forward contact point stops advancing' in sol.message
+    resolution = sol.step_nominal / EVENT_REFINEMENT
+    assert sol.t[-1] < sol.stop_time <= sol.t[-1] + resolution
+    # the last state is one resolution or less before d2' = 0: d2' <= 4.6 * resolution
+    # = 6.3e-5 there (measured 6.7e-6); twice that bounds it (a stop one nominal step short
+    # of the zero would leave up to 4e-3)
+    assert 0.0 < sol.dd2[-1] < 2.0 * 4.6 * resolution
+    assert sol.wetted_length_max > 0.1 and 0.02 < sol.d2[-1] - sol.d1[-1] < 0.04
+    # independent of the located crossing: the line through the last ten samples' d2'
+    # (spanning 4.8e-3) crosses zero within three resolutions of the stop (measured 1.1e-5)
+    slope, offset = np.polyfit(sol.t[-10:] - sol.t[-1], sol.dd2[-10:], 1)
+    assert sol.t[-1] - offset / slope == pytest.approx(sol.stop_time, abs=3.0 * resolution)
+    # the stop converges with the step: at half of it within the coarser resolution
+    # (measured 3e-8 apart)
+    half = solve(_front_stop_case(), SolverSettings(modes=3, ventilation=False,
+                                                    dt_max=0.5 * sol.step_nominal))
+    assert half.stop_reason == 'plate_exit'
+    assert half.stop_time == pytest.approx(sol.stop_time, abs=resolution)
+
+
 def test_closing_wetted_region_is_resolved_not_stepped_over():
     # eps = 10 deg, V = 3 m/s, M = 3: d2' = 0.06 at the end, the wetted length closes at rate
     # 0.94, ~one nominal step from d2 - d1 = 8e-4. Without the step limit dt <= 0.1 (d2 - d1)

@@ -70,6 +70,18 @@ class LoopState(NamedTuple):
     last_violation: list
 
 
+def _front_stops(ev, ev_new, regime, regime_new):
+    """Return whether a step from ``ev`` to ``ev_new`` has its forward contact point stop.
+
+    ``d2'`` falls from a moderate positive value (at most ``D2_RATE_LARGE``: not a turning
+    point's pole) to zero or below at the step's end, within one regime. Wagner's condition
+    (eq. 18)' describes an advancing contact point only: at ``d2' = 0`` the water entry ends
+    and the wetted region closes from the trailing edge (``records.front_stop_message``).
+    """
+    return (regime_new == regime and 0.0 < ev.dd2 <= D2_RATE_LARGE
+            and math.isfinite(ev_new.dd2) and ev_new.dd2 <= 0.0)
+
+
 def _pole_time(t0, rate0, t1, rate1):
     """Return the time where ``d2'`` extrapolates to infinity, or ``inf`` if it does not grow.
 
@@ -364,6 +376,20 @@ class Integration:
             # changed (a mismatch is not expected: then the step is taken from scratch)
             dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
         ev_new, regime_new, dt = advance(stepper, t, ev, regime, dt, step, self.rate, first)
+        front_stops = _front_stops(ev, ev_new, regime, regime_new)
+        while front_stops and dt > step / stepper.event_refinement:
+            # the forward contact point stops within the step (d2' falls through zero, not
+            # at a turning point's pole): located as a regime switch is, halved until a
+            # step does not reach it (then the bracket bounds the next) or is that short
+            ev_new, regime_new, dt = advance(stepper, t, ev, regime, 0.5 * dt, step,
+                                             self.rate)
+            front_stops = _front_stops(ev, ev_new, regime, regime_new)
+        if front_stops:
+            # located to the events' resolution: the water entry ends (Wagner's condition
+            # is that of an advancing contact point); the state before the step is the last
+            stop_time = interpolate(t, ev.dd2, t + dt, ev_new.dd2)
+            self.stop('plate_exit', stop_time, records.front_stop_message(ev, t, stop_time))
+            return STOP
         self.bracket = dt if (dt < attempted and regime_new == regime) else None
         if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
                                        or ev_new.d2 <= ev.d2):

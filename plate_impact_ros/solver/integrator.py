@@ -46,10 +46,12 @@ accepted shorter step the driver bounds the next step by it (bisection on the br
 
 Stops (in ``driver``): ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches
 the leading edge), the free surface touching the dry plate ahead of ``d2``
-(``free_surface_contact``), the wetted region closing (``plate_exit``: the plate leaves the
-water, possible for small V as the paper notes), ``t_end``, or a diagnosed numerical failure;
-the stop time is interpolated linearly between the last two steps (extrapolated for the
-exit; at a Wagner turning point ``1/d2'^2`` is extrapolated to zero, ``driver._pole_time``).
+(``free_surface_contact``), the plate leaving the water (``plate_exit``: the wetted region
+closing, possible for small V as the paper notes, or the forward contact point ceasing to
+advance, ``d2'`` through zero, located as a regime switch), ``t_end``, or a diagnosed
+numerical failure; the stop time is interpolated linearly between the last two steps
+(extrapolated for the closing region; at a Wagner turning point ``1/d2'^2`` is extrapolated
+to zero, ``driver._pole_time``).
 """
 
 import math
