@@ -1,5 +1,6 @@
 """Solver input validation (errors naming parameter and range) and theory warnings."""
 
+import numpy as np
 import pytest
 
 from plate_impact_ros import parameters
@@ -60,4 +61,25 @@ def test_doubtful_theory_gives_warnings_not_errors():
     far_chi = ImpactProblem(vertical_speed=0.01)
     sol = solve(far_chi, SolverSettings(modes=2, ventilation=False, t_end=0.02))
     assert any('chi' in text for text in sol.warnings)
-    assert solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.02)).warnings == []
+    assert solve(ImpactProblem(), SolverSettings(modes=2)).warnings == []
+
+
+def test_a_run_cut_at_t_end_before_its_peak_says_so():
+    # a slow prescribed descent planes on: at t_end = 1 the wetted length (0.455) and the
+    # force still grow, and the largest force is the last sample's
+    planing = solve(ImpactProblem(motion='prescribed', angle_deg=12.0, vertical_speed=1.0),
+                    SolverSettings(modes=2))
+    assert planing.stop_reason == 't_end'
+    assert np.argmax(np.abs(planing.force)) == len(planing) - 1
+    notes = [text for text in planing.warnings if 'solver.t_end = 1 L/U' in text]
+    assert len(notes) == 1 and 'largest force is at the last sample' in notes[0], notes
+    # the paper's free plate cut short at 0.02 L/U says so too; run to its stop it does not
+    # (the test above)
+    short = solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.02))
+    assert any('solver.t_end = 0.02 L/U' in text for text in short.warnings)
+    # cut at t_end after its peak (the force's at sample 1030 of 1179, M = 3): no note
+    passed = solve(ImpactProblem(motion='prescribed', vertical_speed=2.0), SolverSettings(modes=3))
+    assert passed.stop_reason == 't_end'
+    assert np.argmax(np.abs(passed.force)) < len(passed) - 1
+    assert np.argmax(passed.sigma_max) < len(passed) - 1
+    assert not any('solver.t_end' in text for text in passed.warnings), passed.warnings

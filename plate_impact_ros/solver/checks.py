@@ -169,8 +169,9 @@ def result_warnings(solution):
     sample is beyond ``YIELD_SEARCH`` of it) beyond the yield stress (the plate would yield:
     the elastic stresses beyond it are not the plate's), the largest elastic deflection (modes 2..,
     on 21 stations) beyond the plate's thickness (small deflections: beyond it the membrane
-    stresses of a large deflection matter, which Euler's beam leaves out), and a peak force
-    at a fold of eq. (17) (``rear_fold_note``).
+    stresses of a large deflection matter, which Euler's beam leaves out), a peak force
+    at a fold of eq. (17) (``rear_fold_note``), and a run cut at ``solver.t_end`` while its
+    largest force or stress is still at its last sample (``truncation_note``).
     """
     import numpy as np
     notes = []
@@ -194,7 +195,36 @@ def result_warnings(solution):
     fold = rear_fold_note(solution)
     if fold:
         notes.append(fold)
+    truncated = truncation_note(solution)
+    if truncated:
+        notes.append(truncated)
     return notes
+
+
+def truncation_note(solution):
+    """Return a note if the run stopped at ``t_end`` with its largest load at the last sample.
+
+    The force (``|F|``) or the bending stress (``sigma_max``) of the last sample is the
+    largest of the run: the impact has not passed its peak, and the peaks a summary or a
+    table reports are those of the run up to ``t_end`` (a slow descent planes on with a
+    growing wetted length). None otherwise.
+    """
+    import numpy as np
+    if solution.stop_reason != 't_end' or len(solution) < 2:
+        return None
+    last = len(solution) - 1
+    rising = [name for name, series in (('force', np.abs(solution.force)),
+                                        ('bending stress', np.abs(solution.sigma_max)))
+              if int(np.argmax(series)) == last]
+    if not rising:
+        return None
+    t_end = solution.settings.t_end
+    wetted = float(solution.d2[last] - solution.d1[last])
+    return (f'the impact had not ended at solver.t_end = {t_end:g} L/U '
+            f'({t_end * solution.time_scale * 1e3:.3g} ms; wetted length {wetted:.3g} L): its '
+            f'largest {" and ".join(rising)} {"are" if len(rising) > 1 else "is"} at the last '
+            'sample, so its peaks are those of '
+            'the run up to t_end, not of the impact; a larger solver.t_end runs it on')
 
 
 def rear_samples(solution):
