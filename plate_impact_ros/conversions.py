@@ -22,7 +22,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from plate_impact_ros.kinematics import KinematicSample
-from plate_impact_ros.solver.checks import fold_samples, rear_suction_time
+from plate_impact_ros.solver.checks import fold_samples, rear_suction_time, TRUNCATION_NOTE
 
 #: the fields of ``slamming/stress``, all FLOAT64 (stress of order 1e8 Pa keeps its digits)
 CLOUD_FIELDS = ('x', 'y', 'z', 'deflection', 'stress', 'pressure')
@@ -454,8 +454,10 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
         text = 'peak stress above yield: ' + text
     elif ratio >= warn_fraction or warnings:
         level = DiagnosticStatus.WARN
+        doubtful = [note for note in warnings if not note.startswith(TRUNCATION_NOTE)]
         text = ('peak stress near yield: ' if ratio >= warn_fraction else
-                'linear theory doubtful: ') + text
+                'linear theory doubtful: ' if doubtful else
+                'cut at solver.t_end before its peak: ') + text
     else:
         level = DiagnosticStatus.OK
     return status_msg(name, level, text, values)

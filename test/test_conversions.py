@@ -177,6 +177,23 @@ def test_impact_status_levels_against_yield(elastic):
     assert level == DiagnosticStatus.ERROR and 'above yield' in message
 
 
+def test_a_run_cut_at_t_end_before_its_peak_is_a_warning_named_as_such():
+    # the paper's plate cut at 0.02 L/U, its force still rising: the truncation note
+    # (checks.truncation_note) and no theory warning, so the summary names the cut
+    short = solution_for(**{'solver.modes': 2, 'solver.t_end': 0.02})
+    assert [note[:len(checks.TRUNCATION_NOTE)] for note in short.warnings] == [
+        checks.TRUNCATION_NOTE]
+    level, values, message = levels(short, 1e12)
+    assert level == DiagnosticStatus.WARN
+    assert 'cut at solver.t_end before its peak' in message
+    assert 'theory doubtful' not in message and checks.TRUNCATION_NOTE in values['warnings']
+    # a theory warning beside it keeps the theory's name (U = 3 m/s: a low Froude number)
+    slow = solution_for(**{'solver.modes': 2, 'solver.t_end': 0.02,
+                           'impact.horizontal_speed': 3.0, 'impact.vertical_speed': 0.5})
+    assert len(slow.warnings) >= 2
+    assert 'linear theory doubtful' in levels(slow, 1e12)[2]
+
+
 def test_a_peak_force_at_a_rear_fold_is_reported_with_the_peak_away_from_the_folds(elastic):
     # 6.5 deg, 15, 9 m/s, M = 3 (the bench's sweep): its rear phases pass folds of eq. (17),
     # where d1' and the force diverge (docs/rear_fold.md); its largest force sample (935.6

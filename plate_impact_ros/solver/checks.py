@@ -201,6 +201,9 @@ def result_warnings(solution):
     return notes
 
 
+TRUNCATION_NOTE = 'the impact had not ended at solver.t_end'   # how truncation_note begins
+
+
 def truncation_note(solution):
     """Return a note if the run stopped at ``t_end`` with its largest load at the last sample.
 
@@ -220,7 +223,7 @@ def truncation_note(solution):
         return None
     t_end = solution.settings.t_end
     wetted = float(solution.d2[last] - solution.d1[last])
-    return (f'the impact had not ended at solver.t_end = {t_end:g} L/U '
+    return (f'{TRUNCATION_NOTE} = {t_end:g} L/U '
             f'({t_end * solution.time_scale * 1e3:.3g} ms; wetted length {wetted:.3g} L): its '
             f'largest {" and ".join(rising)} {"are" if len(rising) > 1 else "is"} at the last '
             'sample, so its peaks are those of '
