@@ -24,6 +24,7 @@ from rosgraph_msgs.msg import Clock
 
 from plate_impact_ros.demo import count_bag, node_overrides, prepare_kernel, scenario_values
 from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode
+from plate_impact_ros.solver.checks import TRUNCATION_NOTE
 
 #: the sea state: JONSWAP, DNV-RP-C205 3.5.5 (Hs, Tp, gamma), long-crested head seas for a
 #: hull running along +x (waves towards -x); WMO sea state 3 (Hs 0.5-1.25 m)
@@ -209,10 +210,12 @@ def _print_slams(result, out, yield_stress):
         force = float(slam['peak_force']) / 1e3
         stress = float(slam['peak_stress']) / 1e6
         ratio = float(slam['yield_ratio'])
+        marks = ('  ABOVE YIELD' if ratio > 1.0 else '') + (
+            '  still rising at t_end' if TRUNCATION_NOTE in slam.get('warnings', '') else '')
         out(f"demo:  {float(slam['start']):8.3f}   {float(slam['eps_deg']):9.2f}   "
             f"{float(slam['U']):7.2f}   {float(slam['V']):7.2f}   "
             f"{float(slam['wave_slope_deg']):11.2f}   {force:15.1f}   {stress:17.1f}   "
-            f"{100 * ratio:6.1f} %{'  ABOVE YIELD' if ratio > 1.0 else ''}")
+            f"{100 * ratio:6.1f} %{marks}")
     if result['bag']:
         counts = result['bag_counts']
         out(f"demo: bag written: {result['bag']} ({sum(counts.values())} messages read back)")

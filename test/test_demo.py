@@ -224,3 +224,22 @@ def test_seaway_demo_detects_and_solves_slams_relative_to_the_sea(tmp_path):
     # the bag holds the impacts' statuses with the sea under the plate
     assert result['bag'] is not None
     assert result['bag_counts'].get('/slamming/impact_summary', 0) >= 1
+
+
+def test_the_slams_table_marks_a_slam_cut_at_t_end_before_its_peak():
+    # the table's rows from the impact statuses' values (strings, as /diagnostics carries
+    # them): a slam whose warnings hold checks.truncation_note is marked (4 of the 27 of
+    # `make demo`, V = 0.51-1.07 m/s, plane on past t_end = 1 L/U)
+    from plate_impact_ros import seaway_demo
+    from plate_impact_ros.solver.checks import TRUNCATION_NOTE
+    slam = {'start': '9.808', 'eps_deg': '8.45', 'U': '15.53', 'V': '0.51',
+            'wave_slope_deg': '1.55', 'peak_force': '10720.0', 'peak_stress': '2.229e7',
+            'yield_ratio': '0.178'}
+    cut = dict(slam, warnings=TRUNCATION_NOTE + ' = 1 L/U (19.3 ms; wetted length 0.7 L): ...')
+    lines = []
+    seaway_demo._print_slams({'slams': [slam, cut], 'counts': {}, 'bag': None,
+                              'elapsed': 1.0}, lines.append, 1.25e8)
+    rows = [line for line in lines if line.startswith('demo:  ') and '%' in line]
+    assert len(rows) == 2
+    assert 'still rising at t_end' not in rows[0]
+    assert rows[1].endswith('17.8 %  still rising at t_end')
