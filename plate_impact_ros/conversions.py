@@ -397,9 +397,11 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
     """Build the ``DiagnosticStatus`` of one solved impact.
 
     Level: ERROR for a numerical failure or a peak stress above the yield stress, WARN from
-    ``warn_fraction`` of it (or when the solver warned that the linear theory is doubtful),
-    OK otherwise. Values: the inputs, peak force and stress with the margin to yield, t0 of
-    separation, regime switches, stop reason and message, solver wall time.
+    ``warn_fraction`` of it or when the solver warned (the linear theory doubtful; or the
+    run stopped at ``solver.t_end``, so its peaks are those of the run so far: the message
+    then says "cut at solver.t_end" beside any other reason), OK otherwise. Values: the
+    inputs, peak force and stress with the margin to yield, t0 of separation, regime
+    switches, stop reason and message, solver wall time.
 
     Parameters
     ----------
@@ -449,15 +451,17 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
         text = (f'solver failed after {summary["samples"]} samples (t = '
                 f'{summary.get("t_reached", 0.0):.4g} L/U): {values["solver_message"]}; '
                 f'computed so far: {text}')
-    elif not math.isfinite(ratio) or ratio > 1.0:
-        level = DiagnosticStatus.ERROR
-        text = 'peak stress above yield: ' + text
-    elif ratio >= warn_fraction or warnings:
-        level = DiagnosticStatus.WARN
-        doubtful = [note for note in warnings if not note.startswith(TRUNCATION_NOTE)]
-        text = ('peak stress near yield: ' if ratio >= warn_fraction else
-                'linear theory doubtful: ' if doubtful else
-                'cut at solver.t_end before its peak: ') + text
+    elif not math.isfinite(ratio) or ratio > 1.0 or ratio >= warn_fraction or warnings:
+        # what the level is for, and a run stopped at t_end (checks.truncation_note: its
+        # peaks are the run's so far) said whatever else is
+        cut = any(note.startswith(TRUNCATION_NOTE) for note in warnings)
+        doubtful = any(not note.startswith(TRUNCATION_NOTE) for note in warnings)
+        level = (DiagnosticStatus.ERROR if not math.isfinite(ratio) or ratio > 1.0
+                 else DiagnosticStatus.WARN)
+        kinds = (['peak stress above yield'] if level == DiagnosticStatus.ERROR else
+                 ['peak stress near yield'] if ratio >= warn_fraction else
+                 ['linear theory doubtful'] if doubtful else [])
+        text = ', '.join(kinds + (['cut at solver.t_end'] if cut else [])) + ': ' + text
     else:
         level = DiagnosticStatus.OK
     return status_msg(name, level, text, values)

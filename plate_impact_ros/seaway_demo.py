@@ -211,7 +211,7 @@ def _print_slams(result, out, yield_stress):
         stress = float(slam['peak_stress']) / 1e6
         ratio = float(slam['yield_ratio'])
         marks = ('  ABOVE YIELD' if ratio > 1.0 else '') + (
-            '  still rising at t_end' if TRUNCATION_NOTE in slam.get('warnings', '') else '')
+            '  cut at t_end' if TRUNCATION_NOTE in slam.get('warnings', '') else '')
         out(f"demo:  {float(slam['start']):8.3f}   {float(slam['eps_deg']):9.2f}   "
             f"{float(slam['U']):7.2f}   {float(slam['V']):7.2f}   "
             f"{float(slam['wave_slope_deg']):11.2f}   {force:15.1f}   {stress:17.1f}   "

@@ -160,8 +160,16 @@ def levels(solution, yield_stress):
     return status.level, {kv.key: kv.value for kv in status.values}, status.message
 
 
-def test_impact_status_levels_against_yield(elastic):
+@pytest.fixture(scope='module')
+def complete():
+    # the impact run to its stop (alpha_negative): no note of a run cut at t_end
+    return solution_for(**{'solver.modes': 3, 'solver.t_end': 1.0})
+
+
+def test_impact_status_levels_against_yield(complete):
     # the summary's peak stress is the one between the samples (Solution.peak_stress)
+    elastic = complete
+    assert elastic.stop_reason != 't_end' and elastic.warnings == []
     peak = elastic.peak_stress()[0]
     assert peak >= float(np.max(elastic.sigma_max)) > 1e6
     level, values, message = levels(elastic, 2.0 * peak)   # 50 % of yield
@@ -177,21 +185,31 @@ def test_impact_status_levels_against_yield(elastic):
     assert level == DiagnosticStatus.ERROR and 'above yield' in message
 
 
-def test_a_run_cut_at_t_end_before_its_peak_is_a_warning_named_as_such():
-    # the paper's plate cut at 0.02 L/U, its force still rising: the truncation note
-    # (checks.truncation_note) and no theory warning, so the summary names the cut
-    short = solution_for(**{'solver.modes': 2, 'solver.t_end': 0.02})
+def test_a_run_cut_at_t_end_is_a_warning_named_as_such():
+    # the paper's plate (M = 3) cut at 0.02 L/U, its force still rising: the truncation note
+    # (checks.truncation_note) and no theory warning, so the summary names the cut alone
+    short = solution_for(**{'solver.modes': 3, 'solver.t_end': 0.02})
     assert [note[:len(checks.TRUNCATION_NOTE)] for note in short.warnings] == [
         checks.TRUNCATION_NOTE]
     level, values, message = levels(short, 1e12)
     assert level == DiagnosticStatus.WARN
-    assert 'cut at solver.t_end before its peak' in message
-    assert 'theory doubtful' not in message and checks.TRUNCATION_NOTE in values['warnings']
-    # a theory warning beside it keeps the theory's name (U = 3 m/s: a low Froude number)
+    assert message.startswith('cut at solver.t_end: peak force')
+    assert checks.TRUNCATION_NOTE in values['warnings']
+    # a theory warning beside it (U = 3 m/s: a low Froude number): both said
     slow = solution_for(**{'solver.modes': 2, 'solver.t_end': 0.02,
                            'impact.horizontal_speed': 3.0, 'impact.vertical_speed': 0.5})
     assert len(slow.warnings) >= 2
-    assert 'linear theory doubtful' in levels(slow, 1e12)[2]
+    assert levels(slow, 1e12)[2].startswith('linear theory doubtful, cut at solver.t_end: ')
+    # the level's own reason first: near yield (90 %) and above it (the cut run's peak is a
+    # lower bound of the impact's)
+    stress = short.peak_stress()[0]
+    assert stress > 1e6
+    level, _, message = levels(short, stress / 0.9)
+    assert level == DiagnosticStatus.WARN
+    assert message.startswith('peak stress near yield, cut at solver.t_end: ')
+    level, _, message = levels(short, stress / 1.2)
+    assert level == DiagnosticStatus.ERROR
+    assert message.startswith('peak stress above yield, cut at solver.t_end: ')
 
 
 def test_a_peak_force_at_a_rear_fold_is_reported_with_the_peak_away_from_the_folds(elastic):

@@ -226,10 +226,10 @@ def test_seaway_demo_detects_and_solves_slams_relative_to_the_sea(tmp_path):
     assert result['bag_counts'].get('/slamming/impact_summary', 0) >= 1
 
 
-def test_the_slams_table_marks_a_slam_cut_at_t_end_before_its_peak():
+def test_the_slams_table_marks_a_slam_cut_at_t_end():
     # the table's rows from the impact statuses' values (strings, as /diagnostics carries
     # them): a slam whose warnings hold checks.truncation_note is marked (4 of the 27 of
-    # `make demo`, V = 0.51-1.07 m/s, plane on past t_end = 1 L/U)
+    # `make demo`, V = 0.51-1.07 m/s, plane on past t_end = 1 L/U, still rising)
     from plate_impact_ros import seaway_demo
     from plate_impact_ros.solver.checks import TRUNCATION_NOTE
     slam = {'start': '9.808', 'eps_deg': '8.45', 'U': '15.53', 'V': '0.51',
@@ -241,5 +241,5 @@ def test_the_slams_table_marks_a_slam_cut_at_t_end_before_its_peak():
                               'elapsed': 1.0}, lines.append, 1.25e8)
     rows = [line for line in lines if line.startswith('demo:  ') and '%' in line]
     assert len(rows) == 2
-    assert 'still rising at t_end' not in rows[0]
-    assert rows[1].endswith('17.8 %  still rising at t_end')
+    assert 't_end' not in rows[0]
+    assert rows[1].endswith('17.8 %  cut at t_end')

@@ -84,7 +84,9 @@ def test_solver_failure_is_reported_and_the_node_carries_on(harness):
     h.node.set_parameters([Parameter('impact.source', value='parameters')])
     assert h.call(h.trigger, Trigger.Request()).success
     assert h.wait_for(lambda: len(h.impact_statuses()) == 2)
-    assert h.impact_statuses()[1].level == b'\x00'
+    # solved: the harness's solver.t_end = 0.1 cuts it (a WARN that says so), not a failure
+    second = h.impact_statuses()[1]
+    assert second.level == b'\x01' and second.message.startswith('cut at solver.t_end: ')
     assert h.node.counts()['failed_impacts'] == 1
     assert h.wait_for(lambda: len(h.messages('wrench')) == len(direct_solution().t))
 

@@ -5,7 +5,7 @@ import pytest
 
 from plate_impact_ros import parameters
 from plate_impact_ros.solver import (
-    ImpactProblem, solve, SolverInputError, SolverSettings)
+    checks, ImpactProblem, solve, SolverInputError, SolverSettings)
 
 
 @pytest.mark.parametrize('field, value, name', [
@@ -64,22 +64,31 @@ def test_doubtful_theory_gives_warnings_not_errors():
     assert solve(ImpactProblem(), SolverSettings(modes=2)).warnings == []
 
 
-def test_a_run_cut_at_t_end_before_its_peak_says_so():
+def test_a_run_cut_at_t_end_says_so():
     # a slow prescribed descent planes on: at t_end = 1 the wetted length (0.455) and the
     # force still grow, and the largest force is the last sample's
     planing = solve(ImpactProblem(motion='prescribed', angle_deg=12.0, vertical_speed=1.0),
                     SolverSettings(modes=2))
     assert planing.stop_reason == 't_end'
     assert np.argmax(np.abs(planing.force)) == len(planing) - 1
-    notes = [text for text in planing.warnings if 'solver.t_end = 1 L/U' in text]
-    assert len(notes) == 1 and 'largest force is at the last sample' in notes[0], notes
-    # the paper's free plate cut short at 0.02 L/U says so too; run to its stop it does not
-    # (the test above)
-    short = solve(ImpactProblem(), SolverSettings(modes=2, t_end=0.02))
-    assert any('solver.t_end = 0.02 L/U' in text for text in short.warnings)
-    # cut at t_end after its peak (the force's at sample 1030 of 1179, M = 3): no note
-    passed = solve(ImpactProblem(motion='prescribed', vertical_speed=2.0), SolverSettings(modes=3))
-    assert passed.stop_reason == 't_end'
-    assert np.argmax(np.abs(passed.force)) < len(passed) - 1
-    assert np.argmax(passed.sigma_max) < len(passed) - 1
-    assert not any('solver.t_end' in text for text in passed.warnings), passed.warnings
+    notes = [text for text in planing.warnings if text.startswith(checks.TRUNCATION_NOTE)]
+    assert len(notes) == 1 and 'solver.t_end = 1 L/U' in notes[0]
+    assert 'its largest force is at the last sample, still rising' in notes[0], notes
+    # the paper's free plate cut at 0.15 L/U (here M = 3): its largest force lies before
+    # t_end, the impact's after it (at M = 10: 153 kN/m at 0.13 against 585 kN/m at the stop
+    # 0.424, measured 2026-12-25): the note, not "still rising"
+    cut = solve(ImpactProblem(), SolverSettings(modes=3, t_end=0.15))
+    assert np.argmax(np.abs(cut.force)) < len(cut) - 1
+    assert np.argmax(cut.sigma_max) < len(cut) - 1
+    notes = [text for text in cut.warnings if text.startswith(checks.TRUNCATION_NOTE)]
+    assert len(notes) == 1 and 'the impact may load the plate more after it' in notes[0]
+    assert 'still rising' not in notes[0]
+    # the stress's branch: the users' panel at 10 deg, 15, 0.5 m/s, clamped (its file's
+    # settings), whose force and stress both still grow at t_end
+    from plate_impact_ros.perf.bench import hull_panel, hull_panel_settings
+    panel = solve(ImpactProblem(**dict(hull_panel(), vertical_speed=0.5)),
+                  SolverSettings(**hull_panel_settings()))
+    notes = [text for text in panel.warnings if text.startswith(checks.TRUNCATION_NOTE)]
+    assert len(notes) == 1
+    assert 'its largest force and bending stress are at the last sample' in notes[0], notes
+    # a physical stop: no note (the paper's plate to its stop, the test above)

@@ -13,6 +13,7 @@ event resolution instead of extrapolated from a wetted length of 1e-3.
 
 import math
 import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -188,18 +189,20 @@ def test_light_flexible_plate_exits_without_premature_stop():
 def _front_stop_case():
     # found by a sweep of 1000 random impacts (M = 3): one of the 15 that ended in
     # 'numerical_failure: forward contact point stops (d2' <= 0, Wagner condition fails)', all
-    # non-ventilated, at t = 0.64-0.74 with a wetted length of 0.005-0.15 (M = 10: 19 of 1000)
+    # non-ventilated, at t = 0.64-0.74 with a wetted length of 0.005-0.15 (M = 10: 19 of 1000),
+    # the entry's end
     return ImpactProblem(angle_deg=5.505, horizontal_speed=36.698, vertical_speed=2.617)
 
 
 def test_the_forward_contact_point_stopping_ends_the_entry_located():
     # d2' falls smoothly through zero (no pole: 4.6 per unit time at the end, measured) while
-    # the trailing edge moves on at speed 1: the wetted region no longer grows, Wagner's
-    # condition (an advancing contact point) has no continuation, and the plate leaves the
-    # water. Located like a regime switch, to step_nominal / EVENT_REFINEMENT
+    # the trailing edge moves on at speed 1: the wetted region no longer grows, and Wagner's
+    # condition (an advancing contact point) has no continuation: the water entry ends, the
+    # exit begins (not modelled). Located like a regime switch, to step_nominal /
+    # EVENT_REFINEMENT
     settings = SolverSettings(modes=3, ventilation=False)
     sol = solve(_front_stop_case(), settings)
-    assert sol.stop_reason == 'plate_exit', sol.message
+    assert sol.stop_reason == 'entry_end', sol.message
     assert 'forward contact point stops advancing' in sol.message
     resolution = sol.step_nominal / EVENT_REFINEMENT
     assert sol.t[-1] < sol.stop_time <= sol.t[-1] + resolution
@@ -216,8 +219,39 @@ def test_the_forward_contact_point_stopping_ends_the_entry_located():
     # (measured 3e-8 apart)
     half = solve(_front_stop_case(), SolverSettings(modes=3, ventilation=False,
                                                     dt_max=0.5 * sol.step_nominal))
-    assert half.stop_reason == 'plate_exit'
+    assert half.stop_reason == 'entry_end'
     assert half.stop_time == pytest.approx(sol.stop_time, abs=resolution)
+
+
+def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end():
+    # 3.94 deg, 40.3, 1.92 m/s, M = 3, ventilated (a review's sweep): the full step after a
+    # rear -> Brillouin-Villat jump at t = 0.657758 ends with d2' = -0.078 from +0.216, and
+    # the half step with +0.214; the run goes on to alpha_negative at 0.72776 (as at 1/2 and
+    # 1/4 of the step, and with event_refinement 2). Had that fall stood at the events'
+    # resolution it would not be the entry's end: the step before it rose (0.2122 -> 0.2163)
+    sol = solve(ImpactProblem(angle_deg=3.941613037623805, horizontal_speed=40.259547132841675,
+                              vertical_speed=1.916208634734788), SolverSettings(modes=3))
+    assert sol.stop_reason == 'alpha_negative'
+    assert sol.stop_time == pytest.approx(0.727757, abs=1e-5)
+    i = int(np.argmin(np.abs(sol.t - 0.6577583349425697)))
+    assert sol.t[i] == pytest.approx(0.6577583349425697, abs=1e-12)
+    jump = SimpleNamespace(dd2=sol.dd2[i])
+    assert not driver._front_stop_on_trend(jump, 8.8e-4, sol.dd2[i - 1], sol.t[i] - sol.t[i - 1])
+    # the entry's end itself: d2' at the last state is 0.11 of the last step's fall over the
+    # located step (measured), within FRONT_STOP_TREND = 4
+    calls = []
+    checked = driver._front_stop_on_trend
+
+    def recorded(*args):
+        calls.append(checked(*args))
+        return calls[-1]
+
+    driver._front_stop_on_trend = recorded
+    try:
+        end = solve(_front_stop_case(), SolverSettings(modes=3, ventilation=False))
+    finally:
+        driver._front_stop_on_trend = checked
+    assert end.stop_reason == 'entry_end' and calls == [True]
 
 
 def test_closing_wetted_region_is_resolved_not_stepped_over():

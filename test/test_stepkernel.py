@@ -35,6 +35,10 @@ CASES = {
     # the plate leaves the water
     'plate exit': (ImpactProblem(angle_deg=20.0, horizontal_speed=200.0, vertical_speed=1e-3),
                    dict(modes=3)),
+    # the forward contact point stops advancing: d2' through zero, halved to the events'
+    # resolution by the driver after the runs hand back the step (stop entry_end)
+    'entry end': (ImpactProblem(angle_deg=5.505, horizontal_speed=36.698, vertical_speed=2.617),
+                  dict(modes=3, ventilation=False)),
     # landings on output times (pressure and free surface) and the stop at t_end
     'landings': (ImpactProblem(), dict(modes=4, t_end=0.25)),
     # the step limit: a diagnosed numerical failure after max_steps steps
@@ -96,7 +100,7 @@ def test_cases_cover_the_phases_and_stops():
     assert {'trailing_edge', 'brillouin_villat', 'wagner_rear'} <= regimes
     stops = {run.stop_reason for run in runs.values()}
     assert {'alpha_negative', 'free_surface_contact', 'numerical_failure',
-            'plate_exit'} <= stops
+            'plate_exit', 'entry_end'} <= stops
     assert runs['scanned root'].stop_reason == 'leading_edge_wetted'
     assert 'step limit 400 reached' in runs['step limit'].message
     assert runs['landings'].stop_reason == 't_end'

@@ -11,7 +11,8 @@ Public API (the solver contract)::
     sol = solve(problem, settings, pressure_times=(0.20, 0.39))
 
 ``solve`` also takes ``free_surface_times``. Stop reasons: ``alpha_negative``,
-``leading_edge_wetted``, ``free_surface_contact``, ``plate_exit``, ``t_end``,
+``leading_edge_wetted``, ``free_surface_contact``, ``plate_exit``, ``entry_end`` (the
+forward contact point stops advancing: the water entry ends), ``t_end``,
 ``numerical_failure`` (``Solution.message`` says why).
 
 Modules: ``nondim`` (groups and scales), ``checks`` (input validation, warnings), ``modes``

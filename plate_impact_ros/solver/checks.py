@@ -170,8 +170,8 @@ def result_warnings(solution):
     the elastic stresses beyond it are not the plate's), the largest elastic deflection (modes 2..,
     on 21 stations) beyond the plate's thickness (small deflections: beyond it the membrane
     stresses of a large deflection matter, which Euler's beam leaves out), a peak force
-    at a fold of eq. (17) (``rear_fold_note``), and a run cut at ``solver.t_end`` while its
-    largest force or stress is still at its last sample (``truncation_note``).
+    at a fold of eq. (17) (``rear_fold_note``), and a run stopped at ``solver.t_end``, whose
+    peaks are those of the run so far (``truncation_note``).
     """
     import numpy as np
     notes = []
@@ -205,29 +205,34 @@ TRUNCATION_NOTE = 'the impact had not ended at solver.t_end'   # how truncation_
 
 
 def truncation_note(solution):
-    """Return a note if the run stopped at ``t_end`` with its largest load at the last sample.
+    """Return a note if the run stopped at ``t_end``: its peaks are those of the run so far.
 
-    The force (``|F|``) or the bending stress (``sigma_max``) of the last sample is the
-    largest of the run: the impact has not passed its peak, and the peaks a summary or a
-    table reports are those of the run up to ``t_end`` (a slow descent planes on with a
-    growing wetted length). None otherwise.
+    The impact had not ended (no physical stop), so what follows ``t_end`` may load the plate
+    more: a peak before it need not be the impact's. Where the last sample's force (``|F|``)
+    or bending stress (``sigma_max``) is the run's largest, the note says that it is still
+    rising (a slow descent planes on with a growing wetted length). None for other stops.
     """
     import numpy as np
     if solution.stop_reason != 't_end' or len(solution) < 2:
         return None
     last = len(solution) - 1
-    rising = [name for name, series in (('force', np.abs(solution.force)),
-                                        ('bending stress', np.abs(solution.sigma_max)))
-              if int(np.argmax(series)) == last]
-    if not rising:
-        return None
+    rising = []
+    for name, series in (('force', solution.force), ('bending stress', solution.sigma_max)):
+        finite = np.where(np.isfinite(series), np.abs(series), -np.inf)
+        if int(np.argmax(finite)) == last:
+            rising.append(name)
     t_end = solution.settings.t_end
     wetted = float(solution.d2[last] - solution.d1[last])
-    return (f'{TRUNCATION_NOTE} = {t_end:g} L/U '
-            f'({t_end * solution.time_scale * 1e3:.3g} ms; wetted length {wetted:.3g} L): its '
-            f'largest {" and ".join(rising)} {"are" if len(rising) > 1 else "is"} at the last '
-            'sample, so its peaks are those of '
-            'the run up to t_end, not of the impact; a larger solver.t_end runs it on')
+    text = (f'{TRUNCATION_NOTE} = {t_end:g} L/U ({t_end * solution.time_scale * 1e3:.3g} ms; '
+            f'wetted length {wetted:.3g} L): ')
+    if rising:
+        text += (f'its largest {" and ".join(rising)} {"are" if len(rising) > 1 else "is"} at '
+                 'the last sample, still rising, so its peaks are those of the run up to '
+                 't_end, not of the impact')
+    else:
+        text += ('its peaks are those of the run up to t_end; the impact may load the plate '
+                 'more after it')
+    return text + '; a larger solver.t_end runs it on'
 
 
 def rear_samples(solution):

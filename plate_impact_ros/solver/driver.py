@@ -34,6 +34,7 @@ D2_RATE_DIVERGED = 1e4
 D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part of the time
 D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)
 MIN_STEP = 1e-10
+FRONT_STOP_TREND = 4.0    # d2' falls to zero within this many last steps' falls
 LANDING_TOL = 1e-12
 KEEP_STEPS = 128          # the longest compiled run: a second pass's kept state is not far back
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
@@ -75,11 +76,25 @@ def _front_stops(ev, ev_new, regime, regime_new):
 
     ``d2'`` falls from a moderate positive value (at most ``D2_RATE_LARGE``: not a turning
     point's pole) to zero or below at the step's end, within one regime. Wagner's condition
-    (eq. 18)' describes an advancing contact point only: at ``d2' = 0`` the water entry ends
-    and the wetted region closes from the trailing edge (``records.front_stop_message``).
+    at the forward contact point (eq. 18 differentiated, model.md 1.5) describes an
+    advancing contact point only: at ``d2' = 0`` the water entry ends
+    (``records.front_stop_message``).
     """
     return (regime_new == regime and 0.0 < ev.dd2 <= D2_RATE_LARGE
             and math.isfinite(ev_new.dd2) and ev_new.dd2 <= 0.0)
+
+
+def _front_stop_on_trend(ev, dt, previous_dd2, dt_previous):
+    """Return whether ``d2'``'s fall to zero within ``dt`` continues the last step's trend.
+
+    The step before fell at ``(previous_dd2 - d2') / dt_previous``; at that rate ``d2'``
+    reaches zero within ``FRONT_STOP_TREND dt``. A fall that the trend does not predict (a
+    long step's ``d2' < 0`` just after a jump of ``d1``: 3.94 deg, 40.3, 1.92 m/s, M = 3,
+    ventilated, at the events' resolution 1 of the step) is not a stop but an unresolved
+    step: ``check_evaluation`` names it.
+    """
+    fall = (previous_dd2 - ev.dd2) / dt_previous
+    return math.isfinite(fall) and ev.dd2 <= FRONT_STOP_TREND * fall * dt
 
 
 def _pole_time(t0, rate0, t1, rate1):
@@ -384,11 +399,11 @@ class Integration:
             ev_new, regime_new, dt = advance(stepper, t, ev, regime, 0.5 * dt, step,
                                              self.rate)
             front_stops = _front_stops(ev, ev_new, regime, regime_new)
-        if front_stops:
+        if front_stops and _front_stop_on_trend(ev, dt, self.previous_dd2, self.dt_previous):
             # located to the events' resolution: the water entry ends (Wagner's condition
             # is that of an advancing contact point); the state before the step is the last
             stop_time = interpolate(t, ev.dd2, t + dt, ev_new.dd2)
-            self.stop('plate_exit', stop_time, records.front_stop_message(ev, t, stop_time))
+            self.stop('entry_end', stop_time, records.front_stop_message(ev, t, stop_time))
             return STOP
         self.bracket = dt if (dt < attempted and regime_new == regime) else None
         if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
@@ -534,7 +549,7 @@ class Integration:
         self.contact_after = None
         stop_reason = self.stop_reason
         kept = self.previous if stop_reason == 'alpha_negative' else self.ev
-        unchecked = stop_reason in ('alpha_negative', 'plate_exit', 't_end') or (
+        unchecked = stop_reason in ('alpha_negative', 'plate_exit', 'entry_end', 't_end') or (
             stop_reason == 'free_surface_contact' and not self.checked_contact)   # a pole
         if self.dense_after < math.inf or not (self.checked_contact or (
                 unchecked and records.contact_ahead(self.stepper, kept))):
@@ -564,9 +579,10 @@ class Integration:
             # the last
             self.stop_time = last
             self.message += f' (the run from there accepted steps to t = {last:.6g})'
-        if (self.dense_after < math.inf and self.stop_reason == 'plate_exit'
+        if (self.dense_after < math.inf and self.stop_reason in ('plate_exit', 'entry_end')
                 and self.last_check is not None and self.last_check[0] < t):
-            # checked at every step, but the plate's exit comes before the check of its step
+            # checked at every step, but the plate's exit (or the entry's end) comes before
+            # the check of its step
             stop = self.contact(self.ev, t)
             if stop is not None:
                 self.stop('free_surface_contact', *stop)

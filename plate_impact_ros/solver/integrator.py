@@ -46,12 +46,13 @@ accepted shorter step the driver bounds the next step by it (bisection on the br
 
 Stops (in ``driver``): ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches
 the leading edge), the free surface touching the dry plate ahead of ``d2``
-(``free_surface_contact``), the plate leaving the water (``plate_exit``: the wetted region
-closing, possible for small V as the paper notes, or the forward contact point ceasing to
-advance, ``d2'`` through zero, located as a regime switch), ``t_end``, or a diagnosed
-numerical failure; the stop time is interpolated linearly between the last two steps
-(extrapolated for the closing region; at a Wagner turning point ``1/d2'^2`` is extrapolated
-to zero, ``driver._pole_time``).
+(``free_surface_contact``), the wetted region closing (``plate_exit``: the plate leaves the
+water, possible for small V as the paper notes), the forward contact point ceasing to
+advance (``entry_end``: ``d2'`` through zero, located as a regime switch; the exit that
+begins there is not modelled), ``t_end``, or a diagnosed numerical failure; the stop time
+is interpolated linearly between the last two steps (extrapolated for the closing region;
+for ``entry_end`` the zero of ``d2'`` within the located step past the last state; at a
+Wagner turning point ``1/d2'^2`` is extrapolated to zero, ``driver._pole_time``).
 """
 
 import math

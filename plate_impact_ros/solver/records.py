@@ -98,12 +98,12 @@ def turning_point_message(ev, t, stop_time):
 
 
 def front_stop_message(ev, t, stop_time):
-    """Message of a ``plate_exit`` stop where the forward contact point stops advancing."""
+    """Message of an ``entry_end`` stop: the forward contact point stops advancing."""
     return (f'the forward contact point stops advancing (d2\' = {ev.dd2:.3g} at t = {t:.6g} '
             f'falls to 0 at t = {stop_time:.5f}; d2 = {ev.d2:.5f}, wetted length '
-            f'{ev.d2 - ev.d1:.4f}): the water entry ends and the plate leaves the water, the '
-            f'wetted region closing from the rear (Wagner\'s condition at the forward contact '
-            f'point holds while it advances; the exit is not modelled)')
+            f'{ev.d2 - ev.d1:.4f}): the water entry ends; Wagner\'s condition at the forward '
+            f'contact point holds while it advances, and the exit that begins here is not '
+            f'modelled')
 
 
 def ventilation_outputs(samples, switches):

@@ -74,7 +74,8 @@ class Solution(PeakSearches):
     * ``e`` (eq. 21), ``k1``, ``dd1``, ``dd2``, ``singular_rear``, ``singular_front``,
       ``residual18``;
     * scalars and lists: ``stop_reason`` (``alpha_negative``, ``leading_edge_wetted``,
-      ``free_surface_contact``, ``plate_exit``, ``t_end``, ``numerical_failure``),
+      ``free_surface_contact``, ``plate_exit``, ``entry_end``, ``t_end``,
+      ``numerical_failure``),
       ``message``, ``stop_time``, ``t0_separation``, ``wetted_length_max``, ``switches``,
       ``free_surface``, ``violations``, ``pressure_snapshots``, ``warnings``, ``groups``,
       ``problem``, ``settings``, and the cost ``wall_time``, ``steps``, ``evaluations``,
