@@ -640,3 +640,36 @@ def test_a_start_state_that_fails_is_a_numerical_failure_with_no_samples():
     assert len(solution) == 0 and solution.energy_residual.size == 0
     assert solution.stop_time == settings.t_start
     assert all(math.isnan(value) for value in solution.peak_force() + solution.peak_stress())
+
+
+def test_a_brillouin_villat_root_just_before_a_pole_of_d2_rate_is_found():
+    # 14.31 deg, 13.59, 6.15 m/s, pitch rate 2.92 rad/s, M = 6, ventilated (a sweep of 600
+    # random impacts): near its end (wetted length 0.0033) E > 0 from the last wake node up
+    # to d1 = 0.926131 and below zero only from there to a pole of d2' = K(d2)/R2 at
+    # 0.926155, a band 4e-3 of u_max wide that the bracket's 64 points in u stepped over:
+    # "no Brillouin-Villat root, E > 0 on the whole wetted interval" (numerical_failure).
+    # Where R2 turns negative between two points the search bisects to the pole's near side
+    # (kernel steps._before_the_pole) and finds the root there
+    sol = solve(ImpactProblem(angle_deg=14.313831836686294, horizontal_speed=13.588876604721145,
+                              vertical_speed=6.152704636227236, pitch_rate=2.9176779818417193),
+                SolverSettings(modes=6))
+    assert sol.stop_reason == 'free_surface_contact', sol.message
+    assert sol.regime[-1] == 'brillouin_villat'
+    # the root: E = 0 (its tolerance; measured -3.9e-10) with d2' small and positive, 5.6e-4
+    # behind d2 (measured d1 = 0.926118, d2' = 0.0038)
+    assert 0.9260 < sol.d1[-1] < 0.9262 < sol.d2[-1]
+    assert abs(sol.e[-1]) < 1e-8 and 0.0 < sol.dd2[-1] < 0.01
+
+
+def test_no_separation_point_on_the_last_wetted_length_is_the_plate_exit():
+    # 11.28 deg, 24.79, 3.33 m/s, M = 10, ventilated (a review's sweep): at t = 0.72789 the
+    # wetted length is 1.2e-4 (below driver.EXIT_LENGTH, closing: d2' = 0.44 < 1) and E > 0
+    # over all of it (sampled at 4000 points a step later: 0.008 to 0.43, no root, measured):
+    # the water leaves it at once. A "no Brillouin-Villat root" there is the plate's exit; at a
+    # longer wetted length it stays a numerical failure
+    sol = solve(ImpactProblem(angle_deg=11.275717120307336, horizontal_speed=24.791639411001782,
+                              vertical_speed=3.330756754112018), SolverSettings(modes=10))
+    assert sol.stop_reason == 'plate_exit', sol.message
+    assert 'no separation point on the last wetted length' in sol.message
+    assert sol.d2[-1] - sol.d1[-1] < driver.EXIT_LENGTH
+    assert sol.t[-1] <= sol.stop_time <= sol.t[-1] + sol.step_nominal

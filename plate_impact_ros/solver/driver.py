@@ -17,7 +17,7 @@ import numpy as np
 
 from plate_impact_ros.solver import checks, free_surface, records
 from plate_impact_ros.solver.events import advance, commit, end_stop, interpolate, step_size
-from plate_impact_ros.solver.failures import check_evaluation, NumericalFailure
+from plate_impact_ros.solver.failures import check_evaluation, NoSeparationPoint, NumericalFailure
 from plate_impact_ros.solver.integrator import (
     END_LANDING, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper, TRAILING_EDGE,
     WAGNER_REAR)
@@ -272,6 +272,17 @@ class Integration:
                     self.stream.push(STREAM_STEPS, self.final_until())   # up to the last check
         except StreamError as failure:
             self.stop('numerical_failure', self.t, str(failure))
+        except NoSeparationPoint as failure:
+            ev = self.ev
+            last = self.recorder.scalars[self.recorder.count - 1, 0]
+            if ev.d2 - ev.d1 < EXIT_LENGTH and not last > self.t and failure.t >= self.t:
+                # the last wetted length below the exit length, and no separation point on
+                # it: the water leaves it at once, the plate leaves the water
+                self.stop('plate_exit', failure.t,
+                          records.detachment_message(ev, self.t, failure))
+            else:
+                self.stop('numerical_failure', self.t,
+                          records.failure_message(failure, self.t, ev, self.regime))
         except Exception as failure:  # noqa: B902 - contract: solve never raises once started
             self.stop('numerical_failure', self.t,
                       records.failure_message(failure, self.t, self.ev, self.regime))

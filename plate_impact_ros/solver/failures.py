@@ -25,13 +25,26 @@ class NumericalFailure(RuntimeError):
     @classmethod
     def no_root(cls, t, low, d2):
         """Return the failure when ``E > 0`` up to ``d2`` (no Brillouin-Villat root)."""
-        return cls(f'no Brillouin-Villat root E(d1) = 0 in ({low:.6g}, {d2:.6g}) at '
-                   f't = {t:.6g}: E > 0 on the whole wetted interval')
+        return NoSeparationPoint(t, low, d2)
 
     @classmethod
     def not_converged(cls, t):
         """Return the failure when the bracketing solve of ``E = 0`` did not converge."""
         return cls(f'Brillouin-Villat root did not converge at t = {t:.6g}')
+
+
+class NoSeparationPoint(NumericalFailure):
+    """``E > 0`` from ``low`` (the last wake node or the trailing edge) up to ``d2`` at ``t``.
+
+    The Brillouin-Villat search found no root (eq. 23) ahead: the water would leave the whole
+    wetted interval ahead of ``low`` at once. ``driver`` stops such a run with ``plate_exit``
+    where the wetted length is below its exit length; elsewhere it is a failure.
+    """
+
+    def __init__(self, t, low, d2):
+        super().__init__(f'no Brillouin-Villat root E(d1) = 0 in ({low:.6g}, {d2:.6g}) at '
+                         f't = {t:.6g}: E > 0 on the whole wetted interval')
+        self.t, self.low, self.d2 = float(t), float(low), float(d2)
 
 
 def raise_failure(status, kind):

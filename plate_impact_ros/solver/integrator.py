@@ -47,7 +47,8 @@ accepted shorter step the driver bounds the next step by it (bisection on the br
 Stops (in ``driver``): ``alpha < 0`` (``a_1 < 0``), ``d2 >= t + 1`` (wetted region reaches
 the leading edge), the free surface touching the dry plate ahead of ``d2``
 (``free_surface_contact``), the wetted region closing (``plate_exit``: the plate leaves the
-water, possible for small V as the paper notes), the forward contact point ceasing to
+water, possible for small V as the paper notes; also where no separation point is left on a
+wetted length below ``driver.EXIT_LENGTH``), the forward contact point ceasing to
 advance (``entry_end``: ``d2'`` through zero, located as a regime switch; the exit that
 begins there is not modelled), ``t_end``, or a diagnosed numerical failure; the stop time
 is interpolated linearly between the last two steps (extrapolated for the closing region;

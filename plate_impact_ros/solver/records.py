@@ -106,6 +106,13 @@ def front_stop_message(ev, t, stop_time):
             f'modelled')
 
 
+def detachment_message(ev, t, failure):
+    """Message of a ``plate_exit`` stop where no separation point is left on the wetted length."""
+    return (f'no separation point on the last wetted length ({ev.d2 - ev.d1:.2e} at t = {t:.6g}, '
+            f'd2 = {ev.d2:.6f}): E > 0 from {failure.low:.6f} to d2 at t = {failure.t:.6g}, so '
+            f'the water leaves it at once and the plate leaves the water')
+
+
 def ventilation_outputs(samples, switches):
     """Return ``t0_separation`` and ``wetted_length_max``.
 

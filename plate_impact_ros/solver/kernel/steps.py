@@ -33,6 +33,10 @@ OK, OUT_OF_DOMAIN, SINGULAR, NO_INTERVAL, NO_ROOT, NOT_CONVERGED = 0, 1, 2, 3, 4
 # points evenly in u and the first sign change bracketed (E can dip below zero and rise
 # again between two doublings: a root the doubling steps over, docs/validation.md)
 BRACKET_SCAN = 64
+# between two points of that scan where R2 turns negative, d2' = K(d2)/R2 has a pole, and E
+# (eq. 21; its term -d2' K(d2) / (2 delta) is -K(d2)^2 / (2 delta R2)) falls to -inf before
+# it: the root just before the pole can lie between two points (_before_the_pole)
+POLE_BISECTIONS = 60
 
 
 # ``hydro.packed_constants``' layout: sizes, then where each part of ``packed`` starts
@@ -184,6 +188,31 @@ def _first_trial(e_low, slope, u_small, u_max):
 
 
 @compiled()
+def _before_the_pole(t, a, ad, d2, low, u_lo, u_hi, wake, blocks, constants, status):
+    """Return ``(found, u, E)``: ``E <= 0`` with ``R2 > 0`` just before a pole of ``d2'``.
+
+    ``R2`` (``out[4]``, eq. 18 differentiated) is positive at ``u_lo`` and not at ``u_hi``:
+    bisect on its sign until a midpoint on the pole's near side has ``E <= 0``, at most
+    ``POLE_BISECTIONS`` times. Not found: ``E`` stays positive up to the pole (or a failure,
+    in ``status``). (Measured: 14.31 deg, 13.59, 6.15 m/s, pitch rate 2.92 rad/s, M = 6,
+    ventilated, at t = 0.9165: E > 0 from the last wake node to d1 = 0.926131 and below zero
+    only from there to the pole at 0.926155, 4e-3 of u_max wide, between two of the 64.)
+    """
+    for _ in range(POLE_BISECTIONS):
+        mid = 0.5 * (u_lo + u_hi)
+        out_m = _kutta_eval(t, a, ad, d2, low + mid * mid, wake, blocks, constants, status)
+        if status[0] != OK:
+            return False, mid, math.nan
+        if out_m[4] > 0.0:
+            if out_m[6] <= 0.0:
+                return True, mid, out_m[6]
+            u_lo = mid
+        else:
+            u_hi = mid
+    return False, u_lo, math.nan
+
+
+@compiled()
 def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, status, tol):
     """``Stepper.brillouin_villat_root``: returns ``(regime code, d1, out)``.
 
@@ -238,7 +267,7 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
             hi_u, hi_e = trial, out_t[6]
     if math.isnan(hi_u):
         # E > 0 at every doubling: its first root may lie between two of them
-        lo_u, lo_e = u_small, out_small[6]
+        lo_u, lo_e, lo_r2 = u_small, out_small[6], out_small[4]
         for i in range(1, BRACKET_SCAN + 1):
             trial = u_small + (u_max - u_small) * i / BRACKET_SCAN
             out_t = _kutta_eval(t, a, ad, d2, low + trial * trial, wake, blocks, constants,
@@ -248,7 +277,16 @@ def _brillouin_villat_root(t, a, ad, d2, low, guess, wake, blocks, constants, st
             if out_t[6] <= 0.0:
                 hi_u, hi_e = trial, out_t[6]
                 break
-            lo_u, lo_e = trial, out_t[6]
+            if lo_r2 > 0.0 and not out_t[4] > 0.0:
+                # a pole of d2' between the two points: E < 0 just before it?
+                found, u_p, e_p = _before_the_pole(t, a, ad, d2, low, lo_u, trial, wake,
+                                                   blocks, constants, status)
+                if status[0] != OK:
+                    return WAGNER_REAR_CODE, math.nan, out_t
+                if found:
+                    hi_u, hi_e = u_p, e_p
+                    break
+            lo_u, lo_e, lo_r2 = trial, out_t[6], out_t[4]
         if math.isnan(hi_u):
             status[0], status[1], status[2], status[3] = NO_ROOT, t, low, d2
             return WAGNER_REAR_CODE, math.nan, out_t
