@@ -23,11 +23,6 @@ class NumericalFailure(RuntimeError):
                    f'{low:.6g} (last wake node or trailing edge) is not below d2 = {d2:.6g}')
 
     @classmethod
-    def no_root(cls, t, low, d2):
-        """Return the failure when ``E > 0`` up to ``d2`` (no Brillouin-Villat root)."""
-        return NoSeparationPoint(t, low, d2)
-
-    @classmethod
     def not_converged(cls, t):
         """Return the failure when the bracketing solve of ``E = 0`` did not converge."""
         return cls(f'Brillouin-Villat root did not converge at t = {t:.6g}')
@@ -60,7 +55,7 @@ def raise_failure(status, kind):
     if failure == kernel.NO_INTERVAL:
         raise NumericalFailure.no_interval(t, x1, x2)
     if failure == kernel.NO_ROOT:
-        raise NumericalFailure.no_root(t, x1, x2)
+        raise NoSeparationPoint(t, x1, x2)
     raise NumericalFailure.not_converged(t)
 
 
