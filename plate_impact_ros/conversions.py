@@ -454,11 +454,11 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
     elif not math.isfinite(ratio) or ratio > 1.0 or ratio >= warn_fraction or warnings:
         # what the level is for, and a run stopped at t_end (checks.truncation_note: its
         # peaks are the run's so far) said whatever else is
+        above = not math.isfinite(ratio) or ratio > 1.0
         cut = any(note.startswith(TRUNCATION_NOTE) for note in warnings)
         doubtful = any(not note.startswith(TRUNCATION_NOTE) for note in warnings)
-        level = (DiagnosticStatus.ERROR if not math.isfinite(ratio) or ratio > 1.0
-                 else DiagnosticStatus.WARN)
-        kinds = (['peak stress above yield'] if level == DiagnosticStatus.ERROR else
+        level = DiagnosticStatus.ERROR if above else DiagnosticStatus.WARN
+        kinds = (['peak stress above yield'] if above else
                  ['peak stress near yield'] if ratio >= warn_fraction else
                  ['linear theory doubtful'] if doubtful else [])
         text = ', '.join(kinds + (['cut at solver.t_end'] if cut else [])) + ': ' + text

@@ -218,8 +218,8 @@ def truncation_note(solution):
     last = len(solution) - 1
     rising = []
     for name, series in (('force', solution.force), ('bending stress', solution.sigma_max)):
-        finite = np.where(np.isfinite(series), np.abs(series), -np.inf)
-        if int(np.argmax(finite)) == last:
+        usable = solution._usable(np.abs(series))      # the peak searches' finite samples
+        if usable is not None and int(np.argmax(usable)) == last:
             rising.append(name)
     t_end = solution.settings.t_end
     wetted = float(solution.d2[last] - solution.d1[last])
