@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.solver import (checks, driver, events, free_surface, ImpactProblem,
-                                     SolverSettings, solve)
+                                     SolverSettings, solve, stops)
 from plate_impact_ros.solver.failures import NumericalFailure
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
 from plate_impact_ros.solver.driver import integrate
@@ -236,21 +236,21 @@ def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end(
     i = int(np.argmin(np.abs(sol.t - 0.6577583349425697)))
     assert sol.t[i] == pytest.approx(0.6577583349425697, abs=1e-12)
     jump = SimpleNamespace(dd2=sol.dd2[i])
-    assert not driver._front_stop_on_trend(jump, 8.8e-4, sol.dd2[i - 1], sol.t[i] - sol.t[i - 1])
+    assert not stops.front_stop_on_trend(jump, 8.8e-4, sol.dd2[i - 1], sol.t[i] - sol.t[i - 1])
     # the entry's end itself: d2' at the last state is 0.11 of the last step's fall over the
     # located step (measured), within FRONT_STOP_TREND = 4
     calls = []
-    checked = driver._front_stop_on_trend
+    checked = stops.front_stop_on_trend
 
     def recorded(*args):
         calls.append(checked(*args))
         return calls[-1]
 
-    driver._front_stop_on_trend = recorded
+    stops.front_stop_on_trend = recorded
     try:
         end = solve(_front_stop_case(), SolverSettings(modes=3, ventilation=False))
     finally:
-        driver._front_stop_on_trend = checked
+        stops.front_stop_on_trend = checked
     assert end.stop_reason == 'entry_end' and calls == [True]
 
 

@@ -19,7 +19,8 @@ Modules: ``nondim`` (groups and scales), ``checks`` (input validation, warnings)
 (eqs. 24-29), ``chebyshev`` (quadrature, Hilbert transforms), ``wake`` (splines, product
 integration), ``hydro`` (eqs. 13-21, 30-31), ``kernel`` (compiled evaluation and steps),
 ``selfsimilar`` (the closed-form start), ``integrator`` (the time stepper and regimes),
-``free_surface`` (eqs. 11, 22, the elevation), ``driver`` (``solve``: steps, events, stops),
+``free_surface`` (eqs. 11, 22, the elevation), ``driver`` (``solve``: the loop of steps and
+passes), ``events`` (a step's size, switch and commit), ``stops`` (how a step ends the impact),
 ``solution``.
 """
 

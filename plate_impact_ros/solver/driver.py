@@ -1,8 +1,8 @@
 """``solve(problem, settings)``: run one impact from the self-similar start to a stop reason.
 
 The loop around ``integrator.Stepper`` (``Integration``): compiled runs of plain steps and
-the steps they leave to it (their size, switch and commit in ``events``), the free-surface
-checks, the passes that locate a contact, stop reasons with interpolated stop times and
+the steps they leave to it (their size, switch and commit in ``events``; the stops they end
+the impact with in ``stops``), the free-surface checks, the passes that locate a contact and
 pressure snapshots; the output samples are kept and handed out by ``samples``.
 It never raises for a numerical failure: ``stop_reason = 'numerical_failure'`` and
 ``message`` say what happened. Input errors raise ``SolverInputError`` before anything is
@@ -15,8 +15,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from plate_impact_ros.solver import checks, free_surface, records
-from plate_impact_ros.solver.events import advance, commit, end_stop, interpolate, step_size
+from plate_impact_ros.solver import checks, free_surface, records, stops
+from plate_impact_ros.solver.events import advance, commit, step_size
 from plate_impact_ros.solver.failures import check_evaluation, NoSeparationPoint, NumericalFailure
 from plate_impact_ros.solver.integrator import (
     END_LANDING, CORRECTOR_POINTS, D2_STEP_FRACTION, EVENT_REFINEMENT, Stepper, TRAILING_EDGE,
@@ -34,7 +34,6 @@ D2_RATE_DIVERGED = 1e4
 D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part of the time
 D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)
 MIN_STEP = 1e-10
-FRONT_STOP_TREND = 4.0    # d2' falls to zero within this many last steps' falls
 LANDING_TOL = 1e-12
 KEEP_STEPS = 128          # the longest compiled run: a second pass's kept state is not far back
 # the rules of this loop that kernel.kutta_run and kernel.rear_run apply to their plain steps
@@ -69,45 +68,6 @@ class LoopState(NamedTuple):
     edge_check: float
     violations: int
     last_violation: list
-
-
-def _front_stops(ev, ev_new, regime, regime_new):
-    """Return whether a step from ``ev`` to ``ev_new`` has its forward contact point stop.
-
-    ``d2'`` falls from a moderate positive value (at most ``D2_RATE_LARGE``: not a turning
-    point's pole) to zero or below at the step's end, within one regime. Wagner's condition
-    at the forward contact point (eq. 18 differentiated, model.md 1.5) describes an
-    advancing contact point only: at ``d2' = 0`` the water entry ends
-    (``records.front_stop_message``).
-    """
-    return (regime_new == regime and 0.0 < ev.dd2 <= D2_RATE_LARGE
-            and math.isfinite(ev_new.dd2) and ev_new.dd2 <= 0.0)
-
-
-def _front_stop_on_trend(ev, dt, previous_dd2, dt_previous):
-    """Return whether ``d2'``'s fall to zero within ``dt`` continues the last step's trend.
-
-    The step before fell at ``(previous_dd2 - d2') / dt_previous``; at that rate ``d2'``
-    reaches zero within ``FRONT_STOP_TREND dt``. A fall that the trend does not predict (a
-    long step's ``d2' < 0`` just after a jump of ``d1``: 3.94 deg, 40.3, 1.92 m/s, M = 3,
-    ventilated, at the events' resolution 1 of the step) is not a stop but an unresolved
-    step: ``check_evaluation`` names it.
-    """
-    fall = (previous_dd2 - ev.dd2) / dt_previous
-    return math.isfinite(fall) and ev.dd2 <= FRONT_STOP_TREND * fall * dt
-
-
-def _pole_time(t0, rate0, t1, rate1):
-    """Return the time where ``d2'`` extrapolates to infinity, or ``inf`` if it does not grow.
-
-    At a Wagner turning point ``R2 -> 0`` linearly in time, ``d2' = K(d2)/R2`` grows like
-    ``(t* - t)^(-1/2)`` (``d2(t)`` has a vertical tangent; the fitted exponent is in
-    ``test_solver_robustness.py``), so ``1/d2'^2`` is extrapolated linearly from the last two
-    samples to zero.
-    """
-    if not (rate1 > D2_RATE_LARGE and rate1 > rate0 > 0.0 and t1 > t0):
-        return math.inf
-    return interpolate(t0, rate0 ** -2, t1, rate1 ** -2)
 
 
 def solve(problem, settings, pressure_times=(), free_surface_times=(), on_samples=None):
@@ -273,16 +233,10 @@ class Integration:
         except StreamError as failure:
             self.stop('numerical_failure', self.t, str(failure))
         except NoSeparationPoint as failure:
-            ev = self.ev
             last = self.recorder.scalars[self.recorder.count - 1, 0]
-            if ev.d2 - ev.d1 < EXIT_LENGTH and not last > self.t and failure.t >= self.t:
-                # the last wetted length below the exit length, and no separation point on
-                # it: the water leaves it at once, the plate leaves the water
-                self.stop('plate_exit', failure.t,
-                          records.detachment_message(ev, self.t, failure))
-            else:
-                self.stop('numerical_failure', self.t,
-                          records.failure_message(failure, self.t, ev, self.regime))
+            stop = stops.detachment_exit(self.t, self.ev, last, failure, EXIT_LENGTH)
+            self.stop(*(stop or ('numerical_failure', self.t, records.failure_message(
+                failure, self.t, self.ev, self.regime))))
         except Exception as failure:  # noqa: B902 - contract: solve never raises once started
             self.stop('numerical_failure', self.t,
                       records.failure_message(failure, self.t, self.ev, self.regime))
@@ -378,7 +332,8 @@ class Integration:
         stepper, step = self.stepper, self.step
         t, ev, regime = self.t, self.ev, self.regime
         dt = step_size(stepper, t, ev, regime, self.rate, self.rules)
-        pole = _pole_time(t - self.dt_previous, self.previous_dd2, t, ev.dd2)
+        pole = stops.pole_time(t - self.dt_previous, self.previous_dd2, t, ev.dd2,
+                               D2_RATE_LARGE)
         if pole - t < step / stepper.event_refinement:
             # the pole of d2' is located to the resolution of a regime switch
             self.stop('free_surface_contact', pole, records.turning_point_message(ev, t, pole))
@@ -402,32 +357,24 @@ class Integration:
             # changed (a mismatch is not expected: then the step is taken from scratch)
             dt, first = (first[-2], first) if first[-1] == dt else (dt, None)
         ev_new, regime_new, dt = advance(stepper, t, ev, regime, dt, step, self.rate, first)
-        front_stops = _front_stops(ev, ev_new, regime, regime_new)
+        front_stops = stops.front_stops(ev, ev_new, regime, regime_new, D2_RATE_LARGE)
         while front_stops and dt > step / stepper.event_refinement:
-            # the forward contact point stops within the step (d2' falls through zero, not
-            # at a turning point's pole): located as a regime switch is, halved until a
-            # step does not reach it (then the bracket bounds the next) or is that short
+            # the forward contact point stops within the step: located as a regime switch
+            # is, halved until a step does not reach it (then the bracket bounds the next)
+            # or is that short
             ev_new, regime_new, dt = advance(stepper, t, ev, regime, 0.5 * dt, step,
                                              self.rate)
-            front_stops = _front_stops(ev, ev_new, regime, regime_new)
-        if front_stops and _front_stop_on_trend(ev, dt, self.previous_dd2, self.dt_previous):
-            # located to the events' resolution: the water entry ends (Wagner's condition
-            # is that of an advancing contact point); the state before the step is the last
-            stop_time = interpolate(t, ev.dd2, t + dt, ev_new.dd2)
-            self.stop('entry_end', stop_time, records.front_stop_message(ev, t, stop_time))
+            front_stops = stops.front_stops(ev, ev_new, regime, regime_new, D2_RATE_LARGE)
+        if front_stops and stops.front_stop_on_trend(ev, dt, self.previous_dd2,
+                                                     self.dt_previous):
+            # located to the events' resolution: the state before the step is the last
+            self.stop(*stops.entry_end(t, ev, ev_new, dt))
             return STOP
         self.bracket = dt if (dt < attempted and regime_new == regime) else None
-        if ev.dd2 > D2_RATE_LARGE and (not 0.0 < ev_new.dd2 < D2_RATE_DIVERGED
-                                       or ev_new.d2 <= ev.d2):
-            # Wagner turning point (R2 -> 0): d2' diverges, the free surface meets the
-            # dry plate ahead of d2 over a finite length at once. A step across the pole
-            # ends with d2' negative, huge, or d2 moved backwards (the stage past the pole
-            # had d2' < 0).
-            stop_time = _pole_time(t - self.dt_previous, self.previous_dd2, t, ev.dd2)
-            if not t <= stop_time <= t + dt:
-                stop_time = t + dt if ev_new.d2 <= ev.d2 else t
-            self.stop('free_surface_contact', stop_time,
-                      records.turning_point_message(ev, t, stop_time))
+        stop = stops.turning_point_stop(t, ev, ev_new, dt, pole, D2_RATE_LARGE,
+                                        D2_RATE_DIVERGED)
+        if stop is not None:
+            self.stop(*stop)
             return STOP
         check_evaluation(ev_new)
         self.previous_dd2, self.dt_previous = ev.dd2, dt
@@ -442,11 +389,11 @@ class Integration:
     def after_step(self, dt):
         """Apply what follows an accepted step of ``python_step``; return its outcome.
 
-        The end stops (``events.end_stop``), the outputs at a landed target, the rear episodes of
+        The end stops (``stops.end_stop``), the outputs at a landed target, the rear episodes of
         eq. (12), a landed contact, the free-surface check, ``t_end`` and the step limit.
         """
         stepper, t, ev = self.stepper, self.t, self.ev
-        stop = end_stop(stepper, self.previous, ev, dt, self.rules)
+        stop = stops.end_stop(stepper, self.previous, ev, dt, self.rules)
         if stop is not None:
             self.stop(*stop)
             if stop[0] != 'plate_exit':
@@ -527,7 +474,7 @@ class Integration:
             stop_time = t
             last_check = self.last_check
             if last_check is not None:
-                stop_time = (interpolate(last_check[0], last_check[1], t, first['gap'])
+                stop_time = (stops.interpolate(last_check[0], last_check[1], t, first['gap'])
                              if last_check[1] > 0.0 else last_check[0])
             return stop_time, (f'free surface touches the dry plate ahead of the wetted part '
                                f'at t = {stop_time:.5f} (checked at t = {t:.5f}: x = '

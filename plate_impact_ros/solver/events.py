@@ -7,8 +7,8 @@ rear Wagner condition from the step's start (eq. 17), the separation point reach
 trailing edge, or the Kutta retry of ``try_kutta`` (Kutta + E = 0 ahead of ``d1``, the
 paper's jump; the "creep" rule where no root exists, ``docs/rear_fold.md``). The compiled
 runs (``kernel.kutta_run``, ``rear_run``) halve their plain steps the same way and hand the
-first other step here unapplied. ``commit`` applies an accepted step to the stepper, and
-``end_stop`` names the stop it ends the impact with (``kernel._end_of_impact``).
+first other step here unapplied. ``commit`` applies an accepted step to the stepper; the
+stops a step ends the impact with are ``stops.py``'s.
 """
 
 from plate_impact_ros.solver import kernel, records
@@ -172,38 +172,3 @@ def commit(stepper, t, ev, regime, ev_new, regime_new, dt, violations):
         rate = ev_new.dd1
     stepper.remember(regime_new, ev_new, regime_new == regime)
     return ev_new, rate
-
-
-def end_stop(stepper, previous, ev, dt, rules):
-    """Return ``(stop_reason, stop_time, message)`` if the step to ``ev`` ends the impact.
-
-    ``kernel._end_of_impact``'s stops (the compiled runs leave a step that ends the impact
-    to the driver): ``alpha_negative`` and ``leading_edge_wetted`` interpolated between the two
-    states (the caller drops the step past them), ``plate_exit`` extrapolated to a closed
-    wetted region. None otherwise.
-    """
-    t = ev.t
-    shrink = (ev.dd1 if ev.dd1 is not None else (ev.d1 - previous.d1) / dt) - ev.dd2
-    end = kernel._end_of_impact(t, ev.d1, ev.d2, ev.a[1], shrink, stepper.step_nominal, rules)
-    if end == kernel.ALPHA_END:
-        stop_time = interpolate(previous.t, previous.a[1], t, ev.a[1])
-        return ('alpha_negative', stop_time,
-                f'mean angle alpha became negative at t = {stop_time:.5f}')
-    if end == kernel.EXIT_END:
-        stop_time = t + (ev.d2 - ev.d1) / shrink
-        return ('plate_exit', stop_time,
-                f'the wetted region closes (d2 - d1 = {ev.d2 - ev.d1:.2e} shrinking at '
-                f'{shrink:.3g}): the plate leaves the water at t = {stop_time:.5f}')
-    if end == kernel.EDGE_END:
-        stop_time = interpolate(previous.t, previous.d2 - previous.t - 1.0, t,
-                                ev.d2 - t - 1.0)
-        return ('leading_edge_wetted', stop_time,
-                f'wetted region reached the leading edge at t = {stop_time:.5f}')
-    return None
-
-
-def interpolate(t0, f0, t1, f1):
-    """Return where the line through ``(t0, f0)`` and ``(t1, f1)`` is zero (``t1`` if flat)."""
-    if f1 == f0:
-        return t1
-    return t0 + (t1 - t0) * f0 / (f0 - f1)

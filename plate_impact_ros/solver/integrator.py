@@ -53,7 +53,7 @@ advance (``entry_end``: ``d2'`` through zero, located as a regime switch; the ex
 begins there is not modelled), ``t_end``, or a diagnosed numerical failure; the stop time
 is interpolated linearly between the last two steps (extrapolated for the closing region;
 for ``entry_end`` the zero of ``d2'`` within the located step past the last state; at a
-Wagner turning point ``1/d2'^2`` is extrapolated to zero, ``driver._pole_time``).
+Wagner turning point ``1/d2'^2`` is extrapolated to zero, ``stops.pole_time``).
 """
 
 import math

@@ -92,7 +92,7 @@ def _end_of_impact(t, d1, d2, a1, shrink, step, rules):
     shrink step / rules[4])`` with ``shrink = d1' - d2'`` (``plate_exit``: ``Delta d2 <= 0.1
     (d2 - d1)`` refines the steps on the way, and a small wetted length that closes later,
     e.g. a tiny early wetted region, is followed further); the wetted region at the leading
-    edge, ``d2 - t >= 1`` (``leading_edge_wetted``). ``events.end_stop`` and the runs'
+    edge, ``d2 - t >= 1`` (``leading_edge_wetted``). ``stops.end_stop`` and the runs'
     ``_plain_after`` call it.
     """
     if a1 < 0.0:
