@@ -12,6 +12,7 @@ event resolution instead of extrapolated from a wetted length of 1e-3.
 """
 
 import math
+import os
 import re
 from types import SimpleNamespace
 
@@ -20,7 +21,7 @@ import pytest
 
 from plate_impact_ros.solver import (checks, driver, events, free_surface, ImpactProblem,
                                      SolverSettings, solve, stops)
-from plate_impact_ros.solver.failures import NumericalFailure
+from plate_impact_ros.solver.failures import NoSeparationPoint, NumericalFailure
 from plate_impact_ros.solver.hydro import HydroModel, StateOutOfDomain
 from plate_impact_ros.solver.driver import integrate
 from plate_impact_ros.solver.integrator import EVENT_REFINEMENT, Stepper
@@ -642,34 +643,100 @@ def test_a_start_state_that_fails_is_a_numerical_failure_with_no_samples():
     assert all(math.isnan(value) for value in solution.peak_force() + solution.peak_stress())
 
 
+DATA = os.path.join(os.path.dirname(__file__), 'data')
+
+
+def _stage_state(name, problem, settings, dt):
+    """Return ``(stepper, t, a, a', d2, state)`` at a stage ``dt`` after a stored last state.
+
+    ``data/<name>_state.npz``: the last accepted state of a run before the step whose search
+    failed (t, a, a', a'', d1, d2, d2' and the wake's nodes), written from that run on
+    2026-12-25 (the code at 5b7e80f). The stage's state is its Taylor polynomial; the wake
+    is integrated node by node (no far blocks), so the search's inputs are the same on every
+    machine to round-off.
+    """
+    state = np.load(os.path.join(DATA, f'{name}_state.npz'))
+    stepper = Stepper(problem, settings, checks.check_inputs(problem, settings))
+    stepper.compress = False
+    for x, phi, big_a in zip(state['x'], state['phi'], state['big_a']):
+        stepper.wake.append(float(x), float(phi), float(big_a))
+    a = state['a'] + state['ad'] * dt + 0.5 * state['add'] * dt * dt
+    ad = state['ad'] + state['add'] * dt
+    d2 = float(state['d2'] + state['dd2'] * dt)
+    return stepper, float(state['t']) + dt, a, ad, d2, state
+
+
+def _sampled(stepper, t, a, ad, d2, low, count=4000):
+    """Return ``d1`` at ``count`` points of ``(low, d2)`` (denser at ``low``) and E, R2 there."""
+    d1 = low + (d2 - low) * np.linspace(0.0, 1.0, count + 1)[1:-1] ** 2
+    evs = [stepper.kutta_eval(t, a, ad, d2, x) for x in d1]
+    return d1, np.array([ev.e for ev in evs]), np.array([ev.r2 for ev in evs])
+
+
+POLE_CASE = ImpactProblem(angle_deg=14.313831836686294, horizontal_speed=13.588876604721145,
+                          vertical_speed=6.152704636227236, pitch_rate=2.9176779818417193)
+
+
 def test_a_brillouin_villat_root_just_before_a_pole_of_d2_rate_is_found():
     # 14.31 deg, 13.59, 6.15 m/s, pitch rate 2.92 rad/s, M = 6, ventilated (a sweep of 600
-    # random impacts): near its end (wetted length 0.0033) E > 0 from the last wake node up
-    # to d1 = 0.926131 and below zero only from there to a pole of d2' = K(d2)/R2 at
-    # 0.926155, a band 4e-3 of u_max wide that the bracket's 64 points in u stepped over:
-    # "no Brillouin-Villat root, E > 0 on the whole wetted interval" (numerical_failure).
-    # Where R2 turns negative between two points the search bisects to the pole's near side
-    # (kernel steps._before_the_pole) and finds the root there
-    sol = solve(ImpactProblem(angle_deg=14.313831836686294, horizontal_speed=13.588876604721145,
-                              vertical_speed=6.152704636227236, pitch_rate=2.9176779818417193),
-                SolverSettings(modes=6))
-    assert sol.stop_reason == 'free_surface_contact', sol.message
-    assert sol.regime[-1] == 'brillouin_villat'
-    # the root: E = 0 (its tolerance; measured -3.9e-10) with d2' small and positive, 5.6e-4
-    # behind d2 (measured d1 = 0.926118, d2' = 0.0038)
-    assert 0.9260 < sol.d1[-1] < 0.9262 < sol.d2[-1]
-    assert abs(sol.e[-1]) < 1e-8 and 0.0 < sol.dd2[-1] < 0.01
+    # random impacts): near its end (wetted length 0.0033) a stage 4.4e-4 after t = 0.91607
+    # has E > 0 from the last wake node to d1 = 0.926131 and below zero only from there to a
+    # pole of d2' = K(d2)/R2 at 0.926155, a band 4e-3 of u_max wide that the bracket's 64
+    # points in u step over: "no Brillouin-Villat root" (numerical_failure). Where R2 turns
+    # negative between two points the search bisects to the pole's near side
+    # (kernel/steps.py's _before_the_pole) and finds the root there
+    stepper, t, a, ad, d2, state = _stage_state('pole', POLE_CASE, SolverSettings(modes=6),
+                                                4.4e-4)
+    low = float(state['x'][-1])
+    u_max = math.sqrt(0.999 * (d2 - low))
+    u_small = math.sqrt(1e-12 * (d2 - low)) + 1e-7
+    scan = [stepper.kutta_eval(t, a, ad, d2, low + u * u) for u in
+            (u_small + (u_max - u_small) * i / 64 for i in range(1, 65))]
+    # the scan alone: E > 0 wherever R2 > 0, and R2 turns negative once (the pole)
+    assert all(ev.e > 0.0 for ev in scan if ev.r2 > 0.0)
+    assert sum(1 for one, two in zip(scan, scan[1:]) if one.r2 > 0.0 >= two.r2) == 1
+    regime, ev = stepper.brillouin_villat_root(t, a, ad, d2, low, None)
+    assert regime == 'brillouin_villat'
+    # the root: E = 0 (to the search's tolerance in u; measured -1.7e-7 against E's 2.5 of
+    # scale), R2 > 0 (0.49) and d2' small and positive (0.0037) ...
+    assert abs(ev.e) < 1e-5 and ev.r2 > 0.0 and 0.0 < ev.dd2 < 0.01
+    # ... where 4000 samples of E have their first fall through zero with R2 > 0
+    d1, e, r2 = _sampled(stepper, t, a, ad, d2, low)
+    first = np.nonzero((e[:-1] > 0.0) & (e[1:] <= 0.0) & (r2[1:] > 0.0))[0][0]
+    assert d1[first] <= ev.d1 <= d1[first + 1]
+    # the whole impact, whose path near its end is round-off's (a free-surface contact at
+    # 0.91687 here; under other arithmetic its wetted region closes first): a physical stop
+    sol = solve(POLE_CASE, SolverSettings(modes=6))
+    assert sol.stop_reason in ('free_surface_contact', 'plate_exit'), sol.message
+
+
+EXIT_CASE = ImpactProblem(angle_deg=11.275717120307336, horizontal_speed=24.791639411001782,
+                          vertical_speed=3.330756754112018)
 
 
 def test_no_separation_point_on_the_last_wetted_length_is_the_plate_exit():
-    # 11.28 deg, 24.79, 3.33 m/s, M = 10, ventilated (a review's sweep): at t = 0.72789 the
-    # wetted length is 1.2e-4 (below driver.EXIT_LENGTH, closing: d2' = 0.44 < 1) and E > 0
-    # over all of it (sampled at 4000 points a step later: 0.008 to 0.43, no root, measured):
-    # the water leaves it at once. A "no Brillouin-Villat root" there is the plate's exit; at a
-    # longer wetted length it stays a numerical failure
-    sol = solve(ImpactProblem(angle_deg=11.275717120307336, horizontal_speed=24.791639411001782,
-                              vertical_speed=3.330756754112018), SolverSettings(modes=10))
+    # 11.28 deg, 24.79, 3.33 m/s, M = 10, ventilated (a review's sweep): a stage 1e-4 after
+    # t = 0.727879, where the wetted length is 1.2e-4 (below driver.EXIT_LENGTH, closing: d2'
+    # = 0.44 < 1), has E > 0 over all of it: the water leaves it at once. A search without a
+    # root there is the plate's exit (stops.detachment_exit); on a longer wetted length a
+    # numerical failure
+    stepper, t, a, ad, d2, state = _stage_state('exit', EXIT_CASE, SolverSettings(modes=10),
+                                                1e-4)
+    d1, e, _r2 = _sampled(stepper, t, a, ad, d2, t)
+    assert e.min() > 0.0                                  # measured 0.008 to 0.43
+    with pytest.raises(NoSeparationPoint) as caught:
+        stepper.brillouin_villat_root(t, a, ad, d2, t, None)
+    last = stepper.kutta_eval(float(state['t']), state['a'], state['ad'], float(state['d2']),
+                              float(state['d1']))
+    assert last.d2 - last.d1 < driver.EXIT_LENGTH
+    stop = stops.detachment_exit(float(state['t']), last, float(state['t']), caught.value,
+                                 driver.EXIT_LENGTH)
+    assert stop[:2] == ('plate_exit', caught.value.t)
+    assert 'no separation point on the last wetted length' in stop[2]
+    assert stops.detachment_exit(float(state['t']), last, float(state['t']), caught.value,
+                                 1e-5) is None                  # a longer one than the exit's
+    # the whole impact: the plate's exit, by this stop or (under other arithmetic) by the
+    # closing region's a step later
+    sol = solve(EXIT_CASE, SolverSettings(modes=10))
     assert sol.stop_reason == 'plate_exit', sol.message
-    assert 'no separation point on the last wetted length' in sol.message
     assert sol.d2[-1] - sol.d1[-1] < driver.EXIT_LENGTH
-    assert sol.t[-1] <= sol.stop_time <= sol.t[-1] + sol.step_nominal
