@@ -64,7 +64,7 @@ COLUMN_TYPES = {
     'package_version': str, 'git_commit': str, 'kernel': str, 't_end': float,
     'dt_max': float, 'steps_per_period': float, 'dt': float, 'chebyshev_nodes': int,
     'event_refinement': int, 'dt_max_trailing_edge': float, 'rear_rule': str,
-    'frozen_mass_steps': int,
+    'frozen_mass_steps': int, 'contact_sweep': float,
 }
 COLUMNS = tuple(COLUMN_TYPES)
 
@@ -79,7 +79,7 @@ FAILURES = ('numerical_failure', ERROR, WORKER_LOST)
 #: field, its parameter ``SETTINGS_NAMES[field]``
 SETTINGS_COLUMNS = ('t_end', 'dt_max', 'steps_per_period', 'dt', 'chebyshev_nodes',
                     'event_refinement', 'dt_max_trailing_edge', 'rear_rule',
-                    'frozen_mass_steps')
+                    'frozen_mass_steps', 'contact_sweep')
 
 # varied parameters that already have a column of their own
 COLUMN_OF = {'impact.angle_deg': 'angle_deg',

@@ -158,6 +158,11 @@ SOLVER = (
                   'there the step resolves the modes and the wake, not the events; 0.0029 '
                   'halves the cost of an impact without early detachment '
                   '(docs/integrator2.md, the step)'),
+    ParameterSpec('solver.contact_sweep', float, 0.5, 0.0, 10.0, 'rad',
+                  'largest advance of the forward contact point in one step, as the phase '
+                  'lambda_(M-1) delta d2 of the highest retained elastic mode that it sweeps '
+                  '(0: no bound): the pressure moving over the mode shapes, the time scale '
+                  'of a fast slam, which T_2 does not bound (docs/integrator2.md, the step)'),
     ParameterSpec('solver.steps_per_period', float, 40.0, 10.0, 1000.0, '',
                   'time steps per resolved dry period: the first elastic one, T_2'),
     ParameterSpec('solver.dt', float, 0.0, 0.0, 1e-2, 'L/U',

@@ -118,6 +118,20 @@ def test_the_longer_step_until_the_first_switch_is_a_node_parameter(harness):
     assert h.node.get_parameter('solver.dt_max_trailing_edge').value == 0.0029
 
 
+def test_the_contact_sweep_bound_is_a_node_parameter(harness):
+    # solver.contact_sweep (docs/integrator2.md, the step): 0.5 rad by default, set over ROS
+    # and reaching the solver's settings, a negative value refused with the range, the old
+    # value kept
+    h = harness()
+    assert h.node.get_parameter('solver.contact_sweep').value == 0.5
+    result = h.node.set_parameters([Parameter('solver.contact_sweep', value=0.25)])[0]
+    assert result.successful and h.node.get_parameter('solver.contact_sweep').value == 0.25
+    result = h.node.set_parameters([Parameter('solver.contact_sweep', value=-1.0)])[0]
+    assert not result.successful and 'Min: 0.0, Max: 10.0' in result.reason
+    assert h.node.get_parameter('solver.contact_sweep').value == 0.25
+    assert SolverSettings.from_parameters({'solver.contact_sweep': 0.25}).contact_sweep == 0.25
+
+
 def test_integers_are_taken_where_floats_are_declared(harness):
     # plate.length: 3 in a file, or an integer in a live set, is 3.0 m
     import rclpy

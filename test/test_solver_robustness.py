@@ -448,8 +448,10 @@ def test_a_contact_between_two_checks_is_located_to_a_step():
 
 @pytest.mark.parametrize('problem, settings, first_stop', [
     # the contact at the first check, with no check passed before it: located from the start
+    # (without the contact's sweep bound: with it, this slam's steps, d2' = 60-122, are so
+    # short that its first pass stops only 4.7e-6 after the contact)
     (ImpactProblem(angle_deg=3.0, horizontal_speed=5.0, vertical_speed=20.0),
-     SolverSettings(modes=6), 'free_surface_contact'),
+     SolverSettings(modes=6, contact_sweep=0.0), 'free_surface_contact'),
     # a stop at alpha < 0 whose last state kept shows a contact that no check found
     (ImpactProblem(angle_deg=1.0, horizontal_speed=40.0, vertical_speed=1.0),
      SolverSettings(modes=6), 'alpha_negative'),

@@ -29,7 +29,7 @@ def register(subparsers):
                                 'solver.dt_max, solver.steps_per_period, solver.dt, '
                                 'solver.chebyshev_nodes, solver.event_refinement, '
                                 'solver.dt_max_trailing_edge, solver.rear_rule, '
-                                'solver.frozen_mass_steps')
+                                'solver.frozen_mass_steps, solver.contact_sweep')
     reproduce.add_argument('--quiet', action='store_true', help='no progress output')
     reproduce.set_defaults(func=run_reproduce)
 

@@ -165,12 +165,13 @@ def time_solve(settings, repeat, problem=None, cpu=None):
 def reference_settings(overrides, factor):
     """Return the high-resolution settings: ``steps_per_period`` x factor, largest steps / it.
 
-    ``dt_max`` and ``dt_max_trailing_edge`` are both divided by ``factor``.
+    ``dt_max``, ``dt_max_trailing_edge`` and ``contact_sweep`` are all divided by ``factor``.
     """
     base = SolverSettings(**overrides)
     refined = dict(overrides, steps_per_period=base.steps_per_period * factor,
                    dt_max=base.dt_max / factor,
-                   dt_max_trailing_edge=base.dt_max_trailing_edge / factor)
+                   dt_max_trailing_edge=base.dt_max_trailing_edge / factor,
+                   contact_sweep=base.contact_sweep / factor)
     return SolverSettings(**refined)
 
 

@@ -194,7 +194,8 @@ def ladder_settings(problem, overrides, levels, ratio=2.0, start=0):
     """Return ``[(level, step, settings dict)]``: fixed steps ``h_0 / ratio^k``.
 
     ``h_0`` is the nominal step of ``SolverSettings(**overrides)`` for ``problem``;
-    ``max_steps`` grows with the refinement so that no level is refused by it.
+    ``max_steps`` grows with the refinement so that no level is refused by it, and the
+    contact's sweep bound (``contact_sweep``, a step bound too) shrinks with it.
     """
     base = normalise_overrides(overrides)
     settings = SolverSettings(**base)
@@ -204,7 +205,8 @@ def ladder_settings(problem, overrides, levels, ratio=2.0, start=0):
         factor = ratio ** level
         step = h0 / factor
         values = dict(base, dt=step, max_steps=max(settings.max_steps,
-                                                   int(math.ceil(settings.max_steps * factor))))
+                                                   int(math.ceil(settings.max_steps * factor))),
+                      contact_sweep=settings.contact_sweep / factor)
         out.append((level, step, values))
     return out
 

@@ -230,7 +230,8 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
         rungs = []
         for k in range(1, count + 1):
             finer = solve(problem, SolverSettings(**dict(
-                base, dt=step / 2 ** k, max_steps=2 ** k * settings.max_steps)))
+                base, dt=step / 2 ** k, max_steps=2 ** k * settings.max_steps,
+                contact_sweep=settings.contact_sweep / 2 ** k)))
             rungs.append((finer.stop_reason, len(finer.switches),
                           finer.peak_stress()[0]))
         half = rungs[0][:2]

@@ -39,7 +39,7 @@ PAPER_ELASTIC_MODES = 10          # "we use 8 elastic modes (M = 10)"
 ADJUSTABLE_SETTINGS = ('solver.t_end', 'solver.dt_max', 'solver.steps_per_period', 'solver.dt',
                        'solver.chebyshev_nodes', 'solver.event_refinement',
                        'solver.dt_max_trailing_edge', 'solver.rear_rule',
-                       'solver.frozen_mass_steps')
+                       'solver.frozen_mass_steps', 'solver.contact_sweep')
 
 
 @dataclass(frozen=True)
@@ -161,12 +161,14 @@ def half_step(case):
     The solver's step is ``dt`` if set, else ``min(dt_max, T_(M-1) / steps_per_period)``
     (``solver.checks.nominal_step``): halving ``dt``, ``dt_max`` and
     ``dt_max_trailing_edge`` (the step until the first switch, ``checks.trailing_edge_step``)
-    and doubling ``steps_per_period`` halves it in every case.
+    and doubling ``steps_per_period`` halves it in every case; ``contact_sweep`` (the bound on
+    the contact point's advance, ``checks.contact_advance``) is halved with it.
     """
     values = case.values()
     overrides = dict(case.overrides)
     overrides.update({'solver.dt': values['solver.dt'] / 2.0,
                       'solver.dt_max': values['solver.dt_max'] / 2.0,
                       'solver.dt_max_trailing_edge': values['solver.dt_max_trailing_edge'] / 2.0,
-                      'solver.steps_per_period': values['solver.steps_per_period'] * 2.0})
+                      'solver.steps_per_period': values['solver.steps_per_period'] * 2.0,
+                      'solver.contact_sweep': values['solver.contact_sweep'] / 2.0})
     return Case(case.name + '_half', case.label + ', half step', overrides, twin_of=case.name)

@@ -150,6 +150,22 @@ def trailing_edge_step(problem, settings, step):
     return max(step, min(settings.dt_max_trailing_edge, period / settings.steps_per_period))
 
 
+def contact_advance(problem, settings):
+    """Return the largest advance of the forward contact point ``d2`` in one step (0: none).
+
+    ``contact_sweep / lambda_(M-1)``: the pressure, singular at ``d2``, moves over the mode
+    shapes as ``d2`` advances, and the modal forcing varies on the time the contact point takes
+    to sweep the highest retained elastic mode's shape, ``1 / (lambda_(M-1) d2')``; a fast slam
+    has it far below ``T_2`` (``docs/integrator2.md`` section 2, "The step"). 0 for the rigid
+    plate (no elastic mode) or ``contact_sweep = 0``.
+    """
+    from plate_impact_ros.solver.modes import elastic_eigenvalues
+    if settings.modes <= 2 or not settings.contact_sweep > 0.0:
+        return 0.0
+    highest = float(elastic_eigenvalues(settings.modes, problem.supports)[-1])
+    return settings.contact_sweep / highest
+
+
 def check_inputs(problem, settings):
     """Raise ``SolverInputError`` for anything ``solve`` cannot start from; return the step.
 

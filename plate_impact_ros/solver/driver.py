@@ -180,7 +180,7 @@ class Integration:
         # this loop's rules as the compiled runs take them, with the stepper's own fractions
         self.rules = ((stepper.d2_step_fraction,) + RUN_RULES[1:4] + (stepper.event_refinement,)
                       + RUN_RULES[5:] + (stepper.leading_edge_fraction, stepper.alpha_fraction,
-                                         END_LANDING))
+                                         END_LANDING, stepper.d2_advance))
 
     def solution(self, warnings):
         """Run the passes from the self-similar start to the stop; return the ``Solution``."""

@@ -61,7 +61,7 @@ import math
 import numpy as np
 
 from plate_impact_ros.solver import free_surface, kernel
-from plate_impact_ros.solver.checks import trailing_edge_step
+from plate_impact_ros.solver.checks import contact_advance, trailing_edge_step
 from plate_impact_ros.solver.failures import raise_failure
 from plate_impact_ros.solver.hydro import HydroModel, KIND_CODES, KUTTA, PINNED, REAR
 from plate_impact_ros.solver.modes import SQRT3
@@ -107,6 +107,9 @@ class Stepper:
         # dt <= start_growth t and d2's advance <= d2_step_fraction (d2 - d1)
         self.start_growth = settings.start_growth
         self.d2_step_fraction = D2_STEP_FRACTION
+        # and d2's advance <= contact_sweep / lambda_(M-1): the forward contact point sweeps
+        # at most that phase of the highest retained elastic mode a step (0: no bound)
+        self.d2_advance = contact_advance(problem, settings)
         # the pressure near the leading edge drives the modes where they are largest
         # (psi_k(1) = +-2): the last steps before that stop carry the peak stress of a
         # non-ventilated impact (kernel._step_bounds, docs/integrator2.md)

@@ -37,6 +37,7 @@ SETTINGS_NAMES = {
     'event_refinement': 'solver.event_refinement',
     'rear_rule': 'solver.rear_rule',
     'frozen_mass_steps': 'solver.frozen_mass_steps',
+    'contact_sweep': 'solver.contact_sweep',
 }
 
 PROBLEM_NAMES = {
@@ -252,6 +253,10 @@ class SolverSettings:
     # than this many nominal steps minus a half earlier (one decomposition in this many steps;
     # 1, the default: each start its own; docs/integrator2.md section 2)
     frozen_mass_steps: int = 1
+    # the largest phase lambda_(M-1) * (d2's advance) of a step, in radians of the highest
+    # retained elastic mode's shape that the forward contact point sweeps (0: no bound;
+    # Stepper.d2_advance, docs/integrator2.md section 2)
+    contact_sweep: float = 0.5
 
     def __post_init__(self):
         """Validate the ranges that do not depend on the problem (see ``checks``)."""

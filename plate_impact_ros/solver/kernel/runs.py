@@ -45,16 +45,20 @@ def _step_bounds(t, d1, d2, dd2, a1, ad1, cap, growth, step, rules):
 
     ``min(cap, growth t, rules[0] (d2 - d1) / d2')``: the regime's largest step
     (``Stepper.step_cap``), the geometric start, the forward contact point moving at most a
-    fraction of the wetted length. Then the approaches to the ends: ``rules[8]`` of the time
-    left until the wetted region reaches the leading edge, ``(t + 1 - d2) / (d2' - 1)`` (while
-    ``d2' > 1``), and ``rules[9]`` of the time left until the mean angle's coordinate ``a1``
-    reaches zero at its rate ``ad1`` (while it falls), by ``_end_bound`` with the events'
+    fraction of the wetted length; and ``rules[11] / d2'``, the forward contact point moving
+    at most ``rules[11]`` (``Stepper.d2_advance``; 0 bounds nothing). Then the approaches to
+    the ends: ``rules[8]`` of the time left until the wetted region reaches the leading
+    edge, ``(t + 1 - d2) / (d2' - 1)`` (while ``d2' > 1``), and ``rules[9]`` of the time
+    left until the mean angle's coordinate ``a1`` reaches zero at its rate ``ad1`` (while it
+    falls), by ``_end_bound`` with the events'
     resolution ``step / rules[4]`` and ``rules[10]``; a fraction 0 bounds nothing. The loads
     are largest at either end: the pressure at the leading edge drives the modes where they
     are largest, and the force of a ventilated impact rises steeply as alpha falls to zero
     (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
     """
     dt = min(cap, growth * t, rules[0] * (d2 - d1) / max(dd2, 1e-300))
+    if rules[11] > 0.0 and dd2 > 0.0:
+        dt = min(dt, rules[11] / dd2)
     if rules[8] > 0.0 and dd2 > 1.0:
         dt = min(dt, _end_bound((t + 1.0 - d2) / (dd2 - 1.0), rules[8], step / rules[4],
                                 rules[10]))
