@@ -224,8 +224,11 @@ class ImpactProblem:
 class SolverSettings:
     """Numerical settings; times are nondimensional (units of ``L/U``).
 
-    ``dt = 0`` selects the automatic step ``min(dt_max, T_(M-1) / steps_per_period)``; a
-    fixed ``dt > 0`` must resolve the shortest retained dry period (``checks``).
+    ``dt = 0`` selects the automatic step ``min(dt_max, T_2 / steps_per_period)``, ``T_2`` the
+    first elastic dry period; a fixed ``dt > 0`` must resolve ``T_2`` with 10 steps
+    (``checks.nominal_step``). Either is bounded further within the impact
+    (``kernel._step_bounds``: the start's growth, the contact point's advance, among them
+    ``contact_sweep``'s, and the approaches to the ends).
     """
 
     modes: int = 10
