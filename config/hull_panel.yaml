@@ -48,9 +48,9 @@
                                  # (the default 8.8e-4 is set by the paper's plate's events):
                                  # 1.8x faster; over the 48 slams the same stops, no switches,
                                  # the peak force within 1.0e-4 and the peak stress within
-                                 # 4.2e-5 of a run at 2.2e-4 (1.3e-4 and 9.2e-5 without the
+                                 # 5.6e-5 of a run at 2.2e-4 (1.3e-4 and 9.2e-5 without the
                                  # contact's sweep bound below)
       contact_sweep: 0.5         # rad, the default: the forward contact point sweeps at most
-                                 # this phase of the highest retained mode's shape a step
-                                 # (lambda_9 = 26.7 here); a fast slam's steps are shorter than
-                                 # T_2/40 by it (docs/integrator2.md section 2)
+                                 # this phase of the highest retained mode's shape along the
+                                 # plate a step (lambda_9 = 26.7 here); a fast slam's steps are
+                                 # shorter than T_2/40 by it (docs/integrator2.md section 2)

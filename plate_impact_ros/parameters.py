@@ -160,20 +160,24 @@ SOLVER = (
                   '(docs/integrator2.md, the step)'),
     ParameterSpec('solver.contact_sweep', float, 0.5, 0.0, 10.0, 'rad',
                   'largest advance of the forward contact point in one step, as the phase '
-                  'lambda_(M-1) delta d2 of the highest retained elastic mode that it sweeps '
-                  '(0: no bound): the pressure moving over the mode shapes, the time scale '
-                  'of a fast slam, which T_2 does not bound (docs/integrator2.md, the step)'),
+                  'lambda_(M-1) delta (d2 - t) of the highest retained elastic mode that it '
+                  'sweeps along the plate '
+                  '(0: no bound; else at least 1e-3): the pressure moving over the mode '
+                  'shapes, the time scale of a fast slam, which T_2 does not bound '
+                  '(docs/integrator2.md, the step)'),
     ParameterSpec('solver.steps_per_period', float, 40.0, 10.0, 1000.0, '',
                   'time steps per resolved dry period: the first elastic one, T_2'),
     ParameterSpec('solver.dt', float, 0.0, 0.0, 1e-2, 'L/U',
                   'fixed nondimensional time step (0 = automatic from dt_max and '
                   'steps_per_period); must resolve the period of steps_per_period with at '
-                  'least 10 steps'),
+                  'least 10 steps; the start\'s growth, the contact\'s sweep '
+                  '(solver.contact_sweep) and the approaches to the ends shorten it'),
     ParameterSpec('solver.integrator', str, 'etd4',
                   description="time integration: 'etd4', the exponential integrator of "
                               'docs/integrator2.md (the modal oscillators exactly, its step '
-                              "resolving the first elastic period T_2); Heun's method "
-                              "('heun') is retired",
+                              'resolving the first elastic period T_2 and the contact\'s '
+                              "sweep, solver.contact_sweep); Heun's method ('heun') is "
+                              'retired',
                   choices=('etd4',),
                   retired=(('heun', "Heun's method was replaced by the exponential integrator "
                                     '(more accurate at a longer step)'),)),

@@ -135,6 +135,21 @@ def test_short_ladder_level_zero_is_the_default_run_and_steps_halve():
     assert errors['force_03'] == result.errors['force_03']
 
 
+def test_the_ladders_divide_the_contact_sweep_with_the_step():
+    # the bound on the contact point's advance a step (solver.contact_sweep) is a step bound:
+    # a ladder that halves the step halves it too, so that its finer rungs are the same method
+    # at a finer step (convergence's fixed steps, bench's references, the report's twins)
+    from plate_impact_ros.perf import bench
+    from plate_impact_ros.report.cases import half_step, paper_cases
+    rungs = convergence.ladder_settings(ImpactProblem(), {}, levels=3)
+    assert [values['contact_sweep'] for _, _, values in rungs] == [0.5, 0.25, 0.125]
+    assert [values['dt'] for _, _, values in rungs] == [8.8e-4, 4.4e-4, 2.2e-4]
+    assert bench.reference_settings({'modes': 10}, 4.0).contact_sweep == 0.125
+    case = paper_cases()[0]
+    twin = half_step(case)
+    assert twin.values()['solver.contact_sweep'] == case.values()['solver.contact_sweep'] / 2
+
+
 def test_cli_convergence_table_and_bad_setting():
     base = [sys.executable, '-m', 'plate_impact_ros', 'bench', '--convergence', '--modes', '3',
             '--levels', '3', '--set', 'solver.t_end=0.32']

@@ -129,6 +129,10 @@ def test_the_contact_sweep_bound_is_a_node_parameter(harness):
     result = h.node.set_parameters([Parameter('solver.contact_sweep', value=-1.0)])[0]
     assert not result.successful and 'Min: 0.0, Max: 10.0' in result.reason
     assert h.node.get_parameter('solver.contact_sweep').value == 0.25
+    # within the range but below 1e-3 (a fast slam would take more than max_steps): refused
+    result = h.node.set_parameters([Parameter('solver.contact_sweep', value=1e-4)])[0]
+    assert not result.successful and 'solver.contact_sweep = 0.0001 rad' in result.reason
+    assert h.node.get_parameter('solver.contact_sweep').value == 0.25
     assert SolverSettings.from_parameters({'solver.contact_sweep': 0.25}).contact_sweep == 0.25
 
 

@@ -54,10 +54,12 @@ def direct():
 
 
 def test_half_step_column_is_a_run_with_half_the_step(report_dir):
-    # the "half step" value of t0 (elastic) from a direct solve with dt_max / 2 and twice
-    # the steps per period (the solver's step is min(dt_max, T_(M-1) / steps_per_period))
+    # the "half step" value of t0 (elastic) from a direct solve with dt_max / 2, twice the
+    # steps per period and half the contact's sweep (the solver's step is min(dt_max, T_2 /
+    # steps_per_period), bounded by the contact's sweep)
     overrides = {'solver.t_end': QUICK['solver.t_end'], 'impact.angle_deg': 8.0,
                  'solver.dt_max': 0.001, 'solver.steps_per_period': 20.0,
+                 'solver.contact_sweep': 0.25,
                  'solver.modes': MODES, 'solver.ventilation': True}
     values = parameters.resolve(overrides)
     half = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
@@ -67,6 +69,7 @@ def test_half_step_column_is_a_run_with_half_the_step(report_dir):
     # and the "M + 2" column is a run with two more modes
     values = parameters.resolve(dict(overrides, **{'solver.dt_max': 0.002,
                                                    'solver.steps_per_period': 10.0,
+                                                   'solver.contact_sweep': 0.5,
                                                    'solver.modes': MODES + 2}))
     more = solve(ImpactProblem.from_parameters(values), SolverSettings.from_parameters(values))
     assert rows['t0_elastic']['package_more'] == pytest.approx(more.t0_separation, abs=1e-12)

@@ -69,8 +69,8 @@ def _settings(runs):
             f'frozen_mass_steps = {st.frozen_mass_steps} (a step of a Kutta phase keeps the '
             f'decomposed wet mass of a start less than this many steps minus a half earlier; '
             f'1: every step its own), contact_sweep = {st.contact_sweep:g} rad (the forward '
-            f'contact point advances at most this phase of the highest retained mode a step; '
-            f'halved in the twins).')
+            f'contact point sweeps at most this phase of the highest retained mode along the '
+            f'plate a step; halved in the twins).')
 
 
 def render(runs, rows, claims, figures, revision, command, beyond=()):

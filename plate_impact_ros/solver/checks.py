@@ -20,6 +20,10 @@ from plate_impact_ros.solver.nondim import PROBLEM_NAMES, SETTINGS_NAMES, Solver
 # resolved (its stages sample it at h/2 and h), and the explicitly treated change of the wet
 # mass is stable only for omega h <~ 5 outside narrow bands (docs/integrator2.md section 3).
 MIN_STEPS_PER_PERIOD = 10.0
+# the smallest positive solver.contact_sweep [rad]: at 1e-3 a fast slam of the users' panel
+# (3 deg, 15, 7 m/s, M = 10) takes 26 710 steps (1.9 s), at 1e-5 more than max_steps;
+# 1/500 of the default, so that the ladders that divide it with the step stay above it
+MIN_CONTACT_SWEEP = 1e-3
 
 # Warning thresholds (heuristic limits of the linearised theory of the paper).
 CHI_RANGE = (0.1, 10.0)       # chi = V / (eps U) is assumed O(1)
@@ -82,6 +86,11 @@ def check_settings(settings):
     if not kernel.AVAILABLE:
         raise SolverInputError('the solver needs the numba package, which is not installed '
                                '(requirements.txt pins it)')
+    if 0.0 < settings.contact_sweep < MIN_CONTACT_SWEEP:
+        raise SolverInputError(
+            f'solver.contact_sweep = {settings.contact_sweep:g} rad: valid values are 0 (no '
+            f'bound) and [{MIN_CONTACT_SWEEP:g}, 10] rad (a smaller bound makes a fast slam '
+            f'take more steps than solver.max_steps)')
     if settings.rear_rule not in ('creep', 'pin'):
         raise SolverInputError(
             f"rear_rule = {settings.rear_rule!r}: valid values are 'creep' and 'pin'")
@@ -153,11 +162,12 @@ def trailing_edge_step(problem, settings, step):
 def contact_advance(problem, settings):
     """Return the largest advance of the forward contact point ``d2`` in one step (0: none).
 
-    ``contact_sweep / lambda_(M-1)``: the pressure, singular at ``d2``, moves over the mode
-    shapes as ``d2`` advances, and the modal forcing varies on the time the contact point takes
-    to sweep the highest retained elastic mode's shape, ``1 / (lambda_(M-1) d2')``; a fast slam
-    has it far below ``T_2`` (``docs/integrator2.md`` section 2, "The step"). 0 for the rigid
-    plate (no elastic mode) or ``contact_sweep = 0``.
+    ``contact_sweep / lambda_(M-1)`` along the plate: the pressure, singular at ``d2``, moves
+    over the mode shapes (``psi_k(x - t)``) as ``d2 - t`` advances, and the modal forcing varies
+    on the time the contact point takes to sweep the highest retained elastic mode's shape,
+    ``1 / (lambda_(M-1) |d2' - 1|)``; a fast slam has it far below ``T_2``
+    (``docs/integrator2.md`` section 2, "The contact's sweep"). 0 for the rigid plate (no
+    elastic mode) or ``contact_sweep = 0``.
     """
     from plate_impact_ros.solver.modes import elastic_eigenvalues
     if settings.modes <= 2 or not settings.contact_sweep > 0.0:

@@ -45,8 +45,9 @@ def _step_bounds(t, d1, d2, dd2, a1, ad1, cap, growth, step, rules):
 
     ``min(cap, growth t, rules[0] (d2 - d1) / d2')``: the regime's largest step
     (``Stepper.step_cap``), the geometric start, the forward contact point moving at most a
-    fraction of the wetted length; and ``rules[11] / d2'``, the forward contact point moving
-    at most ``rules[11]`` (``Stepper.d2_advance``; 0 bounds nothing). Then the approaches to
+    fraction of the wetted length; and ``rules[11] / |d2' - 1|``, the forward contact point
+    moving at most ``rules[11]`` along the plate, whose mode shapes move with it at unit speed
+    (``Stepper.d2_advance``; 0 bounds nothing). Then the approaches to
     the ends: ``rules[8]`` of the time left until the wetted region reaches the leading
     edge, ``(t + 1 - d2) / (d2' - 1)`` (while ``d2' > 1``), and ``rules[9]`` of the time
     left until the mean angle's coordinate ``a1`` reaches zero at its rate ``ad1`` (while it
@@ -57,8 +58,8 @@ def _step_bounds(t, d1, d2, dd2, a1, ad1, cap, growth, step, rules):
     (the paper's case: by 10 % in its last 6e-4 L/U, docs/integrator2.md).
     """
     dt = min(cap, growth * t, rules[0] * (d2 - d1) / max(dd2, 1e-300))
-    if rules[11] > 0.0 and dd2 > 0.0:
-        dt = min(dt, rules[11] / dd2)
+    if rules[11] > 0.0 and dd2 != 1.0:
+        dt = min(dt, rules[11] / abs(dd2 - 1.0))
     if rules[8] > 0.0 and dd2 > 1.0:
         dt = min(dt, _end_bound((t + 1.0 - d2) / (dd2 - 1.0), rules[8], step / rules[4],
                                 rules[10]))
@@ -283,8 +284,9 @@ def kutta_run(t, a, ad, add, d1, d2, dd2, regime, rate, history, limits, rules, 
     nominal one, which sets the events' resolution ``step / EVENT_REFINEMENT``;
     ``Stepper.step_cap``; the last ``_plain_after``'s),
     ``rules = (d2 fraction, EXIT_LENGTH, D2_RATE_LARGE, MIN_STEP, EVENT_REFINEMENT,
-    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction)`` (the
-    stepper's fractions: ``Stepper.d2_step_fraction``, ``_step_bounds``); ``check`` as
+    LANDING_TOL, FAR_BLOCK, CORRECTOR_POINTS, leading-edge fraction, alpha fraction,
+    END_LANDING, d2 advance)`` (the stepper's: ``Stepper.d2_step_fraction``,
+    ``Stepper.d2_advance``, ``_step_bounds``); ``check`` as
     ``_run_check`` takes it;
     ``record = (scalars, a, a', a'', regimes, index)`` with the ``samples.SampleRecorder``
     columns. Returns the run's state, the blocks, the bracket, ``(next_check, t and gap
