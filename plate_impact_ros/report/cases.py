@@ -158,7 +158,7 @@ def more_modes(case, extra=2):
 def half_step(case):
     """Return ``case`` with half its time step (``<name>_half``, no snapshots).
 
-    The solver's step is ``dt`` if set, else ``min(dt_max, T_(M-1) / steps_per_period)``
+    The solver's step is ``dt`` if set, else ``min(dt_max, T_2 / steps_per_period)``
     (``solver.checks.nominal_step``): halving ``dt``, ``dt_max`` and
     ``dt_max_trailing_edge`` (the step until the first switch, ``checks.trailing_edge_step``)
     and doubling ``steps_per_period`` halves it in every case; ``contact_sweep`` (the bound on

@@ -107,8 +107,9 @@ class Stepper:
         # dt <= start_growth t and d2's advance <= d2_step_fraction (d2 - d1)
         self.start_growth = settings.start_growth
         self.d2_step_fraction = D2_STEP_FRACTION
-        # and d2's advance <= contact_sweep / lambda_(M-1): the forward contact point sweeps
-        # at most that phase of the highest retained elastic mode a step (0: no bound)
+        # and the advance of d2 - t <= contact_sweep / lambda_(M-1): the forward contact point
+        # sweeps at most that phase of the highest retained elastic mode along the plate a
+        # step (0: no bound)
         self.d2_advance = contact_advance(problem, settings)
         # the pressure near the leading edge drives the modes where they are largest
         # (psi_k(1) = +-2): the last steps before that stop carry the peak stress of a

@@ -256,9 +256,10 @@ class SolverSettings:
     # than this many nominal steps minus a half earlier (one decomposition in this many steps;
     # 1, the default: each start its own; docs/integrator2.md section 2)
     frozen_mass_steps: int = 1
-    # the largest phase lambda_(M-1) * (d2's advance) of a step, in radians of the highest
-    # retained elastic mode's shape that the forward contact point sweeps (0: no bound;
-    # Stepper.d2_advance, docs/integrator2.md section 2)
+    # the largest phase lambda_(M-1) * (the advance of d2 - t) of a step, in radians of the
+    # highest retained elastic mode's shape that the forward contact point sweeps along the
+    # plate (0: no bound; else at least 1e-3; Stepper.d2_advance, docs/integrator2.md
+    # section 2)
     contact_sweep: float = 0.5
 
     def __post_init__(self):

@@ -207,8 +207,8 @@ def warm_up():
     ev = stepper.rear_eval(0.02, a, ad, 0.05, 0.015)
     limits = np.array([1e-4, 0.05, 1.0, 1.0, 1.0, 1.0, math.nan, math.nan, 1e-4, -math.inf])
     # the leading-edge and alpha fractions (none), END_LANDING and d2's advance (none): the
-    # driver's tuple, the
-    # same element types (numba compiles a new signature for an int in place of a float)
+    # driver's tuple, the same element types (numba compiles a new signature for an int in
+    # place of a float)
     rules = RUN_RULES + (0.0, 0.0, END_LANDING, 0.0)
     _step_bounds(0.02, 0.015, 0.05, 2.0, 0.1, -0.1, 1e-4, 0.3, 1e-4, rules)   # the driver's
     _end_of_impact(0.02, 0.015, 0.05, 0.1, 1.0, 1e-4, rules)                   # calls
