@@ -99,12 +99,19 @@ def check_settings(settings):
             f'start_growth = {settings.start_growth}: valid range is (0, 0.5]')
 
 
-def _dry_period(problem, settings, index):
-    """Return the dry period of the retained elastic mode ``index`` (inf: none)."""
+def _elastic_eigenvalue(problem, settings, index):
+    """Return ``lambda`` of the retained elastic mode ``index`` (-1: the highest); None: none."""
     from plate_impact_ros.solver.modes import elastic_eigenvalues
     if settings.modes <= 2:
+        return None
+    return float(elastic_eigenvalues(settings.modes, problem.supports)[index])
+
+
+def _dry_period(problem, settings, index):
+    """Return the dry period of the retained elastic mode ``index`` (inf: none)."""
+    lam = _elastic_eigenvalue(problem, settings, index)
+    if lam is None:
         return math.inf
-    lam = elastic_eigenvalues(settings.modes, problem.supports)[index]
     return 2.0 * math.pi / lam ** 2 * math.sqrt(problem.mu / problem.theta)
 
 
@@ -169,10 +176,9 @@ def contact_advance(problem, settings):
     (``docs/integrator2.md`` section 2, "The contact's sweep"). 0 for the rigid plate (no
     elastic mode) or ``contact_sweep = 0``.
     """
-    from plate_impact_ros.solver.modes import elastic_eigenvalues
-    if settings.modes <= 2 or not settings.contact_sweep > 0.0:
+    highest = _elastic_eigenvalue(problem, settings, -1)
+    if highest is None or not settings.contact_sweep > 0.0:
         return 0.0
-    highest = float(elastic_eigenvalues(settings.modes, problem.supports)[-1])
     return settings.contact_sweep / highest
 
 
