@@ -446,15 +446,15 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
                   f"without the {summary['fold_samples']} samples at rear folds")
     text = (f"{force}, peak stress {summary['peak_stress'] / 1e6:.4g} MPa "
             f"({100 * ratio:.1f} % of yield), stop: {solution.stop_reason}")
+    above = not math.isfinite(ratio) or ratio > 1.0
     if solution.stop_reason == 'numerical_failure':
         level = DiagnosticStatus.ERROR
         text = (f'solver failed after {summary["samples"]} samples (t = '
                 f'{summary.get("t_reached", 0.0):.4g} L/U): {values["solver_message"]}; '
                 f'computed so far: {text}')
-    elif not math.isfinite(ratio) or ratio > 1.0 or ratio >= warn_fraction or warnings:
+    elif above or ratio >= warn_fraction or warnings:
         # what the level is for, and a run stopped at t_end (checks.truncation_note: its
         # peaks are the run's so far) said whatever else is
-        above = not math.isfinite(ratio) or ratio > 1.0
         cut = any(note.startswith(TRUNCATION_NOTE) for note in warnings)
         doubtful = any(not note.startswith(TRUNCATION_NOTE) for note in warnings)
         level = DiagnosticStatus.ERROR if above else DiagnosticStatus.WARN
