@@ -224,7 +224,7 @@ def test_the_forward_contact_point_stopping_ends_the_entry_located():
     assert half.stop_time == pytest.approx(sol.stop_time, abs=resolution)
 
 
-def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end():
+def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end(monkeypatch):
     # 3.94 deg, 40.3, 1.92 m/s, M = 3, ventilated (a review's sweep): the full step after a
     # rear -> Brillouin-Villat jump at t = 0.657758 ends with d2' = -0.078 from +0.216, and
     # the half step with +0.214; the run goes on to alpha_negative at 0.72776 (as at 1/2 and
@@ -247,11 +247,8 @@ def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end(
         calls.append(checked(*args))
         return calls[-1]
 
-    stops.front_stop_on_trend = recorded
-    try:
-        end = solve(_front_stop_case(), SolverSettings(modes=3, ventilation=False))
-    finally:
-        stops.front_stop_on_trend = checked
+    monkeypatch.setattr(stops, 'front_stop_on_trend', recorded)
+    end = solve(_front_stop_case(), SolverSettings(modes=3, ventilation=False))
     assert end.stop_reason == 'entry_end' and calls == [True]
 
 
