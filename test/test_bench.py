@@ -107,3 +107,33 @@ def test_bench_startup_prints_the_table_of_new_processes():
     assert math.isclose(values['first - warm'], values['first solve'] - values['warm solve'],
                         abs_tol=2e-3)                 # the printed rounding
     assert 'kernels compiled in the runs: [0]' in done.stdout
+
+
+def test_bench_bound_reports_the_solves_of_its_settings():
+    # the real command line (quick: M = 3, one timed solve a row; no timing assertions):
+    # each row's steps, evaluations, switches and stop are those of the solver at the row's
+    # step and event resolution, so the table of docs/performance.md ("What the factor of
+    # ten needs") is what the solver does
+    from plate_impact_ros.perf import speed_bound
+    from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
+    done = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'bench', '--bound',
+                           '--quick'], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    rows = [[cell.strip() for cell in line.strip('|').split('|')]
+            for line in done.stdout.splitlines()
+            if line.startswith('| 3 |')]
+    expected = [(label, values, refinement) for label, values in speed_bound.STEPS
+                for refinement in speed_bound.REFINEMENTS]
+    assert len(rows) == len(expected) == 8
+    steps_of = {}
+    for row, (label, values, refinement) in zip(rows, expected):
+        assert row[1] == label and row[3] == f'h/{refinement}'
+        sol = solve(ImpactProblem(), SolverSettings(modes=3, event_refinement=refinement,
+                                                    **values))
+        assert (int(row[4]), int(row[5]), int(row[6]), row[7]) == (
+            sol.steps, sol.evaluations, len(sol.switches), sol.stop_reason)
+        assert math.isclose(float(row[2]), sol.step_nominal, rel_tol=1e-4)   # 5 digits
+        assert float(row[8]) > 0.0 and float(row[9]) > 0.0
+        steps_of[label] = sol.step_nominal
+    assert steps_of['dt_max 8.8e-4 (the default)'] == 8.8e-4
+    assert math.isclose(steps_of['T_2/40'], 2.0 * steps_of['T_2/80'], rel_tol=1e-12)

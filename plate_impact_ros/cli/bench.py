@@ -8,7 +8,9 @@ growth of the cost with M, with the quadrature points and with the length of the
 the sweep's impacts per second on a local Dask cluster of 1 to ``--jobs`` (at least 2)
 workers against this process and a process pool, and the overhead per impact
 (``plate_impact_ros.perf.sweep_bench``); ``--startup`` the import and the first solve of new
-processes against a warm solve (``plate_impact_ros.perf.startup``, ``--repeat`` processes).
+processes against a warm solve (``plate_impact_ros.perf.startup``, ``--repeat`` processes);
+``--bound`` the paper's case at the default and longer steps with the events located as the
+solver does and only to half the step (``plate_impact_ros.perf.speed_bound``).
 
 ``--convergence`` instead prints the convergence in the time step of one case
 (``plate_impact_ros.perf.convergence``): ``--levels`` runs at the step halved each time from
@@ -48,6 +50,10 @@ def register(subparsers):
                        help='instead: impacts/s of a 100-impact sweep (--sweep-modes) on Dask '
                             'with 1 to --jobs (at least 2) workers, against this process and a '
                             'process pool; the overhead per impact')
+    bench.add_argument('--bound', action='store_true',
+                       help='instead: the paper\'s case at the default and longer steps, its '
+                            'events located as the solver does and only to half the step '
+                            '(docs/performance.md, "What the factor of ten needs")')
     bench.add_argument('--startup', action='store_true',
                        help='instead: the import and the first solve in new processes against '
                             'a warm solve (--repeat processes, default 7)')
@@ -188,6 +194,11 @@ def run_bench(args):
     if args.sim:
         from plate_impact_ros.perf.sim_lead import run_sim_bench
         run_sim_bench(args.duration)
+        return 0
+    if args.bound:
+        from plate_impact_ros.perf.speed_bound import run_bound_bench
+        run_bound_bench(quick=args.quick, repeat=args.repeat,
+                        out=lambda text: print(text, flush=True))
         return 0
     if args.startup:
         from plate_impact_ros.perf.startup import run_startup_bench
