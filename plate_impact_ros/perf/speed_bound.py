@@ -10,7 +10,6 @@ that the cost of the issue's factor of ten can be read against the evaluation of
 switches are the same on every run; the CPU times move with the machine's load.
 """
 
-import time
 from dataclasses import dataclass
 
 from plate_impact_ros.perf.markdown import fmt, table
@@ -45,8 +44,10 @@ def bound_runs(modes=(10, 20), repeat=5, steps=STEPS, refinements=REFINEMENTS, p
     """Return a ``BoundRun`` for each of ``modes``, ``steps`` and ``refinements``.
 
     Each case is solved once untimed (its first model and rule) and ``repeat`` times timed by
-    the process's CPU clock. ``problem``: the impact (default the paper's, ``ImpactProblem()``).
+    the process's CPU clock (``bench.time_solve``). ``problem``: the impact (default the
+    paper's, ``ImpactProblem()``).
     """
+    from plate_impact_ros.perf.bench import time_solve
     from plate_impact_ros.solver import ImpactProblem, SolverSettings, solve
     problem = ImpactProblem() if problem is None else problem
     runs = []
@@ -54,12 +55,9 @@ def bound_runs(modes=(10, 20), repeat=5, steps=STEPS, refinements=REFINEMENTS, p
         for label, values in steps:
             for refinement in refinements:
                 settings = SolverSettings(modes=m, event_refinement=refinement, **values)
-                solution = solve(problem, settings)
+                solve(problem, settings)
                 cpu = []
-                for _ in range(repeat):
-                    start = time.process_time()
-                    solve(problem, settings)
-                    cpu.append(time.process_time() - start)
+                solution = time_solve(settings, repeat, problem, cpu=cpu)[2]
                 run = BoundRun(m, label, solution.step_nominal, refinement, solution.steps,
                                solution.evaluations, len(solution.switches),
                                solution.stop_reason, min(cpu))
