@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from plate_impact_ros.perf import convergence, impact_grid
-from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
+from plate_impact_ros.solver import checks, ImpactProblem, solve, SolverSettings
 
 Q_STAR, C, D, H0 = 0.4679, -2.5e4, 3.0e7, 1.8e-4
 
@@ -148,6 +148,29 @@ def test_the_ladders_divide_the_contact_sweep_with_the_step():
     case = paper_cases()[0]
     twin = half_step(case)
     assert twin.values()['solver.contact_sweep'] == case.values()['solver.contact_sweep'] / 2
+
+
+@pytest.mark.parametrize('overrides', [{}, {'dt_max': 2e-3, 'dt_max_trailing_edge': 3e-3},
+                                       {'modes': 6, 'steps_per_period': 80.0, 'dt_max': 0.01},
+                                       {'dt': 5e-4}])
+def test_a_step_refinement_divides_every_step_bound(overrides):
+    # SolverSettings.step_refinement, the one refinement of the ladders, the references and
+    # the twins: the nominal step, the step until the first switch and the contact point's
+    # largest advance of the refined settings are the coarse ones over the factor (to
+    # round-off: a division and a multiplication by 4 are exact in binary), whichever bound
+    # sets the step (dt_max, T_2 / steps_per_period or a fixed dt)
+    from dataclasses import replace
+    problem = ImpactProblem()
+    coarse = SolverSettings(**overrides)
+    fine = replace(coarse, **coarse.step_refinement(4.0))
+    step = checks.nominal_step(problem, coarse)
+    assert checks.nominal_step(problem, fine) == step / 4.0
+    assert (checks.trailing_edge_step(problem, fine, step / 4.0)
+            == checks.trailing_edge_step(problem, coarse, step) / 4.0)
+    assert checks.contact_advance(problem, fine) == checks.contact_advance(problem, coarse) / 4
+    assert fine.max_steps == 4 * coarse.max_steps
+    if coarse.dt > 0.0:      # the bounds a fixed step does not use keep their values
+        assert (fine.dt_max, fine.steps_per_period) == (coarse.dt_max, coarse.steps_per_period)
 
 
 def test_cli_convergence_table_and_bad_setting():

@@ -21,7 +21,7 @@ sweep) so that a test runs the whole table in a few seconds; the numbers are the
 smoke test.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 import statistics
 import time
@@ -163,16 +163,12 @@ def time_solve(settings, repeat, problem=None, cpu=None):
 
 
 def reference_settings(overrides, factor):
-    """Return the high-resolution settings: ``steps_per_period`` x factor, largest steps / it.
+    """Return the high-resolution settings: the step ``factor`` times shorter.
 
-    ``dt_max``, ``dt_max_trailing_edge`` and ``contact_sweep`` are all divided by ``factor``.
+    Every step bound moves with it (``SolverSettings.step_refinement``).
     """
     base = SolverSettings(**overrides)
-    refined = dict(overrides, steps_per_period=base.steps_per_period * factor,
-                   dt_max=base.dt_max / factor,
-                   dt_max_trailing_edge=base.dt_max_trailing_edge / factor,
-                   contact_sweep=base.contact_sweep / factor)
-    return SolverSettings(**refined)
+    return replace(base, **base.step_refinement(factor))
 
 
 def run_case(case, reference_factor=2.0):

@@ -193,21 +193,19 @@ def measure(solution, t_force=T_FORCE):
 def ladder_settings(problem, overrides, levels, ratio=2.0, start=0):
     """Return ``[(level, step, settings dict)]``: fixed steps ``h_0 / ratio^k``.
 
-    ``h_0`` is the nominal step of ``SolverSettings(**overrides)`` for ``problem``;
-    ``max_steps`` grows with the refinement so that no level is refused by it, and the
-    contact's sweep bound (``contact_sweep``, a step bound too) shrinks with it.
+    ``h_0`` is the nominal step of ``SolverSettings(**overrides)`` for ``problem``, fixed
+    (``dt``) at every level and refined by ``SolverSettings.step_refinement``: ``max_steps``
+    grows with the refinement so that no level is refused by it, and the contact's sweep
+    bound (``contact_sweep``, a step bound too) shrinks with it.
     """
     base = normalise_overrides(overrides)
-    settings = SolverSettings(**base)
-    h0 = nominal_step(problem, settings)
+    h0 = nominal_step(problem, SolverSettings(**base))
+    fixed = SolverSettings(**dict(base, dt=h0))
     out = []
     for level in range(start, start + levels):
-        factor = ratio ** level
-        step = h0 / factor
-        values = dict(base, dt=step, max_steps=max(settings.max_steps,
-                                                   int(math.ceil(settings.max_steps * factor))),
-                      contact_sweep=settings.contact_sweep / factor)
-        out.append((level, step, values))
+        values = dict(base, dt=h0)
+        values.update(fixed.step_refinement(ratio ** level))
+        out.append((level, values['dt'], values))
     return out
 
 

@@ -59,7 +59,8 @@ import collections
 from dataclasses import dataclass
 import itertools
 
-from plate_impact_ros.perf.convergence import normalise_overrides, relative_error
+from plate_impact_ros.perf.convergence import (ladder_settings, normalise_overrides,
+                                               relative_error)
 from plate_impact_ros.perf.markdown import fmt as _fmt, table, yes_no
 from plate_impact_ros.solver import ImpactProblem, solve, SolverSettings
 from plate_impact_ros.solver.checks import fold_samples, nominal_step, peak_force_away
@@ -226,12 +227,9 @@ def run_case(angle_deg, horizontal_speed, vertical_speed, overrides=None, half_s
     half = rungs = None
     count = max(ladder, 1 if half_step else 0)
     if count:
-        step = nominal_step(problem, settings)
         rungs = []
-        for k in range(1, count + 1):
-            finer = solve(problem, SolverSettings(**dict(
-                base, dt=step / 2 ** k, max_steps=2 ** k * settings.max_steps,
-                contact_sweep=settings.contact_sweep / 2 ** k)))
+        for _level, _step, values in ladder_settings(problem, base, count, start=1):
+            finer = solve(problem, SolverSettings(**values))
             rungs.append((finer.stop_reason, len(finer.switches),
                           finer.peak_stress()[0]))
         half = rungs[0][:2]

@@ -29,6 +29,7 @@ each difference to the paper is discretisation.
 from dataclasses import dataclass, field
 
 from plate_impact_ros import parameters
+from plate_impact_ros.solver.nondim import SETTINGS_NAMES, SolverSettings
 
 PRESSURE_TIMES = (0.20, 0.39)     # Fig. 2a
 FREE_SURFACE_TIME = 0.37          # Fig. 6
@@ -158,17 +159,12 @@ def more_modes(case, extra=2):
 def half_step(case):
     """Return ``case`` with half its time step (``<name>_half``, no snapshots).
 
-    The solver's step is ``dt`` if set, else ``min(dt_max, T_2 / steps_per_period)``
-    (``solver.checks.nominal_step``): halving ``dt``, ``dt_max`` and
-    ``dt_max_trailing_edge`` (the step until the first switch, ``checks.trailing_edge_step``)
-    and doubling ``steps_per_period`` halves it in every case; ``contact_sweep`` (the bound on
-    the contact point's advance, ``checks.contact_advance``) is halved with it.
+    Every bound of the step is refined with it (``SolverSettings.step_refinement``), as the
+    named parameters of the case; ``max_steps``, which is not one, stays (a twin at half the
+    step takes a few thousand steps of its 200 000).
     """
-    values = case.values()
+    changes = SolverSettings.from_parameters(case.values()).step_refinement(2.0)
     overrides = dict(case.overrides)
-    overrides.update({'solver.dt': values['solver.dt'] / 2.0,
-                      'solver.dt_max': values['solver.dt_max'] / 2.0,
-                      'solver.dt_max_trailing_edge': values['solver.dt_max_trailing_edge'] / 2.0,
-                      'solver.steps_per_period': values['solver.steps_per_period'] * 2.0,
-                      'solver.contact_sweep': values['solver.contact_sweep'] / 2.0})
+    overrides.update({SETTINGS_NAMES[name]: value for name, value in changes.items()
+                      if name in SETTINGS_NAMES})
     return Case(case.name + '_half', case.label + ', half step', overrides, twin_of=case.name)

@@ -284,3 +284,26 @@ class SolverSettings:
     def to_dict(self):
         """Return the settings as a JSON-ready dict."""
         return asdict(self)
+
+    def step_refinement(self, factor):
+        """Return ``{field: value}``: these settings at a step ``factor`` times shorter.
+
+        The one refinement of the convergence ladders, the bench's references, the grid's
+        rungs and the report's twins, so that a finer run is the same method at a finer
+        step. Every field that bounds the step moves with it: the nominal step
+        (``checks.nominal_step``), a fixed ``dt`` divided, else ``dt_max`` and the step until
+        the first switch (``dt_max_trailing_edge``, ``checks.trailing_edge_step``) divided and
+        ``steps_per_period`` multiplied (neither is used with a fixed ``dt``, and they keep
+        their values and ranges there); the contact's sweep bound (``contact_sweep``,
+        ``checks.contact_advance``) divided; ``max_steps`` multiplied, so that the limit
+        refuses no finer run that the coarse one passes.
+        """
+        if self.dt > 0.0:
+            changes = {'dt': self.dt / factor}
+        else:
+            changes = {'dt_max': self.dt_max / factor,
+                       'dt_max_trailing_edge': self.dt_max_trailing_edge / factor,
+                       'steps_per_period': self.steps_per_period * factor}
+        changes['contact_sweep'] = self.contact_sweep / factor
+        changes['max_steps'] = max(self.max_steps, int(math.ceil(self.max_steps * factor)))
+        return changes
