@@ -82,6 +82,8 @@ def test_demo_detects_the_paper_case_solves_records_and_summarises(tmp_path):
                   'demo: solver kernel ready', 'the free plate at 8 deg'):
         assert words in text
     assert 'the supports receive' not in text
+    # seconds, not minutes, after the kernel is ready: measured 1.7 s; 30 s leaves a loaded
+    # machine more than ten times that
     assert result['elapsed'] < 30.0
 
 
@@ -117,6 +119,7 @@ def test_demo_default_is_the_clamped_hull_panel(tmp_path):
     for words in ('a 0.3 m panel, clamped edges, prescribed motion at 10 deg',
                   'of the yield stress 125 MPa (below yield)', 'the supports receive up to'):
         assert words in text
+    # measured 1.4 s after the kernel is ready; 40 s leaves a loaded machine ten times that
     assert result['elapsed'] < 40.0
 
 

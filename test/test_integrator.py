@@ -110,9 +110,19 @@ def test_plate_state_and_si_outputs(steel_elastic):
     wet = state['wetted']
     assert wet.any() and not wet.all()
     assert np.all(state['pressure'][~wet] == 0.0)
-    assert np.allclose(sol.force_per_span, sol.force * groups['force_scale'])
-    assert np.allclose(sol.alpha, 2 * math.sqrt(3) * groups['eps'] * sol.a[:, 1])
-    assert np.allclose(sol.physical_time, sol.t * sol.time_scale)
+    # the paper's scales of its case (8 deg, rho_F 1000 kg/m^3, U 25 m/s, L 2.5 m): force per
+    # span eps rho_F U^2 L = 0.13962634 x 1000 x 625 x 2.5 = 218 166.1565 N/m, time L/U = 0.1 s
+    assert groups['force_scale'] == pytest.approx(218166.1565, rel=1e-9)
+    assert sol.time_scale == pytest.approx(0.1, rel=1e-15)
+    assert np.allclose(sol.force_per_span, sol.force * 218166.1565, rtol=1e-9, atol=0.0)
+    assert np.allclose(sol.physical_time, sol.t * 0.1, rtol=1e-14, atol=0.0)
+    # alpha, the plate's angle to the water: the least-squares slope of its deflection over
+    # its length, 12 int zeta (s - 1/2) ds (the elastic modes are orthogonal to the rigid
+    # rotation psi_1 = sqrt(3) (2s - 1)), by Simpson's rule on the 101 stations (its error on
+    # the elastic modes measured <= 3e-10 of alpha at a quarter, half and the end)
+    from scipy.integrate import simpson
+    slope = 12.0 * simpson(state['deflection'] * (s - 0.5), x=s) / 2.5     # L = 2.5 m
+    assert slope == pytest.approx(sol.alpha[i], rel=1e-8)
     # the pressure at arbitrary points (eq. 15 from the Chebyshev series) integrates to the
     # modal force f_0 of the stepper: the d2 singularity c2 sqrt((x-d1)/(d2-x)) exactly
     # (pi r c2), the rest by adaptive QUADPACK (QAGS never evaluates the end points)

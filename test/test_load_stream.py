@@ -31,8 +31,8 @@ def test_interval_means_deliver_the_impulse_and_the_angular_impulse(rate):
     starts, means = interval_means(t, loads, 1.0 / rate)
     delivered = means.sum(axis=0) / rate
     impulse = np.array([np.trapezoid(loads[:, k], t) for k in range(2)])
+    # to round-off, far inside the 1e-6 the issue asks for
     assert np.allclose(delivered, impulse, rtol=1e-12, atol=0.0)
-    assert np.all(np.abs(delivered - impulse) <= 1e-6 * np.abs(impulse))    # the issue's 1e-6
     assert starts[0] == 0.0 and np.allclose(np.diff(starts), 1.0 / rate)
     assert starts[-1] < t[-1] <= starts[-1] + 1.0 / rate + 1e-15
     # each mean lies between the series' extremes over its interval (all but the last,
@@ -56,9 +56,12 @@ def test_a_constant_series_is_its_own_mean_and_a_ramp_its_midpoint():
 
 def test_a_simulator_holding_each_message_receives_the_impulse():
     # a simulator at 1 kHz steps takes the wrench in effect at each step (WrenchHold) from a
-    # 2 kHz stream that arrived out of order: what it integrates is the impulse, to the
-    # stream's own resolution (the 1 ms steps sample 0.5 ms means: exact for a constant
-    # series, within the series' variation over a step otherwise)
+    # 2 kHz stream that arrived out of order: at each 1 ms step the 0.5 ms mean that starts
+    # there, every other one, and nothing after the closing zero. What it integrates is then
+    # the impulse: for this pulse, symmetric about its middle and zero at both ends, the
+    # half-interval offsets of the sampled means cancel (measured 1.4e-15); one step lost or
+    # taken twice would move it by at least 0.3 % (the smallest nonzero step's share), far
+    # outside the 1e-9 allowed
     from plate_impact_ros.load_stream import WrenchHold
     t = np.linspace(0.0, 0.02, 201)
     y = 1000.0 * np.sin(np.pi * t / 0.02)
@@ -72,7 +75,8 @@ def test_a_simulator_holding_each_message_receives_the_impulse():
     steps = np.arange(0, 25) * 1_000_000                           # 1 ms steps to 24 ms
     applied = np.array([hold.at(step) for step in steps], dtype=float)
     impulse = np.trapezoid(y, t)
-    assert applied.sum() * 1e-3 == pytest.approx(impulse, rel=2e-2)
+    assert np.array_equal(applied[:len(starts) // 2], means[::2])   # the values it was given
+    assert applied.sum() * 1e-3 == pytest.approx(impulse, rel=1e-9)
     assert applied[-1] == 0.0 and applied[-5] == 0.0               # after the impact: zero
     hold.forget(10_000_000)
     # what holds at 10 ms stays, what it superseded is gone

@@ -38,7 +38,8 @@ def test_bad_settings():
     # Chebyshev nodes: 0 (adaptive, the default) or a fixed count of at least 8
     with pytest.raises(SolverInputError, match=r'solver\.chebyshev_nodes = 5.*0 \(adaptive\)'):
         SolverSettings(chebyshev_nodes=5)
-    assert SolverSettings().chebyshev_nodes == 0 and SolverSettings(chebyshev_nodes=8)
+    assert SolverSettings().chebyshev_nodes == 0
+    assert SolverSettings(chebyshev_nodes=8).chebyshev_nodes == 8
 
 
 def test_from_parameters_uses_the_table_names():

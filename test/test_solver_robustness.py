@@ -14,6 +14,7 @@ event resolution instead of extrapolated from a wetted length of 1e-3.
 import math
 import os
 import re
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -172,18 +173,31 @@ def test_fast_slow_descent_exits_the_water():
     assert 'math domain' not in sol.message and '0.2727' in sol.message
 
 
+def _half_step_stop(problem, settings, sol):
+    """Assert the run at half the step stops as ``sol`` does, within the events' resolution.
+
+    The stop as the method gives it, converged in the step: measured at 1/2 and 1/4 of the
+    step within 2e-7 of the default's in the three impacts that call this (the resolution,
+    ``step_nominal / EVENT_REFINEMENT``, is 1.4e-5).
+    """
+    half = solve(problem, replace(settings, **settings.step_refinement(2.0)))
+    assert half.stop_reason == sol.stop_reason, half.message
+    assert half.stop_time == pytest.approx(sol.stop_time,
+                                           abs=sol.step_nominal / EVENT_REFINEMENT)
+
+
 def test_light_flexible_plate_exits_without_premature_stop():
     # (b) of the report: h = 1e-4 m, D = 1e-3 N m, rho_s = 100 kg/m^3. The wetted length never
     # exceeds 3.1e-4; the old rule (d2 - d1 < 1e-3 and shrinking) stopped at t = 1.7e-4 with a
     # closure extrapolated to 0.0087, 7 times the real one (t = 0.001258, where a run
     # without the exit stop runs into step underflow as d2 - d1 -> 0)
-    sol = solve(ImpactProblem(plate_thickness=1e-4, flexural_rigidity=1e-3,
-                              plate_density=100.0),
-                SolverSettings())
+    problem = ImpactProblem(plate_thickness=1e-4, flexural_rigidity=1e-3, plate_density=100.0)
+    sol = solve(problem, SolverSettings())
     assert sol.stop_reason == 'plate_exit', sol.message
     w, shrink = _wetted_close(sol)
     assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT and sol.dd2[-1] < 1.0
-    assert sol.stop_time == pytest.approx(0.001258, abs=2e-6)
+    assert sol.stop_time > 1e-3            # not the old rule's premature stop at 1.7e-4
+    _half_step_stop(problem, SolverSettings(), sol)
     assert sol.wetted_length_max < 3.2e-4
 
 
@@ -230,10 +244,11 @@ def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end(
     # the half step with +0.214; the run goes on to alpha_negative at 0.72776 (as at 1/2 and
     # 1/4 of the step, and with event_refinement 2). Had that fall stood at the events'
     # resolution it would not be the entry's end: the step before it rose (0.2122 -> 0.2163)
-    sol = solve(ImpactProblem(angle_deg=3.941613037623805, horizontal_speed=40.259547132841675,
-                              vertical_speed=1.916208634734788), SolverSettings(modes=3))
-    assert sol.stop_reason == 'alpha_negative'
-    assert sol.stop_time == pytest.approx(0.727757, abs=1e-5)
+    problem = ImpactProblem(angle_deg=3.941613037623805, horizontal_speed=40.259547132841675,
+                            vertical_speed=1.916208634734788)
+    sol = solve(problem, SolverSettings(modes=3))
+    assert sol.stop_reason == 'alpha_negative' and sol.stop_time > 0.72
+    _half_step_stop(problem, SolverSettings(modes=3), sol)
     i = int(np.argmin(np.abs(sol.t - 0.6577583349425697)))
     assert sol.t[i] == pytest.approx(0.6577583349425697, abs=1e-12)
     jump = SimpleNamespace(dd2=sol.dd2[i])
@@ -256,7 +271,8 @@ def test_closing_wetted_region_is_resolved_not_stepped_over():
     # eps = 10 deg, V = 3 m/s, M = 3: d2' = 0.06 at the end, the wetted length closes at rate
     # 0.94, ~one nominal step from d2 - d1 = 8e-4. Without the step limit dt <= 0.1 (d2 - d1)
     # / (d1' - d2') a stage stepped past the closure (d2 < d1)
-    sol = solve(ImpactProblem(angle_deg=10.0, vertical_speed=3.0), SolverSettings(modes=3))
+    problem = ImpactProblem(angle_deg=10.0, vertical_speed=3.0)
+    sol = solve(problem, SolverSettings(modes=3))
     assert sol.stop_reason == 'plate_exit', sol.message
     w, shrink = _wetted_close(sol)
     assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT
@@ -265,7 +281,7 @@ def test_closing_wetted_region_is_resolved_not_stepped_over():
     small = w < 1e-3
     ratios = w[1:][small[:-1]] / w[:-1][small[:-1]]
     assert ratios.min() > 0.88
-    assert sol.stop_time == pytest.approx(0.72982, abs=1e-5)
+    _half_step_stop(problem, SolverSettings(modes=3), sol)
 
 
 def test_ventilated_high_chi_turning_point_is_not_a_missing_root():

@@ -58,30 +58,54 @@ def _run(name, plain_run=True):
     return solution
 
 
+#: the compiled runs and the driver's loop call the same compiled steps (equal to the last
+#: bit here), but from different compiled callers, which the compiler may inline and order
+#: differently on another machine: their values are compared to 1e-12 (absolute, in the
+#: nondimensional units of O(1) values, and relative), far above the round-off of the few
+#: thousand steps' sums and far below the method's error of ~1e-5; their decisions exactly
+ROUNDOFF = 1e-12
+
+
+def _close(mine, theirs, where):
+    """Assert ``mine`` equals ``theirs``: structures and strings exactly, numbers to ROUNDOFF."""
+    if isinstance(theirs, dict):
+        assert mine.keys() == theirs.keys(), where
+        for key in theirs:
+            _close(mine[key], theirs[key], f'{where}[{key!r}]')
+    elif isinstance(theirs, (list, tuple)):
+        assert len(mine) == len(theirs), where
+        for k, (m, t) in enumerate(zip(mine, theirs)):
+            _close(m, t, f'{where}[{k}]')
+    elif isinstance(theirs, (str, bool, type(None))):
+        assert mine == theirs, where
+    else:
+        mine, theirs = np.asarray(mine, dtype=float), np.asarray(theirs, dtype=float)
+        assert mine.shape == theirs.shape, where
+        assert np.array_equal(np.isnan(mine), np.isnan(theirs)), where   # e: NaN when rear
+        assert np.allclose(mine, theirs, rtol=ROUNDOFF, atol=ROUNDOFF, equal_nan=True), where
+
+
 @pytest.mark.parametrize('name', sorted(CASES))
 def test_compiled_runs_give_the_same_solve(name):
     reference = _run(name, plain_run=False)
     assert reference.run_steps == 0
     compiled = _run(name)
-    # the same algorithm on the same kernel: the same decisions and the same
-    # floating-point operations, so the solves are equal, not only close
+    # the same algorithm on the same kernel: the same decisions, the same values to
+    # round-off (ROUNDOFF; the message's numbers are printed to 5 digits)
     assert compiled.stop_reason == reference.stop_reason
     assert compiled.message == reference.message
-    assert compiled.stop_time == reference.stop_time
     assert compiled.evaluations == reference.evaluations
     assert compiled.regime == reference.regime
-    assert compiled.switches == reference.switches
-    assert compiled.violations == reference.violations
+    assert [(s['from'], s['to']) for s in compiled.switches] == [
+        (s['from'], s['to']) for s in reference.switches]
+    _close(compiled.stop_time, reference.stop_time, 'stop_time')
+    _close(compiled.switches, reference.switches, 'switches')
+    _close(compiled.violations, reference.violations, 'violations')
     for field in ('t', 'd1', 'd2', 'force', 'moment', 'e', 'k1', 'dd1', 'dd2',
                   'singular_rear', 'singular_front', 'residual18', 'a', 'a_dot', 'a_ddot'):
-        assert np.array_equal(getattr(compiled, field), getattr(reference, field),
-                              equal_nan=True), field   # e is NaN in rear phases
-    for mine, theirs in zip(compiled.pressure_snapshots + compiled.free_surface,
-                            reference.pressure_snapshots + reference.free_surface):
-        assert mine.keys() == theirs.keys()
-        assert all(np.array_equal(mine[key], theirs[key], equal_nan=True) for key in mine)
-    assert len(compiled.pressure_snapshots) == len(reference.pressure_snapshots)
-    assert len(compiled.free_surface) == len(reference.free_surface)
+        _close(getattr(compiled, field), getattr(reference, field), field)
+    _close(compiled.pressure_snapshots, reference.pressure_snapshots, 'pressure_snapshots')
+    _close(compiled.free_surface, reference.free_surface, 'free_surface')
 
 
 def test_plain_runs_take_most_steps():

@@ -124,6 +124,9 @@ def test_stiff_clamped_plate_is_the_static_beam_under_the_same_pressure():
         m_modal = solution.support_moment_per_span[i, 0] / problem.moment_scale
         r_modal = solution.support_shear_per_span[i, 0] / scale
         # 14 modes: the support moment within 2 %, the reaction (by equilibrium) within 1 %
+        # (measured at most 5.6e-3 and 4.3e-3 over the three times: the modal series of the
+        # moment at a clamped end converges slowly, and the response is static only to the
+        # ratio of its lowest period to the wetting time; the margins are 3.6 and 2.3)
         assert m_modal == pytest.approx(m0, rel=0.02), (time, m_modal, m0)
         assert r_modal == pytest.approx(r0, rel=0.01), (time, r_modal, r0)
 

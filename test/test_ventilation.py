@@ -138,9 +138,20 @@ def test_free_surface_meets_plate_at_contact_points(elastic):
     surface = elastic.free_surface[0]
     x, eta, omega = surface['x'], surface['eta'], surface['omega']
     ahead = x > surface['d2']
-    i = int(np.argmin(x[ahead]))
-    # eta(d2 + e) -> omega(d2) like sqrt(e): the first grid point is 2e-4 ahead
-    assert abs(eta[ahead][i] - omega[ahead][i]) < 0.01
+    order = np.argsort(x[ahead])[:12]
+    e = x[ahead][order] - surface['d2']                     # 5.8e-5 to 2.6e-2 ahead of d2
+    gap = (eta[ahead] - omega[ahead])[order]                 # -1.5e-3 to -3.1e-2
+    # Wagner's condition: the free surface meets the plate at d2 and leaves it like sqrt(e)
+    # (the square-root pressure singularity there). Fitted gap = g0 + c1 sqrt(e) + c2 e:
+    # measured g0 = -4.6e-5, c1 = -0.188, c2 = -0.016, the fit within 6.7e-6 of every point.
+    # g0 within 2e-4 (a surface off the plate by a fiftieth of the gap 2.8e-3 ahead fails),
+    # the fit within 5e-5, and sqrt(e) the leading term (c1 sqrt(e) over 10 c2 e at every
+    # point: 75 at the farthest)
+    design = np.column_stack([np.ones_like(e), np.sqrt(e), e])
+    (g0, c1, c2), *_ = np.linalg.lstsq(design, gap, rcond=None)
+    assert abs(g0) < 2e-4
+    assert np.abs(design @ np.array([g0, c1, c2]) - gap).max() < 5e-5
+    assert np.all(np.abs(c1) * np.sqrt(e) > 10.0 * np.abs(c2) * e)
 
 
 def test_ventilation_false_keeps_trailing_edge_model(elastic_no_vent):
