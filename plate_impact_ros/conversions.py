@@ -22,7 +22,8 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from plate_impact_ros.kinematics import KinematicSample
-from plate_impact_ros.solver.checks import fold_samples, rear_suction_time, TRUNCATION_NOTE
+from plate_impact_ros.solver.checks import (fold_samples, rear_suction_time, TRUNCATION_NOTE,
+                                            TURNING_POINT_NOTE)
 
 #: the fields of ``slamming/stress``, all FLOAT64 (stress of order 1e8 Pa keeps its digits)
 CLOUD_FIELDS = ('x', 'y', 'z', 'deflection', 'stress', 'pressure')
@@ -456,11 +457,14 @@ def impact_status_msg(name, solution, inputs, span, yield_stress, wall_time,
         # what the level is for, and a run stopped at t_end (checks.truncation_note: its
         # peaks are the run's so far) said whatever else is
         cut = any(note.startswith(TRUNCATION_NOTE) for note in warnings)
-        doubtful = any(not note.startswith(TRUNCATION_NOTE) for note in warnings)
+        turning = any(note.startswith(TURNING_POINT_NOTE) for note in warnings)
+        doubtful = any(not note.startswith((TRUNCATION_NOTE, TURNING_POINT_NOTE))
+                       for note in warnings)
         level = DiagnosticStatus.ERROR if above else DiagnosticStatus.WARN
         kinds = (['peak stress above yield'] if above else
                  ['peak stress near yield'] if ratio >= warn_fraction else
                  ['linear theory doubtful'] if doubtful else [])
+        kinds += ['peak force not converged (a Wagner turning point)'] if turning else []
         text = ', '.join(kinds + (['cut at solver.t_end'] if cut else [])) + ': ' + text
     else:
         level = DiagnosticStatus.OK

@@ -24,7 +24,8 @@ from rosgraph_msgs.msg import Clock
 
 from plate_impact_ros.demo import count_bag, node_overrides, prepare_kernel, scenario_values
 from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode
-from plate_impact_ros.solver.checks import TRUNCATION_NOTE
+from plate_impact_ros.solver.checks import (REAR_FOLD_NOTE, TRUNCATION_NOTE, TURNING_POINT_NOTE,
+                                            YIELD_NOTE)
 
 #: the sea state: JONSWAP, DNV-RP-C205 3.5.5 (Hs, Tp, gamma), long-crested head seas for a
 #: hull running along +x (waves towards -x); WMO sea state 3 (Hs 0.5-1.25 m)
@@ -195,6 +196,25 @@ def published_impacts(counts):
     return counts.get('accepted_impacts', 0) - counts.get('discarded_predictions', 0)
 
 
+def slam_marks(warnings):
+    """Return the table's marks of a slam from its summary's ``warnings`` (`` | ``-joined).
+
+    ``cut at t_end`` (``checks.truncation_note``), ``force not converged`` (the peak force
+    next to a Wagner turning point, ``checks.turning_point_note``), ``force at a rear fold``
+    (``checks.rear_fold_note``) and ``theory doubtful`` for any other warning but the yield
+    note, which ``ABOVE YIELD`` says (``checks.theory_warnings``: chi far from O(1), a low
+    Froude number, a large angle or thickness; a deflection beyond the thickness).
+    """
+    notes = [note for note in warnings.split(' | ') if note]
+    kinds = {'cut at t_end': [n for n in notes if n.startswith(TRUNCATION_NOTE)],
+             'force not converged': [n for n in notes if n.startswith(TURNING_POINT_NOTE)],
+             'force at a rear fold': [n for n in notes if REAR_FOLD_NOTE in n]}
+    said = {n for found in kinds.values() for n in found}
+    kinds['theory doubtful'] = [n for n in notes
+                                if n not in said and not n.startswith(YIELD_NOTE)]
+    return [mark for mark, found in kinds.items() if found]
+
+
 def _print_slams(result, out, yield_stress):
     slams, counts = result['slams'], result['counts']
     out(f"demo: {published_impacts(counts)} slams detected against the moving "
@@ -210,8 +230,8 @@ def _print_slams(result, out, yield_stress):
         force = float(slam['peak_force']) / 1e3
         stress = float(slam['peak_stress']) / 1e6
         ratio = float(slam['yield_ratio'])
-        marks = ('  ABOVE YIELD' if ratio > 1.0 else '') + (
-            '  cut at t_end' if TRUNCATION_NOTE in slam.get('warnings', '') else '')
+        marks = ('  ABOVE YIELD' if ratio > 1.0 else '') + ''.join(
+            f'  {mark}' for mark in slam_marks(slam.get('warnings', '')))
         out(f"demo:  {float(slam['start']):8.3f}   {float(slam['eps_deg']):9.2f}   "
             f"{float(slam['U']):7.2f}   {float(slam['V']):7.2f}   "
             f"{float(slam['wave_slope_deg']):11.2f}   {force:15.1f}   {stress:17.1f}   "

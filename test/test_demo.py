@@ -246,3 +246,21 @@ def test_the_slams_table_marks_a_slam_cut_at_t_end():
     assert len(rows) == 2
     assert 't_end' not in rows[0]
     assert rows[1].endswith('17.8 %  cut at t_end')
+
+
+def test_the_slams_table_marks_doubtful_theory_and_a_force_not_converged():
+    # the marks from the warnings of real solves: chi = V/(eps U) far outside its trusted
+    # range (the slam of `make demo` at 0.19 deg, 14.9, 3.52 m/s: chi 71-73), and a peak
+    # force next to a Wagner turning point (7 deg, 25, 6 m/s); the yield note alone is said
+    # by ABOVE YIELD, a clean slam has no mark
+    from plate_impact_ros.seaway_demo import slam_marks
+    from plate_impact_ros.solver import checks
+    far = solve(ImpactProblem(angle_deg=0.19, horizontal_speed=14.93, vertical_speed=3.52),
+                SolverSettings(modes=2))
+    assert [n for n in far.warnings if 'chi' in n] == far.warnings != []
+    turning = solve(ImpactProblem(angle_deg=7.0), SolverSettings())
+    assert any(n.startswith(checks.TURNING_POINT_NOTE) for n in turning.warnings)
+    assert slam_marks(' | '.join(far.warnings)) == ['theory doubtful']
+    assert slam_marks(' | '.join(turning.warnings)) == ['force not converged']
+    assert slam_marks(checks.YIELD_NOTE + ' 300 MPa is 1.2 times plate.yield_stress') == []
+    assert slam_marks('') == []

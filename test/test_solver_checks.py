@@ -93,3 +93,44 @@ def test_a_run_cut_at_t_end_says_so():
     assert len(notes) == 1
     assert 'its largest force and bending stress are at the last sample' in notes[0], notes
     # a physical stop: no note (the paper's plate to its stop, the test above)
+
+
+def test_a_peak_force_next_to_a_wagner_turning_point_is_named_not_converged():
+    # 7 deg, 25, 6 m/s, M = 10 (a row of README's sweep): the run ends at a Wagner turning
+    # point's pole, d2' growing like (t* - t)^(-1/2), and the force with it: the largest
+    # sample is 11.2, 18.8 and 21.1 MN/m at dt_max 8.8e-4, 4.4e-4, 2.2e-4 (measured), against
+    # 0.78 MN/m before the last steps. The note names it, with the peak of the samples with
+    # d2' <= 20 (891, 877, 875 kN/m at those steps) and the impulse, computed here again
+    problem = ImpactProblem(angle_deg=7.0)
+    sol = solve(problem, SolverSettings())
+    assert sol.stop_reason == 'free_surface_contact'
+    force = np.abs(sol.force_per_span)
+    i = int(np.argmax(force))
+    assert sol.dd2[i] > checks.FRONT_RATE_FOLD and force[i] > 10 * np.median(force)
+    notes = [n for n in sol.warnings if n.startswith(checks.TURNING_POINT_NOTE)]
+    assert len(notes) == 1, sol.warnings
+    before = force[sol.dd2 <= 20.0].max()
+    impulse = np.trapezoid(sol.force_per_span, sol.physical_time)
+    assert f'its peak {force[i] / 1e3:.4g} kN/m is a sample' in notes[0]
+    assert f'the peak force is {before / 1e3:.4g} kN/m' in notes[0]
+    assert f'the impulse, {impulse / 1e3:.4g} kN s/m' in notes[0]
+    # the load before the pole converges with the step where the peak does not
+    half = solve(problem, SolverSettings(dt_max=4.4e-4))
+    assert np.abs(half.force_per_span).max() > 1.5 * force[i]
+    assert np.abs(half.force_per_span)[half.dd2 <= 20.0].max() == pytest.approx(before,
+                                                                               rel=0.02)
+    # the sweep row's notes and the node's impact status carry it
+    from plate_impact_ros import batch, conversions
+    assert notes[0] in batch.solution_row(sol)['notes']
+    status = conversions.impact_status_msg('slamming_node: impact 1', sol, {}, 1.0,
+                                           problem.yield_stress, 0.1)
+    assert 'peak force not converged (a Wagner turning point)' in status.message
+    assert 'linear theory doubtful' not in status.message
+    # no note where the run stops at a free-surface contact found before the pole (5 deg,
+    # 15, 9 m/s: its peak force 1630, 1625, 1626 kN/m at those steps, measured), nor for the
+    # paper's case
+    contact = solve(ImpactProblem(angle_deg=5.0, horizontal_speed=15.0, vertical_speed=9.0),
+                    SolverSettings())
+    assert contact.stop_reason == 'free_surface_contact'
+    assert not any(n.startswith(checks.TURNING_POINT_NOTE) for n in contact.warnings)
+    assert checks.turning_point_note(solve(ImpactProblem(), SolverSettings(modes=3))) == ''

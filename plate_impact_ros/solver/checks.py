@@ -42,6 +42,9 @@ YIELD_SEARCH = 0.9
 # (measured below 1e-12 of the forward one at 291 of 304 entries, below 1e-9 at 300; M = 10)
 SUCTION_ROUNDOFF = 1e-9
 REAR_RATE_FOLD = 20.0         # |d1'| of a rear sample at a fold of eq. 17 (as d2' 20 at the front)
+# d2' of a sample approaching a Wagner turning point (the front's fold of eq. 18; the driver's
+# D2_RATE_LARGE, from which it watches for the pole)
+FRONT_RATE_FOLD = 20.0
 
 
 def _check_spec(name, value):
@@ -194,6 +197,10 @@ def check_inputs(problem, settings):
     return nominal_step(problem, settings)
 
 
+YIELD_NOTE = 'the peak bending stress'                    # how the yield note begins
+REAR_FOLD_NOTE = 'a fold of eq. (17) that the steps passed'   # what rear_fold_note says
+
+
 def result_warnings(solution):
     """Return warnings where a solution leaves the theory it was solved in, or its resolution.
 
@@ -202,7 +209,8 @@ def result_warnings(solution):
     the elastic stresses beyond it are not the plate's), the largest elastic deflection (modes 2..,
     on 21 stations) beyond the plate's thickness (small deflections: beyond it the membrane
     stresses of a large deflection matter, which Euler's beam leaves out), a peak force
-    at a fold of eq. (17) (``rear_fold_note``), and a run stopped at ``solver.t_end``, whose
+    at a fold of eq. (17) (``rear_fold_note``), a peak force next to the Wagner turning point
+    a run stops at (``turning_point_note``), and a run stopped at ``solver.t_end``, whose
     peaks are those of the run so far (``truncation_note``).
     """
     import numpy as np
@@ -215,7 +223,7 @@ def result_warnings(solution):
         peak = solution.peak_stress()[0]        # between the samples, as the summaries report
     if peak > problem.yield_stress:
         ratio = peak / problem.yield_stress
-        notes.append(f'the peak bending stress {peak / 1e6:.4g} MPa is {ratio:.3g} times '
+        notes.append(f'{YIELD_NOTE} {peak / 1e6:.4g} MPa is {ratio:.3g} times '
                      f'plate.yield_stress ({problem.yield_stress / 1e6:.4g} MPa): the plate '
                      'would yield; the linear elastic stresses beyond it are not its own')
     psi = solution._model.modes.values(np.linspace(0.0, 1.0, 21), derivatives=0)[0]
@@ -224,9 +232,9 @@ def result_warnings(solution):
         notes.append(f'the largest elastic deflection {elastic * 1e3:.4g} mm exceeds the plate '
                      f'thickness {problem.plate_thickness * 1e3:.4g} mm: Euler\'s (small-'
                      'deflection) beam is doubtful, membrane stresses would matter')
-    fold = rear_fold_note(solution)
-    if fold:
-        notes.append(fold)
+    for note in (rear_fold_note(solution), turning_point_note(solution)):
+        if note:
+            notes.append(note)
     truncated = truncation_note(solution)
     if truncated:
         notes.append(truncated)
@@ -335,10 +343,45 @@ def rear_fold_note(solution):
     others = peak_force_away(solution)
     return (f"the peak force {force[i] / 1e3:.4g} kN/m is a sample at t = "
             f"{solution.physical_time[i] * 1e3:.4g} ms where the rear contact point moves at "
-            f"d1' = {solution.dd1[i]:.3g} (in units of U): a fold of eq. (17) that the steps "
-            f"passed (docs/rear_fold.md), where the rear pressure grows without bound; "
+            f"d1' = {solution.dd1[i]:.3g} (in units of U): {REAR_FOLD_NOTE} "
+            f"(docs/rear_fold.md), where the rear pressure grows without bound; "
             f"{int(fold.sum())} samples have |d1'| > {REAR_RATE_FOLD:g}, the peak force of "
             f"the others is {others / 1e3:.4g} kN/m")
+
+
+TURNING_POINT_NOTE = 'the peak force is not converged'     # how turning_point_note begins
+
+
+def turning_point_note(solution):
+    """Return a warning if the peak force is a sample next to a Wagner turning point, else ''.
+
+    A run that stops at a turning point's pole (``stops.turning_point_stop``: ``R2 -> 0``,
+    ``d2'`` diverging like ``(t* - t)^(-1/2)``) has a force that grows without bound as the
+    pole nears, through the added mass's rate (the impulse stays finite): its last samples'
+    force is as large as they lie close to the pole, and grows as the step shrinks
+    (``docs/validation.md``, "the peak force of a run that ends at a turning point is not
+    converged"). If the peak force is a sample with ``d2' > FRONT_RATE_FOLD``, the note gives
+    the largest force of the samples before it and the impulse. A run that stops at a
+    free-surface contact found before the pole keeps a finite ``d2'`` and a converged peak:
+    no note.
+    """
+    import numpy as np
+    from plate_impact_ros.solver.records import TURNING_POINT_STOP
+    force = np.abs(np.asarray(solution.force_per_span, dtype=float))
+    if force.size == 0 or not solution.message.startswith(TURNING_POINT_STOP):
+        return ''
+    rate = np.asarray(solution.dd2, dtype=float)
+    i = int(np.argmax(force))
+    before = rate <= FRONT_RATE_FOLD
+    if before[i] or not before.any():
+        return ''
+    impulse = np.trapezoid(np.asarray(solution.force_per_span), solution.physical_time)
+    return (f"{TURNING_POINT_NOTE}: the run ends at a Wagner turning point (d2' diverges, "
+            f"docs/validation.md), and its peak {force[i] / 1e3:.4g} kN/m is a sample at t = "
+            f"{solution.physical_time[i] * 1e3:.4g} ms with d2' = {rate[i]:.3g}, where the "
+            f"force grows without bound (a shorter step gives a larger one); of the samples "
+            f"with d2' <= {FRONT_RATE_FOLD:g} the peak force is {force[before].max() / 1e3:.4g} "
+            f"kN/m; the impulse, {impulse / 1e3:.4g} kN s/m, is finite")
 
 
 def check_combination(problem, settings):

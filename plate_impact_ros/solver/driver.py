@@ -29,7 +29,7 @@ from plate_impact_ros.solver.wake import FAR_BLOCK
 CHECK_INTERVAL = free_surface.CHECK_INTERVAL   # time between checks of eq. (11), dry plate
 EDGE_CHECK = free_surface.CHECK_EDGE_LENGTH    # and at this dry length, before the edge
 EXIT_LENGTH = 1e-3        # a wetted length below this that still shrinks: the plate exits
-D2_RATE_LARGE = 20.0      # d2' above this and then non-finite/negative: Wagner turning point
+D2_RATE_LARGE = checks.FRONT_RATE_FOLD   # d2' above this, then non-finite/negative: turning point
 D2_RATE_DIVERGED = 1e4
 D2_POLE_FRACTION = 0.5    # near a turning point a step covers at most this part of the time
 D2_POLE_RATIO = 2.0       # left to the pole of d2' (applied once the pole is this many steps away)

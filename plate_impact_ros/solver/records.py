@@ -88,9 +88,13 @@ def contact_ahead(stepper, ev):
     return any(item['where'] == 'ahead' for item in found)
 
 
+#: how the message of a stop at a Wagner turning point's pole begins (checks.turning_point_note)
+TURNING_POINT_STOP = 'forward contact point velocity diverges'
+
+
 def turning_point_message(ev, t, stop_time):
     """Message of a ``free_surface_contact`` stop at a Wagner turning point."""
-    return (f'forward contact point velocity diverges (d2\' = {ev.dd2:.3g} at t = {t:.6g}, '
+    return (f'{TURNING_POINT_STOP} (d2\' = {ev.dd2:.3g} at t = {t:.6g}, '
             f'd2 = {ev.d2:.5f}, c2 = {ev.d2 - t:.4f}, wetted length {ev.d2 - ev.d1:.4f}, dry '
             f'length ahead {1.0 - (ev.d2 - t):.4f}): the '
             f'free surface meets the dry plate ahead of d2 at t = {stop_time:.5f} (1/d2\'^2 '
