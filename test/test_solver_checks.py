@@ -117,8 +117,8 @@ def test_a_peak_force_next_to_a_wagner_turning_point_is_named_not_converged():
     # the load before the pole converges with the step where the peak does not
     half = solve(problem, SolverSettings(dt_max=4.4e-4))
     assert np.abs(half.force_per_span).max() > 1.5 * force[i]
-    assert np.abs(half.force_per_span)[half.dd2 <= 20.0].max() == pytest.approx(before,
-                                                                               rel=0.02)
+    half_before = np.abs(half.force_per_span)[half.dd2 <= 20.0].max()
+    assert half_before == pytest.approx(before, rel=0.02)
     # the sweep row's notes and the node's impact status carry it
     from plate_impact_ros import batch, conversions
     assert notes[0] in batch.solution_row(sol)['notes']
