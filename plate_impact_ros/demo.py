@@ -97,6 +97,34 @@ def scenario_values(config=None, extra=None):
     return values
 
 
+def checked_scenario(config=None, extra=None):
+    """Return the node's complete parameter set of the demo, checked; raise ``ParameterError``.
+
+    The defaults, the parameters file's values (``config``, default :data:`DEFAULT_CONFIG`)
+    and ``extra`` over them. A name the node does not have is refused, as ``--set`` refuses
+    it (the node itself would ignore it, and a misspelt parameter would leave its default
+    in force unseen); so is a value outside its range and a set the solver cannot solve
+    (``node_parameters.check_values``, the node's own check at ``set_parameters``).
+    """
+    from plate_impact_ros.node_parameters import check_values
+    where = f'parameters file {config}' if config else f'the package\'s {DEFAULT_CONFIG}'
+    values = parameters.defaults(ALL_PARAMETERS)
+    for source, mapping in ((where, scenario_values(config)), ('--set', extra or {})):
+        for name, value in mapping.items():
+            if name not in ALL_PARAMETERS:
+                raise parameters.ParameterError(
+                    f'{source}: unknown node parameter {name!r} (the node has '
+                    f'{len(ALL_PARAMETERS)} parameters: plate_impact_ros.node_parameters)')
+            try:
+                values[name] = ALL_PARAMETERS[name].check(value)
+            except parameters.ParameterError as error:
+                raise parameters.ParameterError(f'{source}: {error}') from None
+    reasons = check_values(values)
+    if reasons:
+        raise parameters.ParameterError(reasons)
+    return values
+
+
 def node_overrides(config=None, angle_deg=ANGLE_DEG, extra=None):
     """``Parameter`` overrides for the slamming node: a parameters file plus the mounting.
 

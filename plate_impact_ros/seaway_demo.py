@@ -22,8 +22,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from plate_impact_ros.demo import count_bag, node_overrides, prepare_kernel, scenario_values
-from plate_impact_ros.slamming_node import ALL_PARAMETERS, SlammingNode
+from plate_impact_ros.demo import checked_scenario, count_bag, node_overrides, prepare_kernel
+from plate_impact_ros.slamming_node import SlammingNode
 from plate_impact_ros.solver.checks import (REAR_FOLD_NOTE, TRUNCATION_NOTE, TURNING_POINT_NOTE,
                                             YIELD_NOTE)
 
@@ -111,8 +111,7 @@ def run_seaway_demo(config=None, extra=None, out=print, record_directory='out/de
     if record_directory is not None:
         extra.setdefault('record.enabled', True)
         extra.setdefault('record.directory', str(record_directory))
-    values = {name: ALL_PARAMETERS[name].check(value) for name, value in
-              scenario_values(config, extra).items() if name in ALL_PARAMETERS}
+    values = checked_scenario(config, extra)
     angle = values['impact.angle_deg']
     extra.update({'plate.trailing_edge_x': TRAILING_EDGE[0],
                   'plate.trailing_edge_y': TRAILING_EDGE[1],

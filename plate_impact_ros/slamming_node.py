@@ -26,8 +26,9 @@ from geometry_msgs.msg import PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
-from rclpy.exceptions import ParameterNotDeclaredException
+from rclpy.exceptions import ParameterException, ParameterNotDeclaredException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -502,9 +503,15 @@ def main(args=None):
     On a signal the node stops solving and publishing, lets what it published reach its bag
     (``SlammingNode.shut_down``) and closes it: no traceback, nothing published lost.
     SIGXFSZ is ignored: a file-size limit is a write error the recorder reports, while the
-    node goes on.
+    node goes on. A parameters file that cannot be read or a value the node refuses at its
+    start is one line on stderr and exit code 2, not a traceback.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as error:   # e.g. --params-file of a missing or malformed file
+        text = ' '.join(str(error).split())
+        print(f'slamming_node: error: {text}', file=sys.stderr)
+        raise SystemExit(2) from None
     stop = threading.Event()
     for number in (signal.SIGINT, signal.SIGTERM):
         signal.signal(number, lambda _number, _frame: stop.set())
@@ -519,7 +526,11 @@ def main(args=None):
             # loaded (or compiled) before the node subscribes to anything: a simulator that
             # waits for the node's subscriptions gets its first touchdown solved at once
             kernel.warm_up()
-        node = SlammingNode()
+        try:
+            node = SlammingNode()
+        except (ParameterException, ValueError) as error:   # a value of --params-file
+            print(f'slamming_node: error: {error}', file=sys.stderr)
+            raise SystemExit(2) from None
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():

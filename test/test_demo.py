@@ -153,6 +153,49 @@ def test_demo_rejects_unknown_parameters(capsys):
     assert 'solver.modes = 1' in capsys.readouterr().out
 
 
+@pytest.mark.parametrize('calm', [False, True])
+def test_demo_refuses_a_bad_parameters_file_and_arguments_in_a_line(tmp_path, capsys, calm):
+    # as --set: a misspelt name (which the node would ignore, leaving its default unseen) and
+    # a value out of range in the file are refused by name before anything runs, as are a
+    # duration or time limit that is not positive and a bag directory that is a file
+    import yaml
+    mode = ['--calm'] if calm else []
+
+    def refused(config=None, *more):
+        args = ['demo', '--no-record'] + mode + list(more)
+        if config is not None:
+            path = tmp_path / 'params.yaml'
+            path.write_text(yaml.safe_dump({'/**': {'ros__parameters': config}}))
+            args += ['--config', str(path)]
+        code = cli_main(args)
+        out = capsys.readouterr().out
+        assert code == 2 and 'Traceback' not in out, out
+        return out
+
+    assert "unknown node parameter 'plate.lenght'" in refused({'plate.lenght': 0.5})
+    assert 'solver.modes = 1 is out of range' in refused({'solver.modes': 1})
+    assert '--duration = -1 s: it must be positive' in refused(None, '--duration', '-1')
+    assert '--timeout = 0 s: it must be positive' in refused(None, '--timeout', '0')
+    (tmp_path / 'afile').write_text('')
+    args = ['demo'] + mode + ['--record-dir', str(tmp_path / 'afile')]
+    assert cli_main(args) == 2
+    assert 'is a file: the bag goes into a directory' in capsys.readouterr().out
+
+
+def test_a_demo_file_that_sets_a_few_parameters_takes_the_defaults_for_the_rest(tmp_path):
+    # a file with plate.length only: the head-seas run reads the sea and the panel from the
+    # complete checked set (the node's defaults for what the file leaves out)
+    import yaml
+    from plate_impact_ros.demo import checked_scenario
+    from plate_impact_ros.node_parameters import ALL_PARAMETERS
+    path = tmp_path / 'params.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'plate.length': 0.5}}}))
+    values = checked_scenario(str(path), {'waves.significant_height': 1.0})
+    assert values.keys() == ALL_PARAMETERS.keys()
+    assert values['plate.length'] == 0.5 and values['waves.significant_height'] == 1.0
+    assert values['impact.angle_deg'] == ALL_PARAMETERS['impact.angle_deg'].default
+
+
 @pytest.mark.slow
 def test_make_demo_command_finishes_well_under_a_minute(tmp_path):
     # exactly what `make demo` runs: the head-seas run of the hull panel, M = 10

@@ -212,3 +212,28 @@ def test_the_refusal_of_an_undeclared_parameter_names_it(harness):
     result = h.call(h.set_parameters, request).results[0]
     assert not result.successful
     assert "['plate.colour']" in result.reason and 'undeclared' in result.reason
+
+
+@pytest.mark.parametrize('content, words', [
+    ({'slamming_node': {'ros__parameters': {'solver': {'modes': 1}}}},
+     ('solver.modes out of range', 'Min: 2, Max: 40')),
+    (None, ("Couldn't parse params file", 'missing.yaml'))])
+def test_the_node_started_on_a_bad_parameters_file_says_why_in_a_line(tmp_path, content,
+                                                                       words):
+    # slamming_node --ros-args --params-file FILE, as `ros2 run` starts it: a value the
+    # node refuses (its descriptor's range) or a file that is not there is one line on
+    # stderr and exit code 2, not rclpy's traceback
+    import os
+    import yaml
+    path = tmp_path / 'missing.yaml'
+    if content is not None:
+        path = tmp_path / 'bad.yaml'
+        path.write_text(yaml.safe_dump(content))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    run = subprocess.run([sys.executable, '-m', 'plate_impact_ros.slamming_node',
+                          '--ros-args', '--params-file', str(path)],
+                         capture_output=True, text=True, timeout=120, env=env)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert 'Traceback' not in run.stderr
+    errors = [line for line in run.stderr.splitlines() if line.startswith('slamming_node: ')]
+    assert len(errors) == 1 and all(word in errors[0] for word in words), run.stderr

@@ -87,3 +87,29 @@ def test_solve_ventilated_outputs_and_free_surface(tmp_path):
     assert surface['t'] == 0.3 and len(surface['x']) == len(surface['eta'])
     # NaN (omega off the plate) is written as null, so the file is strict JSON
     assert None in surface['omega']
+
+
+def test_solve_output_directories_and_output_times(tmp_path):
+    # the JSON's directory is created (as sweep does), a directory given as the file is
+    # refused before the solve; pressure times asked for beyond solver.t_end are refused as
+    # free-surface times are, and times after the stop are warned of (no snapshot there)
+    out = tmp_path / 'new' / 'dir' / 'x.json'
+    result = run('solve', '--set', 'solver.modes=2', '--output', str(out))
+    assert result.returncode == 0, result.stderr
+    assert json.loads(out.read_text())['stop_reason'] == 'alpha_negative'
+    result = run('solve', '--set', 'solver.modes=2', '--output', str(tmp_path))
+    assert result.returncode == 2 and 'is a directory' in result.stderr
+    assert 'stop:' not in result.stderr                       # nothing was solved
+    result = run('solve', '--set', 'solver.modes=2', '--pressure-times', '5')
+    assert result.returncode == 2
+    assert 'output time 5.0 (pressure or free surface): valid range' in result.stderr
+    result = run('solve', '--set', 'solver.modes=2', '--pressure-times', '0.2', '0.9',
+                 '--free-surface-times', '0.95')
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data['stop_time'] < 0.9 and len(data['pressure_snapshots']) == 1
+    assert 'warning: output times 0.9, 0.95 after the stop at t = ' in result.stderr
+    # the default snapshots (0.20, 0.39) within a shorter solver.t_end, without a word
+    result = run('solve', '--set', 'solver.modes=2', '--set', 'solver.t_end=0.3')
+    assert result.returncode == 0 and 'output time' not in result.stderr
+    assert len(json.loads(result.stdout)['pressure_snapshots']) == 1

@@ -1,5 +1,6 @@
 """``plate-impact demo``: the node demo (scenario + slamming node + summary), README's job."""
 
+import os
 import sys
 
 from plate_impact_ros import parameters
@@ -43,16 +44,21 @@ def run(args):
     the median solve 0.10-0.29 s -> 0.08 s, ``docs/performance.md``). The caller's interval
     is restored after the run.
     """
+    from plate_impact_ros.demo import checked_scenario
     from plate_impact_ros.slamming_node import ALL_PARAMETERS, GIL_SWITCH_INTERVAL
     try:
-        if args.config:   # a bad file is one line here, not a traceback in the node
-            parameters.read_parameters_file(args.config, 'slamming_node')
+        # a bad file, name or value is one line here, not a traceback in the node
         extra = parameters.parse_assignments(args.set)
-        for name, value in extra.items():
-            if name not in ALL_PARAMETERS:
-                raise parameters.ParameterError(
-                    f'unknown node parameter {name!r}; see plate_impact_ros.slamming_node')
-            extra[name] = ALL_PARAMETERS[name].check(value)
+        checked_scenario(args.config, extra)
+        extra = {name: ALL_PARAMETERS[name].check(value) for name, value in extra.items()}
+        for name, value in (('--duration', args.duration), ('--timeout', args.timeout)):
+            if not value > 0.0:
+                raise parameters.ParameterError(f'{name} = {value:g} s: it must be positive')
+        if not args.no_record and os.path.exists(args.record_dir) and \
+                not os.path.isdir(args.record_dir):
+            raise parameters.ParameterError(
+                f'--record-dir {args.record_dir} is a file: the bag goes into a directory '
+                '(created if missing)')
     except parameters.ParameterError as error:
         print(f'plate-impact demo: {error}')
         return 2

@@ -9,6 +9,7 @@ parameter exits with status 2 and one line naming the parameter and its range.
 
 import json
 import math
+import os
 import sys
 
 from plate_impact_ros import parameters
@@ -29,12 +30,29 @@ def register(subparsers):
                        help='override one parameter (repeatable), e.g. impact.angle_deg=5.5')
     solve.add_argument('--output', metavar='FILE.json',
                        help='write the JSON here instead of stdout')
-    solve.add_argument('--pressure-times', metavar='T', type=float, nargs='*',
-                       default=[0.20, 0.39],
-                       help='nondimensional times of the pressure snapshots (default 0.20 0.39)')
+    solve.add_argument('--pressure-times', metavar='T', type=float, nargs='*', default=None,
+                       help='nondimensional times of the pressure snapshots, in (0, '
+                            'solver.t_end] (default 0.20 0.39, those within solver.t_end)')
     solve.add_argument('--free-surface-times', metavar='T', type=float, nargs='*', default=[],
-                       help='nondimensional times at which the free surface is output')
+                       help='nondimensional times at which the free surface is output, in '
+                            '(0, solver.t_end]')
     solve.set_defaults(func=run_solve)
+
+
+DEFAULT_PRESSURE_TIMES = (0.20, 0.39)      # the paper's Fig. 2a
+
+
+def _prepare_output(path):
+    """Create the output's directory (as ``sweep`` does); refuse a directory as the file."""
+    if os.path.isdir(path):
+        raise ValueError(f'--output {path} is a directory; give a file name, e.g. '
+                         f'{os.path.join(path, "solution.json")}')
+    parent = os.path.dirname(os.path.abspath(path))
+    try:
+        os.makedirs(parent, exist_ok=True)
+    except OSError as error:
+        raise ValueError(f'--output {path}: cannot create {parent}: '
+                         f'{error.strerror or error}') from None
 
 
 def _fail(text):
@@ -71,20 +89,34 @@ def run_solve(args):
             parameters.command_line_overrides(args.config, args.set))
         problem = ImpactProblem.from_parameters(values)
         settings = SolverSettings.from_parameters(values)
-        kwargs = {'pressure_times': tuple(t for t in args.pressure_times
-                                          if t <= settings.t_end)}
+        # the default snapshots within a shorter solver.t_end; times asked for are checked
+        pressure_times = (tuple(t for t in DEFAULT_PRESSURE_TIMES if t <= settings.t_end)
+                          if args.pressure_times is None else tuple(args.pressure_times))
+        kwargs = {'pressure_times': pressure_times}
         if args.free_surface_times:
             kwargs['free_surface_times'] = tuple(args.free_surface_times)
+        if args.output:                  # where the JSON goes, before the solve: no lost run
+            _prepare_output(args.output)
         solution = solve(problem, settings, **kwargs)
     except (OSError, ValueError) as error:   # ParameterError, SolverInputError, bad file
         return _fail(str(error))
     print(f'{solution.summary()}; wall time {solution.wall_time:.2f} s', file=sys.stderr)
     for warning in solution.warnings:
         print(f'warning: {warning}', file=sys.stderr)
+    late = [t for t in pressure_times + tuple(args.free_surface_times)
+            if t > solution.stop_time]
+    if late:
+        print(f'warning: output time{"s" if len(late) > 1 else ""} '
+              f'{", ".join(f"{t:g}" for t in late)} after the stop at t = '
+              f'{solution.stop_time:.4g} ({solution.stop_reason}): no snapshot there',
+              file=sys.stderr)
     text = json.dumps(_finite(solution.to_dict()))
     if args.output:
-        with open(args.output, 'w', encoding='utf-8') as stream:
-            stream.write(text)
+        try:
+            with open(args.output, 'w', encoding='utf-8') as stream:
+                stream.write(text)
+        except OSError as error:
+            return _fail(f'cannot write {args.output}: {error.strerror or error}')
     else:
         sys.stdout.write(text + '\n')
     return 0 if solution.stop_reason != 'numerical_failure' else 1
