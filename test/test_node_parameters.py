@@ -218,8 +218,7 @@ def test_the_refusal_of_an_undeclared_parameter_names_it(harness):
     ({'slamming_node': {'ros__parameters': {'solver': {'modes': 1}}}},
      ('solver.modes out of range', 'Min: 2, Max: 40')),
     (None, ("Couldn't parse params file", 'missing.yaml'))])
-def test_the_node_started_on_a_bad_parameters_file_says_why_in_a_line(tmp_path, content,
-                                                                       words):
+def test_the_node_on_a_bad_parameters_file_says_why_in_a_line(tmp_path, content, words):
     # slamming_node --ros-args --params-file FILE, as `ros2 run` starts it: a value the
     # node refuses (its descriptor's range) or a file that is not there is one line on
     # stderr and exit code 2, not rclpy's traceback
