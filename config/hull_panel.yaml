@@ -14,7 +14,7 @@
 # Edges clamped by the frames (plate.supports), rigid motion the hull's (impact.motion): see
 # docs/supported_plate.md. The impact: 10 deg between plate and water, 15 m/s forward, 2 m/s
 # down (a moderate slam: mean pressure about 150 kPa over the panel, the peak stress at the
-# frames 58 % of yield; the paper's 8 deg, 25 m/s, 6 m/s would take it far beyond yield).
+# frames 59 % of yield; the paper's 8 deg, 25 m/s, 6 m/s would take it far beyond yield).
 # `plate-impact demo --config config/hull_panel.yaml` (make demo runs this file),
 # `plate-impact solve --config config/hull_panel.yaml`.
 /**:

@@ -126,7 +126,7 @@ def parse_axis(name, text):
             if count == 1:
                 return [low]
             return [low + (high - low) * i / (count - 1) for i in range(count)]
-        values = [float(item) for item in text.split(',') if item.strip()]
+        values = [float(item) for item in text.split(',')]   # an empty item is refused
         if not values or not all(math.isfinite(v) for v in values):
             raise ValueError
         return values

@@ -214,3 +214,17 @@ def test_disk_error_is_raised_with_the_path(tmp_path):
     assert len(recovered) in (written, written + 1)
     assert recovered == [('/t', bytes(100), 1000 + i, 1000 + i) for i in range(len(recovered))]
     assert result.metadata.message_count == len(recovered)
+
+
+@pytest.mark.parametrize('environment, distro', [(None, 'jazzy'), ('rolling', 'rolling')])
+def test_the_ros_distro_of_a_bag_without_one_given(tmp_path, monkeypatch, environment, distro):
+    # rosbag2 takes $ROS_DISTRO; where it is unset (the PyPI wheels, outside make), the
+    # installed wheels' metapackage ros-<distro>-rclpy names it (requirements.txt: jazzy)
+    if environment is None:
+        monkeypatch.delenv('ROS_DISTRO', raising=False)
+    else:
+        monkeypatch.setenv('ROS_DISTRO', environment)
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/trigger', STRING, [qos_io.profile_to_dict(QoSProfile(depth=1))])
+    document = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    assert document['rosbag2_bagfile_information']['ros_distro'] == distro

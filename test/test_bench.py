@@ -137,3 +137,13 @@ def test_bench_bound_reports_the_solves_of_its_settings():
         steps_of[label] = sol.step_nominal
     assert steps_of['dt_max 8.8e-4 (the default)'] == 8.8e-4
     assert math.isclose(steps_of['T_2/40'], 2.0 * steps_of['T_2/80'], rel_tol=1e-12)
+
+
+def test_bench_refuses_a_setting_its_tables_would_not_use():
+    # --set reaches --convergence and --grid; the fixed cases of the other tables would
+    # drop it unseen
+    run = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'bench', '--quick',
+                          '--set', 'solver.modes=3'], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 2
+    assert '--set applies to --convergence and --grid only' in run.stderr

@@ -276,3 +276,15 @@ def test_held_plate_section_matches_direct_solves(report_dir):
     clamped = [cell.strip() for cell in rows[2].strip('|').split('|')]
     free = [cell.strip() for cell in rows[0].strip('|').split('|')]
     assert float(clamped[5]) in (0.0, 1.0) and 0.0 < float(free[5]) < 1.0
+
+
+def test_reproduce_refuses_a_file_as_its_output_before_solving(tmp_path):
+    # the report goes into a directory: a file there is refused at once, not after the runs
+    import subprocess
+    import sys
+    target = tmp_path / 'out.json'
+    target.write_text('{}')
+    run = subprocess.run([sys.executable, '-m', 'plate_impact_ros', 'reproduce', '--output',
+                          str(target)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and 'is a file: the report goes into a directory' in run.stderr
+    assert 'reproduce:' not in run.stderr            # no case was run (no progress line)

@@ -256,3 +256,10 @@ def test_progress_off_a_terminal_is_a_line_per_ten_per_cent():
     assert len(lines) == 11 and lines[0].startswith('sweep: 0/40 impacts')
     assert lines[-1].startswith('sweep: 40/40 impacts') and 'impacts/s' in lines[-1]
     assert 's left' in lines[5] and '(50 %)' in lines[5]
+
+
+def test_an_empty_item_of_an_axis_list_is_refused():
+    # '4,,6' is a slip, not the list 4, 6: refused by name, as the other bad axes are
+    for bad in ('4,,6', '4,', ',6'):
+        with pytest.raises(batch.SweepError, match='vertical_speed = .*START:STOP:COUNT'):
+            batch.parse_axis('vertical_speed', bad)

@@ -191,6 +191,10 @@ def run_bench(args):
         return run_convergence(args)
     if args.grid:
         return run_grid(args)
+    if args.set:                 # the other tables run fixed cases: a setting would be lost
+        print('plate-impact: error: --set applies to --convergence and --grid only (the '
+              'other tables time fixed cases)', file=sys.stderr)
+        return 2
     if args.sim:
         from plate_impact_ros.perf.sim_lead import run_sim_bench
         run_sim_bench(args.duration)

@@ -8,6 +8,7 @@ to stderr. ``--set solver.NAME=VALUE`` and ``--elastic-modes M`` make a quicker,
 with status 2 and one line naming it and its valid range.
 """
 
+import os
 import shlex
 import sys
 
@@ -44,6 +45,10 @@ def run_reproduce(args):
     if not 1 <= args.jobs <= 64:
         print(f'plate-impact: error: --jobs = {args.jobs}: valid range is [1, 64]',
               file=sys.stderr)
+        return 2
+    if os.path.exists(args.output) and not os.path.isdir(args.output):
+        print(f'plate-impact: error: --output {args.output} is a file: the report goes into a '
+              'directory (created if missing)', file=sys.stderr)
         return 2
     command = 'plate-impact reproduce --output ' + shlex.quote(args.output)
     if args.elastic_modes != 10:

@@ -20,7 +20,7 @@ def register(subparsers):
     similar = subparsers.add_parser(
         'selfsimilar', help='self-similar rigid-plate solution for a given chi (JSON)')
     similar.add_argument('--chi', type=float, required=True,
-                         help='nondimensional vertical speed chi = V / (eps U) >= 0')
+                         help='nondimensional vertical speed chi = V / (eps U), in [0, 1000]')
     similar.set_defaults(func=run_selfsimilar)
 
     solve = subparsers.add_parser('solve', help='solve one impact and write the solution JSON')

@@ -33,7 +33,13 @@ AXIS_OPTIONS = (
 def register(subparsers):
     """Add the ``sweep`` subcommand."""
     sweep = subparsers.add_parser(
-        'sweep', help='solve a grid of impacts in parallel and write peak loads as CSV')
+        'sweep', help='solve a grid of impacts in parallel and write the peak loads (Parquet '
+                      'or CSV)',
+        description='Solve a grid of impacts on a local Dask cluster (or --scheduler) and '
+                    'write a table of their peak loads, one row an impact. Exit status: 0; '
+                    '1 if any impact failed (its row has the stop reason numerical_failure, '
+                    'error or worker_lost; the table is still written); 2 for bad input; '
+                    '130 when interrupted (--resume finishes it).')
     sweep.add_argument('--config', metavar='FILE.yaml',
                        help='ROS 2 parameters file (config/steel_plate.yaml format)')
     sweep.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],

@@ -93,8 +93,22 @@ class BagMetadata:
 
 
 def default_ros_distro():
-    """``ROS_DISTRO`` from the environment, as rosbag2 takes it ('' if unset)."""
-    return os.environ.get('ROS_DISTRO', '')
+    """``ROS_DISTRO`` from the environment, as rosbag2 takes it; else the installed wheels'.
+
+    A sourced ROS 2 install sets ``ROS_DISTRO``; the PyPI wheels do not, and name their
+    distribution in the metapackage ``ros-<distro>-rclpy`` (``requirements.txt``: jazzy).
+    '' if neither says.
+    """
+    distro = os.environ.get('ROS_DISTRO', '')
+    if distro:
+        return distro
+    import importlib.metadata
+    import re
+    for dist in importlib.metadata.distributions():
+        found = re.fullmatch(r'ros-([a-z]+)-rclpy', (dist.metadata['Name'] or '').lower())
+        if found:
+            return found[1]
+    return ''
 
 
 def to_dict(meta):
