@@ -153,18 +153,31 @@ CAUSES = {
     'topic count falsified': f'says {TOPIC_COUNT - 1} messages on',
     'binary metadata.yaml': 'not UTF-8 text', 'metadata.yaml a list': 'not a YAML map',
     'metadata.yaml alias bomb': 'expands to more than', 'no metadata.yaml': 'no metadata.yaml',
-    'no storage file': 'is missing', 'flip in the summary': 'summary section',
+    'no storage file': 'is missing', 'flip in the summary': 'the summary section (byte',
+    'flip in the footer': 'the summary section (byte',
+    'flip in the header': 'has no readable MCAP header',
+    'flip in a message index': 'the data section fails its CRC',
+    # a cut anywhere ends the file before its summary and footer
+    'cut in the summary': 'has no readable summary or footer',
 }
 
 
+def _cause(label):
+    if label.startswith('cut in chunk'):
+        return 'has no readable summary or footer'
+    if label.startswith('flip in chunk'):        # the chunk's own CRC, named by its number
+        return 'fails its check (CRCValidationError'
+    return CAUSES[label]
+
+
 def test_each_cause_is_named(tmp_path, capsys, chunked):
+    # the message without the bag's path (its directory is named after the label, which
+    # would otherwise put the expected words in every message)
     for label, _kind, mcap, meta in _variants(chunked):
         bag = _make(tmp_path, label, mcap, meta)
         code, _out, err = _run(capsys, ['bag', 'info', str(bag)])
         assert code == 1
-        expected = CAUSES.get(label, 'chunk' if 'chunk' in label else
-                              'corrupted' if 'flip' in label else 'summary')
-        assert expected in err[0], (label, err)
+        assert _cause(label) in err[0].replace(str(bag), '<bag>'), (label, err)
 
 
 @pytest.mark.parametrize('base', ['sample', 'chunked'])

@@ -53,3 +53,25 @@ def rosbags_messages(bag_dir):
             out.append((connection.topic, connection.msgtype,
                         reader.deserialize(raw, connection.msgtype), timestamp))
     return out
+
+
+def messages_on_disk(path):
+    """Count the messages of the chunks a recorder has written so far (a growing file).
+
+    The file as it is now, read record by record by mcap's own stream reader (CRCs checked)
+    up to the first incomplete record: the chunks flushed, not what the process holds.
+    """
+    from io import BytesIO
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return 0
+    count = 0
+    try:
+        for record in StreamReader(BytesIO(data), validate_crcs=True).records:
+            count += isinstance(record, Message)
+    except Exception:            # noqa: BLE001 - the end of what has been flushed
+        pass
+    return count

@@ -17,7 +17,10 @@ ROS_MODULE_KEYS = {'rclpy': 'rclpy', 'ament_index_python': 'ament_index_python',
                    'builtin_interfaces': 'builtin_interfaces'}
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
                'mcap': 'python3-mcap-pip', 'zstandard': 'python3-zstandard',
-               'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba'}
+               'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba',
+               'llvmlite': 'python3-numba'}          # numba's compiler, installed with it
+#: imported but without a rosdep key: package.xml says so and how to install them
+WITHOUT_KEY = ('distributed', 'pyarrow')
 
 
 def _package_xml():
@@ -44,10 +47,17 @@ def test_package_xml_is_format_3_and_declares_every_ros_import():
     tests = {e.text for e in root if e.tag == 'test_depend'}
     assert 'python3-pytest' in tests
     missing = []
+    text = (ROOT / 'package.xml').read_text()
     for module in sorted(_imported_top_modules()):
+        if module in sys.stdlib_module_names or module == 'plate_impact_ros':
+            continue
         key = (ROS_MODULE_KEYS.get(module) or PYTHON_KEYS.get(module)
                or (module if module.endswith(('_msgs', '_srvs')) else None))
-        if key and key not in declared:
+        if module in WITHOUT_KEY:
+            assert module in text, f'{module}: package.xml does not say how to install it'
+        elif key is None:            # a new third-party import: map it, or declare why not
+            missing.append(f'{module} (no rosdep key known to this test)')
+        elif key not in declared:
             missing.append(f'{module} (rosdep key {key})')
     assert not missing, 'imported but not declared in package.xml: ' + ', '.join(missing)
 

@@ -22,7 +22,8 @@ import yaml
 
 from plate_impact_ros.io.bag_reader import BagFormatError, BagReader
 from plate_impact_ros.io.recorder import TopicRecorder
-from test_bag_support import mcap_messages, rosbags_messages, text, wrench
+from test_bag_support import (mcap_messages, messages_on_disk, rosbags_messages, text,
+                              wrench)
 
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -158,8 +159,12 @@ def _start_recorder(bag, *extra):
         text=True)
 
 
-def _publish_to_subprocess(ros, count):
-    """Publish ``count`` reliable strings once the recorder subprocess has subscribed."""
+def _publish_to_subprocess(ros, count, mcap_path):
+    """Publish ``count`` reliable strings once the recorder subprocess has subscribed.
+
+    Returns once the recorder has them on disk (delivered and flushed), however loaded the
+    machine (bounded at 30 s): a signal after that must lose none of them.
+    """
     node = ros.node('sig_talker')
     publisher = node.create_publisher(String, '/sig/chat', 10)
     ros.spin_until(lambda: publisher.get_subscription_count() == 1,
@@ -170,10 +175,8 @@ def _publish_to_subprocess(ros, count):
         publisher.publish(message)
         sent.append(message)
         ros.executor.spin_once(timeout_sec=0.01)
-    # delivery (reliable, loopback) and at least one flush period (0.1 s) of the recorder
-    end = time.monotonic() + 1.0
-    while time.monotonic() < end:
-        ros.executor.spin_once(timeout_sec=0.01)
+    ros.spin_until(lambda: messages_on_disk(mcap_path) >= count,
+                   'the recorder to flush the messages', timeout=30)
     return sent
 
 
@@ -182,7 +185,7 @@ def test_signal_leaves_a_complete_readable_bag(ros, tmp_path, stop_signal):
     bag = tmp_path / 'signalled'
     process = _start_recorder(bag, '--flush-period', '0.1')
     try:
-        sent = _publish_to_subprocess(ros, 20)
+        sent = _publish_to_subprocess(ros, 20, bag / 'signalled_0.mcap')
         process.send_signal(stop_signal)
         out, err = process.communicate(timeout=20)
     finally:
@@ -200,7 +203,7 @@ def test_killed_recorder_is_recovered_by_bag_reindex(ros, tmp_path):
     bag = tmp_path / 'killed'
     process = _start_recorder(bag, '--flush-period', '0.1')
     try:
-        sent = _publish_to_subprocess(ros, 20)
+        sent = _publish_to_subprocess(ros, 20, bag / 'killed_0.mcap')
         process.send_signal(signal.SIGKILL)
         process.communicate(timeout=20)
     finally:

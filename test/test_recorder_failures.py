@@ -32,7 +32,7 @@ from plate_impact_ros.io.bag_writer import DEFAULT_FLUSH_PERIOD
 from plate_impact_ros.io.recorder import TopicRecorder
 from plate_impact_ros.io.reindex import reindex
 from plate_impact_ros.node_parameters import NODE_PARAMETERS
-from test_bag_support import mcap_messages
+from test_bag_support import mcap_messages, messages_on_disk
 
 pytestmark = pytest.mark.ros
 #: s: delivery and executor delay on a loaded 2-core machine, beyond the flush interval
@@ -69,7 +69,15 @@ def test_sigkill_loses_at_most_the_flush_interval(ros, tmp_path):
         publisher = node.create_publisher(String, '/kill/chat', 100)
         ros.spin_until(lambda: publisher.get_subscription_count() == 1,
                        'the recorder process to subscribe', timeout=30)
-        ros.spin_for(0.5)   # the recorder's QoS matched both ways
+        # matched both ways: probes every 50 ms until one is on disk (any sent before the
+        # recorder's reader matched the publisher are not delivered; bounded at 30 s)
+        probes = 0
+        deadline = time.monotonic() + 30.0
+        while messages_on_disk(bag / 'killed_0.mcap') == 0:
+            assert time.monotonic() < deadline, 'the recorder never wrote a probe'
+            publisher.publish(String(data=f'probe {probes}'))
+            probes += 1
+            ros.spin_for(0.05)
         sent, stamps = [], []
         start = time.monotonic()
         while time.monotonic() - start < 2.0:       # 200 Hz for 2 s, killed in the stream
@@ -89,6 +97,7 @@ def test_sigkill_loses_at_most_the_flush_interval(ros, tmp_path):
                              str(bag)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr     # nothing on disk was damaged
     recovered = [deserialize_message(r[1], String) for r in mcap_messages(bag / 'killed_0.mcap')]
+    recovered = [m for m in recovered if not m.data.startswith('probe ')]
     assert recovered == sent[:len(recovered)]        # in order, none missing before the cut
     assert len(sent) > 200
     first_lost = stamps[len(recovered)] if len(recovered) < len(sent) else killed_at
@@ -124,8 +133,10 @@ CHILD = textwrap.dedent('''
     while time.monotonic() < settle:
         executor.spin_once(timeout_sec=0.01)
     published, after = 0, None
-    end = time.monotonic() + 3.0
-    while time.monotonic() < end:          # ~200 kB/s: the limit is reached after ~1.5 s
+    # ~200 kB/s: the limit is reached after ~1.5 s; then 150 messages more (the node going on),
+    # however slow the machine (bounded at 60 s)
+    end = time.monotonic() + 60.0
+    while time.monotonic() < end and (after is None or published < after[0] + 150):
         publisher.publish(String(data=f'{published:06d} ' + 'x' * 1000))
         published += 1
         if errors and after is None:

@@ -98,10 +98,13 @@ def test_blocks_come_while_the_solve_runs():
 
 
 def test_a_failing_callback_ends_the_solve_and_is_named():
+    # the solve stops at the third block: it ends with that block's samples, far short of the
+    # whole impact's (measured 274 of 533, 273 streamed), so the blocks come while the solve
+    # runs, not held until its end (which the test above cannot tell from its order alone)
     calls = []
 
     def on_samples(block):
-        calls.append(block.start)
+        calls.append(len(block.t))
         if len(calls) == 3:
             raise ValueError('the consumer is full')
 
@@ -109,6 +112,11 @@ def test_a_failing_callback_ends_the_solve_and_is_named():
     assert solution.stop_reason == 'numerical_failure'
     assert 'on_samples raised ValueError: the consumer is full' in solution.message
     assert len(calls) == 3
+    # the solution holds the streamed samples and the one step taken after them (its sample
+    # not yet final when the block went out)
+    whole = solve(ImpactProblem(), SolverSettings(modes=6))
+    assert sum(calls) <= len(solution) <= sum(calls) + 1
+    assert len(solution) < 0.75 * len(whole)
 
 
 def test_a_contact_ahead_ends_the_samples_and_the_stream_at_the_contact():

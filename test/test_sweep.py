@@ -209,6 +209,7 @@ def test_held_plate_rows_have_the_support_reactions_in_parquet_and_csv(tmp_path)
     assert _cells(parquet, skip=()) == _cells(rows, skip=())    # float64 in, float64 out
     with open(tmp_path / 'loads.csv', newline='', encoding='utf-8') as stream:
         text = list(csv.DictReader(stream))
+    assert len(text) == len(rows) > 0
     for row, line in zip(rows, text):     # CSV floats are repr: they parse back exactly
         assert list(line) == list(row)
         assert all(float(line[k]) == v or (math.isnan(v) and math.isnan(float(line[k])))
