@@ -208,6 +208,41 @@ def sample_reason(sample, mounting):
     return None
 
 
+def jump_reason(previous, sample, max_jump):
+    """Say why ``sample`` cannot follow ``previous`` (its height dropped), or return None.
+
+    The hull origin's vertical displacement between the two samples (odometry frame, z up)
+    against what their twists give over the time between them, the trapezoidal ``(R_0 v_0 +
+    R_1 v_1)_z dt / 2`` (twist in the hull frame, nav_msgs' convention; exact for a constant
+    acceleration). Lower by more than ``max_jump`` [m] than that, the pose jumped down: a
+    simulator's reset or teleport, or a glitch, which the touchdown detection must not read
+    as motion (a drop through the water level would be a slam that never happened). Only a
+    drop, and only the height, which a touchdown needs: a jump up reads no crossing, and a
+    rig that holds the pose and gives the speeds in the twist alone (``impact.source =
+    kinematics`` with a trigger) stays valid. Not checked with ``max_jump = 0``, without a
+    previous sample, or when the stamps do not increase (the stamp checks' case).
+
+    Parameters
+    ----------
+    previous, sample : KinematicSample or None
+        Two consecutive samples that passed :func:`sample_reason`.
+    max_jump : float
+        ``kinematics.max_position_jump`` [m].
+    """
+    if previous is None or not max_jump > 0.0 or not sample.stamp > previous.stamp:
+        return None
+    dt = sample.stamp - previous.stamp
+    moved = float(sample.position[2]) - float(previous.position[2])
+    expected = 0.5 * dt * float(
+        (quaternion_to_matrix(previous.orientation) @ np.asarray(previous.linear, dtype=float)
+         + quaternion_to_matrix(sample.orientation) @ np.asarray(sample.linear, dtype=float))[2])
+    if expected - moved <= max_jump:
+        return None
+    return (f'pose.position.z dropped {moved:+.3g} m in {dt:.3g} s where the twist gives '
+            f'{expected:+.3g} m (kinematics.max_position_jump = {max_jump:g} m): a reset, a '
+            'teleport or a glitch; the touchdown detection starts again from the next sample')
+
+
 def plate_kinematics(sample, mounting, surface=None):
     """Trailing-edge position and velocity, plate attitude, and eps, U, V at one sample.
 
@@ -343,6 +378,14 @@ class TouchdownDetector:
         """Return whether a downward crossing would count as a touchdown now."""
         return self._armed
 
+    def restart(self):
+        """Forget the previous sample (a jump of the pose): no crossing spans the jump.
+
+        The next sample arms the detector if it is above the water, as the first does.
+        """
+        self._previous = None
+        self._armed = False
+
     def update(self, kinematics):
         """Feed one valid sample; return a :class:`Touchdown` at a downward crossing or None.
 
@@ -437,6 +480,10 @@ class TouchdownPredictor:
     def __init__(self, water_level, horizon):
         self.water_level = float(water_level)
         self.horizon = float(horizon)
+        self._previous = None
+
+    def restart(self):
+        """Forget the previous sample (a jump of the pose): nothing is extrapolated across it."""
         self._previous = None
 
     def update(self, kinematics):

@@ -85,7 +85,13 @@ NODE_PARAMETERS = {spec.name: spec for spec in (
     ParameterSpec('kinematics.max_clock_offset', float, 10.0, 0.0, 1e9, 's',
                   "odometry stamped farther than this from the node's clock is rejected "
                   '(0: not checked); so are stamps at zero and stamps not after the previous '
-                  "sample's"),
+                  "sample's (such a sample becomes the one the next is checked against: a "
+                  'simulator reset loses one sample)'),
+    ParameterSpec('kinematics.max_position_jump', float, 1.0, 0.0, 1e6, 'm',
+                  'odometry whose height (position.z) dropped more than this below what the '
+                  "two samples' twists give since the previous sample is rejected as a jump "
+                  '(a reset, teleport or glitch; 0: not checked), and the touchdown '
+                  'detection starts again from the next sample'),
     ParameterSpec('kinematics.max_age', float, 1.0, 1e-3, 3600.0, 's',
                   'oldest odometry a trigger may use with impact.source = kinematics'),
     ParameterSpec('impact.source', str, 'kinematics',

@@ -38,8 +38,10 @@ LOAD_QOS = QoSProfile(depth=1000)
 PACED_MAX_AHEAD = 1.0
 
 #: longest wait for the node's own recorder to catch up with a burst; beyond it the burst
-#: goes on (counted as recorder_timeouts in the health status)
-RECORDER_TIMEOUT = 0.5  # s
+#: goes on (counted as recorder_timeouts in the health status). The per-sample topics come
+#: after the load stream and wait for nothing else: a loaded machine's recorder 0.5 s
+#: behind lost a quarter of an impact's samples with 0.5 s here
+RECORDER_TIMEOUT = 5.0  # s
 
 #: recorded messages published between two waits for the recorder: half its subscriptions'
 #: depth (``io.recorder.REQUEST_DEPTH``, 100 a topic), so that none of its KEEP_LAST
@@ -250,8 +252,12 @@ class SamplePublishing:
                 if not clock.sleep_until(Time(nanoseconds=int(stamps[i]),
                                               clock_type=clock.clock_type), self.context):
                     break
+            # the load stream by the sample's stamp and by the clock: per-sample topics that
+            # lag the clock (their messages cost ~1 ms a sample to build) must not hold back
+            # the stream a simulator applies
+            release = max(int(stamps[i]), clock.now().nanoseconds) if paced else stamps[i]
             due = stream_at
-            while due < len(stream) and stream[due][0] <= stamps[i]:
+            while due < len(stream) and stream[due][0] <= release:
                 due += 1
             lead = min(lead, self._publish_stream(stream[stream_at:due], False, keeper))
             stream_at = due
@@ -286,6 +292,8 @@ class SamplePublishing:
             return False   # recording was stopped meanwhile
         deadline = time.monotonic() + RECORDER_TIMEOUT
         while recorder.message_count < target and not self._closing:
+            if recorder.error is not None:
+                return False           # it stopped (a write error): nothing to wait for
             if time.monotonic() > deadline:
                 with self._lock:
                     self._counts['recorder_timeouts'] += 1

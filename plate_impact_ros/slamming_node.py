@@ -16,6 +16,7 @@ the kinematics in :mod:`plate_impact_ros.kinematics`, the physics in
 import collections
 from dataclasses import dataclass, field
 import math
+import re
 import signal
 import sys
 import threading
@@ -138,7 +139,8 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
         self._water_surface = None   # (PlaneSurface, receipt time [s, node clock])
         self._pending = None         # (ImpactJob, Prediction) solved ahead of its touchdown
         self._previous_stamp = -math.inf
-        self._last_odometry_ns = 0   # the stamp of the last odometry sample taken
+        self._last_odometry_ns = 0   # the stamp the next odometry sample must follow
+        self._jump_reference = None  # the sample the next one's position is checked against
         self._last_prediction = None  # the previous sample's prediction (a steady one?)
         self._last_job = None
         self._rebuild_kinematics()
@@ -253,7 +255,8 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
             return 'header.stamp is zero (not set)'
         if stamp_ns <= self._last_odometry_ns:
             return (f'stamped {stamp_ns * 1e-9:.6f} s, not after the previous sample '
-                    f'({self._last_odometry_ns * 1e-9:.6f} s): out of order or backwards')
+                    f'({self._last_odometry_ns * 1e-9:.6f} s): out of order or backwards (a '
+                    'simulator reset?); the next sample is checked against this one')
         offset = self._value('kinematics.max_clock_offset')
         now = self.get_clock().now().nanoseconds
         if offset > 0.0 and abs(stamp_ns - now) > offset * 1e9:
@@ -263,20 +266,38 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
         return ''
 
     def _on_odometry(self, msg):
+        """Check an odometry sample; feed the touchdown detection and prediction with it.
+
+        Rejected (counted, its reason in a WARN status): a bad stamp (``_stamp_reason``), a
+        sample that cannot describe the plate (``kinematics.sample_reason``) and a jump of
+        the position the twists do not give (``kinematics.jump_reason``), after which the
+        detection starts again. A sample stamped at or before the previous one becomes the
+        stamp the next must follow, so that a simulator reset (its clock back at zero)
+        costs one sample, not every sample until the clock has caught up.
+        """
         sample = conv.odometry_sample(msg)
         stamp_ns = conv.stamp_ns(msg.header.stamp)
+        backwards = 0 < stamp_ns <= self._last_odometry_ns
         reason = self._stamp_reason(stamp_ns) or kin.sample_reason(sample, self._mounting)
         if not reason:
+            reason = kin.jump_reason(self._jump_reference, sample,
+                                     self._value('kinematics.max_position_jump'))
+            self._jump_reference = sample      # jumped or not: the next follows this one
+            if reason:
+                self._detector.restart()
+                self._predictor.restart()
+        if not reason or backwards:
             self._last_odometry_ns = stamp_ns
         with self._lock:
             self._counts['odometry_samples'] += 1
         if reason:
             self._reject('rejected_samples', reason)
             now = time.monotonic()
-            if reason != self._last_sample_reason or now - self._last_sample_status >= 0.5:
+            kind = re.sub(r'[-+]?[0-9][0-9.e+-]*', '#', reason)      # its numbers aside
+            if kind != self._last_sample_reason or now - self._last_sample_status >= 0.5:
                 # at most two statuses a second for a stream of bad samples, but each new
-                # reason at once
-                self._last_sample_reason, self._last_sample_status = reason, now
+                # kind of reason at once
+                self._last_sample_reason, self._last_sample_status = kind, now
                 self.publish_status('kinematics', DiagnosticStatus.WARN,
                                     f'odometry sample rejected: {reason}',
                                     {'rejected_samples': self.counts()['rejected_samples']})

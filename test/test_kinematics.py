@@ -195,3 +195,53 @@ def test_time_going_backwards_restarts_the_detector():
     assert detector.update(below) is None
     again = K.plate_kinematics(sample(stamp=1.1, position=(0, 0, 0.4)), MOUNT)
     assert detector.update(again) is None    # started under water: not armed
+
+
+def test_a_jump_of_the_height_is_what_the_twists_do_not_give():
+    # a pitched hull (10 deg bow up) accelerating downward at a constant 30 m/s^2 from
+    # 2 m/s, its twist in the hull frame: the trapezoid of the two samples' velocities in the
+    # odometry frame gives the height's change exactly (to round-off), so no jump; 3.5 m
+    # lower is one, 3.5 m higher not (a jump up reads no touchdown); a horizontal move the
+    # twist does not give (a rig holding x) is not checked
+    theta = math.radians(10.0)
+    q = pitch_quaternion(theta)
+    rotation = K.quaternion_to_matrix(q)
+
+    def at(t, offset=0.0, x=0.0):
+        vz = -2.0 - 30.0 * t                                   # odometry frame
+        body = rotation.T @ np.array([15.0, 0.0, vz])          # the twist, hull frame
+        z = 3.0 - 2.0 * t - 15.0 * t * t + offset
+        return K.KinematicSample(t, (x, 0.0, z), q, tuple(body), (0.0, 0.0, 0.0))
+
+    assert K.jump_reason(at(0.10), at(0.11), 1e-9) is None
+    reason = K.jump_reason(at(0.10), at(0.11, offset=-3.5), 1.0)
+    assert reason.startswith('pose.position.z dropped -3.55 m in 0.01 s where the twist '
+                             'gives -0.0515 m (kinematics.max_position_jump = 1 m)'), reason
+    assert K.jump_reason(at(0.10), at(0.11, offset=3.5), 1.0) is None       # up: no crossing
+    # a held pose with a descent in the twist (a trigger's rig): not a drop
+    held = K.KinematicSample(0.9, (0.0, 0.0, 3.0), q, tuple(rotation.T @ [15.0, 0, -6.0]),
+                             (0.0, 0.0, 0.0))
+    assert K.jump_reason(K.KinematicSample(0.1, (0.0, 0.0, 3.0), q, held.linear, held.angular),
+                         held, 1.0) is None
+    assert K.jump_reason(at(0.10), at(0.11, offset=-3.5), 0.0) is None       # not checked
+    assert K.jump_reason(None, at(0.11), 1.0) is None
+    assert K.jump_reason(at(0.11), at(0.10, offset=-3.5), 1.0) is None       # stamps' case
+    assert K.jump_reason(at(0.10), at(0.11, x=50.0), 1.0) is None
+
+
+def test_a_restarted_detector_reads_no_crossing_across_the_jump():
+    detector = K.TouchdownDetector(0.0, 0.05)
+
+    class Plate:
+        def __init__(self, stamp, clearance):
+            self.stamp, self.clearance = stamp, clearance
+            self.eps = self.U = self.V = self.heel = self.pitch_rate = 0.1
+            self.surface = K.CALM
+
+    assert detector.update(Plate(0.0, 0.3)) is None and detector.armed
+    detector.restart()
+    assert not detector.armed
+    assert detector.update(Plate(0.01, -0.2)) is None      # below the water after the jump
+    assert detector.update(Plate(0.02, -0.21)) is None and not detector.armed
+    assert detector.update(Plate(0.03, 0.1)) is None and detector.armed    # above: armed
+    assert detector.update(Plate(0.04, -0.01)) is not None                # a real crossing

@@ -65,7 +65,8 @@ def test_odometry_stamped_at_zero_backwards_or_far_from_the_clock_is_rejected(ha
              (now - 20 * 10 ** 9, "s from the node's clock"),
              (now, ''),                                         # taken
              (now - 10 ** 6, 'not after the previous sample'),  # 1 ms backwards
-             (now, 'not after the previous sample')]            # the same again
+             (now - 10 ** 6, 'not after the previous sample'),  # the same again
+             (now, '')]             # after the backwards one, which the next must follow
     for k, (stamp, reason) in enumerate(cases):
         h.odometry.publish(odometry_msg(stamp, 5.0))
         assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) == k + 1)
@@ -75,6 +76,79 @@ def test_odometry_stamped_at_zero_backwards_or_far_from_the_clock_is_rejected(ha
         assert rejected == sum(1 for _s, r in cases[:k + 1] if r)
     # the one taken is what a trigger uses
     assert h.call(h.trigger, Trigger.Request()).success
+
+
+def _descend(h, stamps_ns, heights, first=0):
+    """Publish odometry of the hull at ``heights`` (consistent with its 6 m/s descent)."""
+    from node_harness import odometry_msg
+    for k, (stamp, z) in enumerate(zip(stamps_ns, heights)):
+        h.odometry.publish(odometry_msg(stamp, z))
+        assert h.wait_for(lambda: h.node.counts().get('odometry_samples', 0) == first + k + 1)
+
+
+def test_a_simulator_reset_costs_one_sample_and_the_next_touchdown_is_solved(harness):
+    # the simulator's clock starts again from 5 s after 1000 s (max_clock_offset 0: stamps
+    # not held to the node's clock): the first sample after the reset is rejected and
+    # becomes the stamp the next must follow; the next ones are taken, and a touchdown after
+    # the reset (the trailing edge 0.5 m below the hull origin: 6 cm above, then below the
+    # water) is detected and solved. Before, every sample was rejected until the stamps had
+    # passed 1000 s again
+    h = harness(**{'kinematics.max_clock_offset': 0.0, 'kinematics.prediction_horizon': 0.0})
+    ms = 10 ** 6
+    _descend(h, [1000_000 * ms, 1000_010 * ms], [3.0, 2.94])
+    _descend(h, [5000 * ms, 5010 * ms, 5020 * ms, 5030 * ms], [0.68, 0.62, 0.56, 0.50],
+             first=2)
+    assert h.node.counts().get('rejected_samples', 0) == 1
+    assert 'not after the previous sample' in h.node._last_rejection
+    _descend(h, [5040 * ms], [0.44], first=6)
+    assert h.wait_for(lambda: h.impact_statuses(), timeout=20.0)
+    assert h.node.counts()['touchdowns'] == 1
+
+
+def test_a_jump_of_the_height_is_rejected_and_makes_no_slam(harness):
+    # one sample 3.4 m lower than the 6 m/s descent gives (a glitch through the water
+    # level): rejected as a drop, the touchdown detection started again; the hull back where
+    # it was is taken (a jump up reads no crossing), and with it the descent; no touchdown,
+    # no impact
+    h = harness(**{'kinematics.max_clock_offset': 0.0, 'kinematics.prediction_horizon': 0.0})
+    ms = 10 ** 6
+    _descend(h, [1000_000 * ms, 1000_010 * ms, 1000_020 * ms, 1000_030 * ms,
+                 1000_040 * ms, 1000_050 * ms], [3.0, 2.94, -0.5, 2.82, 2.76, 2.70])
+    counts = h.node.counts()
+    assert counts.get('rejected_samples', 0) == 1 and counts.get('touchdowns', 0) == 0
+    assert ('pose.position.z dropped -3.44 m in 0.01 s where the twist gives -0.06 m '
+            '(kinematics.max_position_jump = 1 m)') in h.node._last_rejection
+    assert h.node._detector.armed                  # re-armed by the samples after the jump
+    time.sleep(0.3)
+    assert not h.impact_statuses()
+    # with the check off the glitch is read as motion: a touchdown through the water
+    off = harness(**{'kinematics.max_clock_offset': 0.0, 'kinematics.prediction_horizon': 0.0,
+                     'kinematics.max_position_jump': 0.0})
+    _descend(off, [1000_000 * ms, 1000_010 * ms, 1000_020 * ms], [3.0, 2.94, -0.5])
+    assert off.wait_for(lambda: off.node.counts().get('touchdowns', 0) == 1)
+
+
+def test_a_stream_of_bad_samples_gives_two_statuses_a_second(harness):
+    # 40 samples stamped 20 s behind the clock in 0.2 s, each reason with its own numbers:
+    # one WARN status at once, then at most one every 0.5 s for the same kind of reason
+    # (before, each sample's own numbers made it a new reason: one status a sample); a
+    # new kind (a zero stamp) at once
+    from node_harness import odometry_msg
+    h = harness(**{'kinematics.max_clock_offset': 10.0})
+    now = h.node.get_clock().now().nanoseconds
+    started = time.monotonic()
+    for k in range(40):
+        h.odometry.publish(odometry_msg(now - 20 * 10 ** 9 + k * 5 * 10 ** 6, 5.0))
+        time.sleep(0.005)
+    assert h.wait_for(lambda: h.node.counts().get('rejected_samples', 0) == 40)
+    h.odometry.publish(odometry_msg(0, 5.0))
+    assert h.wait_for(lambda: h.node.counts().get('rejected_samples', 0) == 41)
+    assert h.wait_for(lambda: any('header.stamp is zero' in s.message
+                                  for s in h.statuses('slamming_node: kinematics')))
+    elapsed = time.monotonic() - started
+    behind = [s for s in h.statuses('slamming_node: kinematics')
+              if "from the node's clock" in s.message]
+    assert 1 <= len(behind) <= 1 + elapsed / 0.5, (len(behind), elapsed)
 
 
 def node_process(python_args, namespace, parameters):

@@ -141,3 +141,42 @@ def test_recording_a_subset_of_topics_keeps_every_sample_without_timeouts(harnes
     assert topics == ['/slamming/wrench'] * n
     # the wait counts only recorded topics: with one of five recorded it never times out
     assert h.node.counts().get('recorder_timeouts', 0) == 0
+
+
+def test_paced_load_stream_keeps_to_the_clock_when_the_samples_lag(harness):
+    # paced, on a sim clock running at real time (published here at ~500 Hz), with every one
+    # of ~500 samples on the per-sample topics: building their messages (~1 ms a sample)
+    # makes those lag the clock by a large part of a second, while the load stream goes out
+    # by the clock, within one sample's messages of its stamps (measured before: lagging
+    # with the samples, up to 0.5 s, and a simulator holding each load applied 35 times the
+    # impulse). 0.1 s allows a loaded machine ~100 ms for one sample's messages
+    import threading
+    h = harness(**{'use_sim_time': True, 'publish.mode': 'paced',
+                   'impact.source': 'parameters', 'solver.dt_max': 2e-4,
+                   'solver.t_end': 0.1, 'publish.every': 1})
+    h.clock = h.probe.create_publisher(Clock, '/clock', 10)
+    publish_clock(h, T0_NS)
+    running = threading.Event()
+    running.set()
+
+    def tick():
+        start = time.monotonic()
+        while running.is_set():
+            h.clock.publish(Clock(clock=conv.time_msg(
+                T0_NS + int((time.monotonic() - start) * 1e9))))
+            time.sleep(0.002)
+
+    clock = threading.Thread(target=tick)
+    clock.start()
+    try:
+        assert h.call(h.trigger, Trigger.Request()).success
+        assert h.wait_for(lambda: len(h.impact_statuses()) == 1, timeout=60.0)
+    finally:
+        running.clear()
+        clock.join()
+    values = values_of(h.impact_statuses()[0])
+    assert values['publish_mode'] == 'paced'
+    assert float(values['publish_lag_max']) > 0.2          # the samples lagged
+    assert float(values['load_lead_min']) > -0.1            # the load stream did not
+    assert h.wait_for(lambda: h.messages('load') and
+                      h.messages('load')[-1].wrench.force.z == 0.0)   # the closing zero
