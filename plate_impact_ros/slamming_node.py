@@ -368,6 +368,9 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
             return False, reason
         values.update(impact_values)
         with self._lock:
+            if self._closing:       # a signal came: nothing more is solved or published
+                self._counts['refused_triggers'] += 1
+                return False, 'refused: the node is stopping (a signal was received)'
             depth = int(values['queue.depth'])
             in_flight = len(self._queue) + (1 if self._busy else 0)
             if in_flight > depth:

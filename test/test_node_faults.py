@@ -336,3 +336,15 @@ def test_a_full_disk_stops_the_recording_with_an_error_and_the_node_goes_on(tmp_
         rclpy.try_shutdown(context=context)
     assert 'Traceback' not in output, output
     assert process.returncode == 0, output
+
+
+def test_a_trigger_after_the_stop_began_is_refused_with_the_reason(harness):
+    # SIGINT or SIGTERM: shut_down first stops the worker (SlammingNode._stop_worker); a
+    # trigger after that is refused and counted, not queued to be dropped unsolved
+    h = harness(**{'impact.source': 'parameters'})
+    h.node._stop_worker()
+    response = h.call(h.trigger, Trigger.Request())
+    assert not response.success
+    assert response.message == 'refused: the node is stopping (a signal was received)'
+    assert h.node.counts()['refused_triggers'] == 1
+    assert h.node.counts().get('accepted_impacts', 0) == 0
