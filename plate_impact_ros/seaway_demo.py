@@ -151,7 +151,8 @@ def run_seaway_demo(config=None, extra=None, out=print, record_directory='out/de
             f'{values["plate.supports"]} edges, {values["impact.motion"]} motion, at '
             f'{angle:g} deg, trailing edge {CLEARANCE:g} m above the mean water level); '
             f'{duration:g} s of simulated time at {speed_up:g}x ...')
-        sim_ns, step_ns = 0, int(round(1e9 / RATE))
+        step_ns = int(round(1e9 / RATE))
+        sim_ns = step_ns        # a stamp of zero is "not set" (the node rejects it)
         wall_step = 1.0 / (RATE * speed_up)
         next_wall = time.monotonic()
         while sim_ns <= duration * 1e9 and context.ok():
