@@ -279,13 +279,17 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
         stamp_ns = conv.stamp_ns(msg.header.stamp)
         backwards = 0 < stamp_ns <= self._last_odometry_ns
         reason = self._stamp_reason(stamp_ns) or kin.sample_reason(sample, self._mounting)
+        jumped = False
         if not reason:
             reason = kin.jump_reason(self._jump_reference, sample,
                                      self._value('kinematics.max_position_jump'))
             self._jump_reference = sample      # jumped or not: the next follows this one
-            if reason:
+            jumped = bool(reason)
+            if jumped:
                 self._detector.restart()
                 self._predictor.restart()
+        if backwards or jumped:
+            self._forget_prediction()          # a reset, a jump: nothing solved ahead holds
         if not reason or backwards:
             self._last_odometry_ns = stamp_ns
         with self._lock:

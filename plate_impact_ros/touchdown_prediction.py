@@ -64,6 +64,20 @@ class TouchdownPrediction:
         # one attempt a descent: a refused one (queue full) is not repeated every sample
         self._pending = (self._last_job if accepted else None, prediction)
 
+    def _forget_prediction(self):
+        """Discard a touchdown solved ahead: the odometry jumped or went back in time.
+
+        Its predicted crossing no longer lies ahead of the samples (a simulator reset would
+        leave it waiting until the new stamps reached the old crossing), and the next
+        touchdown is detected and predicted afresh.
+        """
+        self._last_prediction = None
+        if self._pending is not None:
+            job, _expected = self._pending
+            self._pending = None
+            if job is not None and not job.decided.is_set():
+                self._decide(job, None)
+
     def _decide(self, job, start_ns):
         """Release a predicted impact's solve: publish it from ``start_ns``, or discard it.
 

@@ -348,3 +348,21 @@ def test_a_trigger_after_the_stop_began_is_refused_with_the_reason(harness):
     assert response.message == 'refused: the node is stopping (a signal was received)'
     assert h.node.counts()['refused_triggers'] == 1
     assert h.node.counts().get('accepted_impacts', 0) == 0
+
+
+def test_a_reset_discards_the_touchdown_solved_ahead(harness):
+    # predicted touchdowns on (0.3 s): two steady predictions of a crossing ~0.1 s ahead
+    # queue the impact solved ahead; the simulator's clock then goes back (a reset): the
+    # prediction is discarded at once (before, it waited until the new stamps reached the
+    # old crossing), and the touchdown after the reset is detected and solved afresh
+    h = harness(**{'kinematics.max_clock_offset': 0.0})
+    ms = 10 ** 6
+    _descend(h, [1000_000 * ms, 1000_010 * ms, 1000_020 * ms], [1.2, 1.14, 1.08])
+    assert h.wait_for(lambda: h.node.counts().get('accepted_impacts', 0) == 1)
+    _descend(h, [5000 * ms], [1.02], first=3)
+    assert h.wait_for(lambda: h.node.counts().get('discarded_predictions', 0) == 1)
+    assert h.node._pending is None
+    _descend(h, [5010 * ms + k * 10 * ms for k in range(10)],
+             [0.96 - 0.06 * k for k in range(10)], first=4)
+    assert h.wait_for(lambda: h.impact_statuses(), timeout=20.0)
+    assert len(h.impact_statuses()) == 1
