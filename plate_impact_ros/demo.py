@@ -104,7 +104,9 @@ def checked_scenario(config=None, extra=None):
     and ``extra`` over them. A name the node does not have is refused, as ``--set`` refuses
     it (the node itself would ignore it, and a misspelt parameter would leave its default
     in force unseen); so is a value outside its range and a set the solver cannot solve
-    (``node_parameters.check_values``, the node's own check at ``set_parameters``).
+    (``node_parameters.check_values``, the node's own check at ``set_parameters``). What a
+    dump of a running node holds beside them (rclpy's ``use_sim_time``, ``record.topics``,
+    ``qos_overrides.*``: ``parameters.node_only``) passes unchecked, as the node takes it.
     """
     from plate_impact_ros.node_parameters import check_values
     where = f'parameters file {config}' if config else f'the package\'s {DEFAULT_CONFIG}'
@@ -112,9 +114,12 @@ def checked_scenario(config=None, extra=None):
     for source, mapping in ((where, scenario_values(config)), ('--set', extra or {})):
         for name, value in mapping.items():
             if name not in ALL_PARAMETERS:
+                if parameters.node_only(name):     # the node's own, outside the table
+                    values[name] = value
+                    continue
                 raise parameters.ParameterError(
-                    f'{source}: unknown node parameter {name!r} (the node has '
-                    f'{len(ALL_PARAMETERS)} parameters: plate_impact_ros.node_parameters)')
+                    f'{source}: unknown node parameter {name!r} (see '
+                    'plate_impact_ros/node_parameters.py for the names)')
             try:
                 values[name] = ALL_PARAMETERS[name].check(value)
             except parameters.ParameterError as error:

@@ -365,11 +365,16 @@ class TouchdownDetector:
         z of the calm water in the odometry frame [m].
     rearm_height : float
         Height above the level the trailing edge must regain before the next touchdown [m].
+    max_gap : float
+        Longest time between two samples a crossing is located between [s] (the node's
+        ``kinematics.max_age``): farther apart, the detection starts again from the later
+        one, as after a reset (two interleaved timelines, a stream that stalled).
     """
 
-    def __init__(self, water_level, rearm_height):
+    def __init__(self, water_level, rearm_height, max_gap=math.inf):
         self.water_level = float(water_level)
         self.rearm_height = float(rearm_height)
+        self.max_gap = float(max_gap)
         self._previous = None
         self._armed = False
 
@@ -397,9 +402,11 @@ class TouchdownDetector:
         """
         height = kinematics.clearance - self.water_level
         previous, self._previous = self._previous, kinematics
-        if previous is not None and kinematics.stamp <= previous.stamp:
+        if previous is not None and not (
+                0.0 < kinematics.stamp - previous.stamp <= self.max_gap):
             # time went backwards or stood still (a looped bag, a simulator reset, a
-            # duplicate): no crossing can be located; start again from this sample
+            # duplicate), or the samples lie too far apart to interpolate between (another
+            # timeline, a stalled stream): start again from this sample
             previous = None
         if height >= self.rearm_height or (previous is None and height > 0.0):
             self._armed = True
@@ -472,14 +479,17 @@ class TouchdownPredictor:
         The mean water level [m] (``water.level``).
     horizon : float
         How far ahead a touchdown is predicted [s] (0: never).
+    max_gap : float
+        Longest time between the two samples extrapolated from [s] (as the detector's).
     """
 
     #: relative agreement of eps, U and V for a prediction to stand for the touchdown
     MATCH_TOLERANCE = 0.01
 
-    def __init__(self, water_level, horizon):
+    def __init__(self, water_level, horizon, max_gap=math.inf):
         self.water_level = float(water_level)
         self.horizon = float(horizon)
+        self.max_gap = float(max_gap)
         self._previous = None
 
     def restart(self):
@@ -492,6 +502,8 @@ class TouchdownPredictor:
         if self.horizon <= 0.0 or previous is None:
             return None
         step = kinematics.stamp - previous.stamp
+        if step > self.max_gap:
+            return None
         height = kinematics.clearance - self.water_level
         closing = (previous.clearance - kinematics.clearance) / step if step > 0.0 else 0.0
         if not (height > 0.0 and closing > 0.0):

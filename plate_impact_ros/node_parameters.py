@@ -93,7 +93,9 @@ NODE_PARAMETERS = {spec.name: spec for spec in (
                   '(a reset, teleport or glitch; 0: not checked), and the touchdown '
                   'detection starts again from the next sample'),
     ParameterSpec('kinematics.max_age', float, 1.0, 1e-3, 3600.0, 's',
-                  'oldest odometry a trigger may use with impact.source = kinematics'),
+                  'oldest odometry a trigger may use with impact.source = kinematics; also '
+                  'the longest time between two samples a touchdown is located between, and '
+                  'the step back of the stamps that counts as a reset'),
     ParameterSpec('impact.source', str, 'kinematics',
                   description="where a trigger takes eps, U, V: 'kinematics' (the latest "
                               "odometry) or 'parameters' (impact.*); touchdowns always use "

@@ -309,7 +309,7 @@ def command_line_overrides(config=None, assignments=None):
     :func:`resolve`.
     """
     values = read_parameters_file(config) if config else {}
-    for name in [name for name in values if _node_only(name)]:
+    for name in [name for name in values if node_only(name)]:
         del values[name]          # a slamming node's own: nothing to do with one solve
     values.update(parse_assignments(assignments))
     return values
@@ -319,7 +319,7 @@ def command_line_overrides(config=None, assignments=None):
 RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 
 
-def _node_only(name):
+def node_only(name):
     """Return whether ``name`` is a slamming node's own parameter, not an impact's."""
     if name in IMPACT_PARAMETERS:
         return False

@@ -37,11 +37,14 @@ LOAD_QOS = QoSProfile(depth=1000)
 #: plus this
 PACED_MAX_AHEAD = 1.0
 
-#: longest wait for the node's own recorder to catch up with a burst; beyond it the burst
-#: goes on (counted as recorder_timeouts in the health status). The per-sample topics come
-#: after the load stream and wait for nothing else: a loaded machine's recorder 0.5 s
-#: behind lost a quarter of an impact's samples with 0.5 s here
+#: longest wait for the node's own recorder to catch up with a burst of the per-sample
+#: topics; beyond it the burst goes on (counted as recorder_timeouts in the health status).
+#: They come after the load stream and wait for nothing else: a loaded machine's recorder
+#: 0.5 s behind lost a quarter of an impact's samples with 0.5 s here
 RECORDER_TIMEOUT = 5.0  # s
+#: the same wait while the load stream goes out, which a simulator applies: short, and a
+#: recorder that misses it is still waited for by the per-sample topics after it
+STREAM_RECORDER_TIMEOUT = 0.5  # s
 
 #: recorded messages published between two waits for the recorder: half its subscriptions'
 #: depth (``io.recorder.REQUEST_DEPTH``, 100 a topic), so that none of its KEEP_LAST
@@ -76,7 +79,9 @@ class _RecorderKeeper:
     the node's executor, so a burst waits, every ``RECORDER_BATCH`` messages of a recorded
     topic, until the recorder has written what was sent (``_wait_recorded``) instead of
     overwriting its histories; ``finish`` waits for the rest. A recorder that cannot keep up
-    is not waited for again in this burst.
+    with the per-sample topics (``RECORDER_TIMEOUT``) is not waited for again in this burst;
+    the load stream waits at most ``STREAM_RECORDER_TIMEOUT`` (``stream=True``) and gives up
+    nothing by it.
     """
 
     def __init__(self, node, recorder):
@@ -85,7 +90,7 @@ class _RecorderKeeper:
         self.target = recorder.message_count if recorder is not None else 0
         self.pending = 0
 
-    def publish(self, publisher, msg):
+    def publish(self, publisher, msg, stream=False):
         """Publish ``msg``; every RECORDER_BATCH recorded messages, wait for the recorder."""
         publisher.publish(msg)
         if self.recorder is None or publisher.topic_name not in self.recorded:
@@ -93,12 +98,14 @@ class _RecorderKeeper:
         self.target += 1
         self.pending += 1
         if self.pending >= RECORDER_BATCH:
-            self.finish()
+            self.finish(stream)
 
-    def finish(self):
+    def finish(self, stream=False):
         """Wait until the recorder has written every recorded message sent so far."""
         if self.recorder is not None and self.pending:
-            if not self.node._wait_recorded(self.recorder, self.target):
+            timeout = STREAM_RECORDER_TIMEOUT if stream else RECORDER_TIMEOUT
+            if not self.node._wait_recorded(self.recorder, self.target, timeout) and \
+                    not stream:
                 self.recorder = None     # it cannot keep up: no more waiting in this burst
         self.pending = 0
 
@@ -197,7 +204,7 @@ class SamplePublishing:
                     Time(nanoseconds=int(stamp_ns), clock_type=clock.clock_type),
                     self.context):
                 break
-            keeper.publish(self.load_pubs_[k], msg)
+            keeper.publish(self.load_pubs_[k], msg, stream=True)
             ahead = (stamp_ns - clock.now().nanoseconds) * 1e-9
             lead = min(lead, ahead)
             late += k == 0 and ahead < 0.0
@@ -283,23 +290,25 @@ class SamplePublishing:
                 f'impact {job.number}: paced publishing lagged the clock by up to {lag:.3f} s')
         return lag, lead
 
-    def _wait_recorded(self, recorder, target):
-        """Wait (at most RECORDER_TIMEOUT) until ``recorder`` has written ``target`` messages.
+    def _wait_recorded(self, recorder, target, timeout=RECORDER_TIMEOUT):
+        """Wait (at most ``timeout`` s) until ``recorder`` has written ``target`` messages.
 
         Returns False (and counts a recorder timeout) if it did not, True otherwise.
         """
         if recorder is not self.recorder_:
             return False   # recording was stopped meanwhile
-        deadline = time.monotonic() + RECORDER_TIMEOUT
+        deadline = time.monotonic() + timeout
         while recorder.message_count < target and not self._closing:
             if recorder.error is not None:
                 return False           # it stopped (a write error): nothing to wait for
             if time.monotonic() > deadline:
                 with self._lock:
                     self._counts['recorder_timeouts'] += 1
+                then = ('the rest of this burst is not waited for' if timeout == RECORDER_TIMEOUT
+                        else 'the load stream goes on')
                 self.get_logger().warning(
                     f'the recorder is {target - recorder.message_count} messages behind '
-                    f'after {RECORDER_TIMEOUT} s; the rest of this burst is not waited for')
+                    f'after {timeout:g} s; {then}')
                 return False
             time.sleep(0.001)
         return True

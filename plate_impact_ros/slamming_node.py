@@ -221,15 +221,19 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
             inclination=math.radians(value('plate.inclination_deg')))
         self._waves = water_model.wave_field(self._current_values())
         self._wave_notes = water_model.field_notes(self._waves, value('plate.length'))
+        # no crossing located or extrapolated across more than kinematics.max_age
         self._predictor = kin.TouchdownPredictor(value('water.level'),
-                                                 value('kinematics.prediction_horizon'))
+                                                 value('kinematics.prediction_horizon'),
+                                                 value('kinematics.max_age'))
         detector = getattr(self, '_detector', None)
         if detector is None:
             self._detector = kin.TouchdownDetector(value('water.level'),
-                                                   value('kinematics.rearm_height'))
+                                                   value('kinematics.rearm_height'),
+                                                   value('kinematics.max_age'))
         else:
             detector.water_level = value('water.level')
             detector.rearm_height = value('kinematics.rearm_height')
+            detector.max_gap = value('kinematics.max_age')
 
     def _value(self, name):
         return self.get_parameter(name).value
@@ -272,12 +276,18 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
         sample that cannot describe the plate (``kinematics.sample_reason``) and a jump of
         the position the twists do not give (``kinematics.jump_reason``), after which the
         detection starts again. A sample stamped at or before the previous one becomes the
-        stamp the next must follow, so that a simulator reset (its clock back at zero)
-        costs one sample, not every sample until the clock has caught up.
+        stamp the next must follow, so that a simulator reset (its clock going back) costs
+        one sample, not every sample until the clock has caught up (two if it restarts at
+        exactly 0, a stamp "not set"); a step back of more than ``kinematics.max_age`` (a
+        reset, not a reordered sample) discards a touchdown solved ahead. The detector pairs
+        no samples farther apart than ``kinematics.max_age`` (two interleaved timelines).
         """
         sample = conv.odometry_sample(msg)
         stamp_ns = conv.stamp_ns(msg.header.stamp)
         backwards = 0 < stamp_ns <= self._last_odometry_ns
+        # a reset, not a duplicate or a reordered sample: back by more than kinematics.max_age
+        reset = backwards and (self._last_odometry_ns - stamp_ns
+                               > self._value('kinematics.max_age') * 1e9)
         reason = self._stamp_reason(stamp_ns) or kin.sample_reason(sample, self._mounting)
         jumped = False
         if not reason:
@@ -288,7 +298,7 @@ class SlammingNode(TouchdownPrediction, WaterSurfaceInput, SamplePublishing, Nod
             if jumped:
                 self._detector.restart()
                 self._predictor.restart()
-        if backwards or jumped:
+        if reset or jumped:
             self._forget_prediction()          # a reset, a jump: nothing solved ahead holds
         if not reason or backwards:
             self._last_odometry_ns = stamp_ns

@@ -194,6 +194,12 @@ def test_a_demo_file_that_sets_a_few_parameters_takes_the_defaults_for_the_rest(
     assert values.keys() == ALL_PARAMETERS.keys()
     assert values['plate.length'] == 0.5 and values['waves.significant_height'] == 1.0
     assert values['impact.angle_deg'] == ALL_PARAMETERS['impact.angle_deg'].default
+    # what a dump of a running node holds beside the table passes, as the node takes it
+    dump = {'plate.length': 0.5, 'use_sim_time': False, 'record.topics': ['slamming/wrench'],
+            'qos_overrides./parameter_events.publisher.depth': 1000}
+    path.write_text(yaml.safe_dump({'/slamming_node': {'ros__parameters': dump}}))
+    values = checked_scenario(str(path))
+    assert values['use_sim_time'] is False and values['record.topics'] == ['slamming/wrench']
 
 
 @pytest.mark.slow

@@ -245,3 +245,8 @@ def test_a_restarted_detector_reads_no_crossing_across_the_jump():
     assert detector.update(Plate(0.02, -0.21)) is None and not detector.armed
     assert detector.update(Plate(0.03, 0.1)) is None and detector.armed    # above: armed
     assert detector.update(Plate(0.04, -0.01)) is not None                # a real crossing
+    # samples farther apart than max_gap are not interpolated between: no crossing
+    apart = K.TouchdownDetector(0.0, 0.05, max_gap=1.0)
+    assert apart.update(Plate(5.0, 0.3)) is None and apart.armed
+    assert apart.update(Plate(1000.0, -0.1)) is None
+    assert apart.update(Plate(1000.01, -0.11)) is None

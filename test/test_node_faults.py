@@ -105,6 +105,20 @@ def test_a_simulator_reset_costs_one_sample_and_the_next_touchdown_is_solved(har
     assert h.node.counts()['touchdowns'] == 1
 
 
+def test_two_interleaved_timelines_make_no_slam(harness):
+    # one source at 1000 s, another at 5 s on the same topic (a stale stream mixed in): the
+    # second's first sample re-anchors the stamps and its second is taken, then the first's
+    # next, 995 s later and 2.8 m lower, through the water: no crossing is located between
+    # samples farther apart than kinematics.max_age (1 s); no touchdown
+    h = harness(**{'kinematics.max_clock_offset': 0.0, 'kinematics.prediction_horizon': 0.0})
+    ms = 10 ** 6
+    _descend(h, [1000_000 * ms, 5000 * ms, 5010 * ms, 1000_020 * ms, 1000_030 * ms],
+             [3.0, 3.0, 2.94, 0.2, 0.14])
+    assert h.node.counts().get('rejected_samples', 0) == 1
+    time.sleep(0.3)
+    assert h.node.counts().get('touchdowns', 0) == 0 and not h.impact_statuses()
+
+
 def test_a_jump_of_the_height_is_rejected_and_makes_no_slam(harness):
     # one sample 3.4 m lower than the 6 m/s descent gives (a glitch through the water
     # level): rejected as a drop, the touchdown detection started again; the hull back where
@@ -359,10 +373,14 @@ def test_a_reset_discards_the_touchdown_solved_ahead(harness):
     ms = 10 ** 6
     _descend(h, [1000_000 * ms, 1000_010 * ms, 1000_020 * ms], [1.2, 1.14, 1.08])
     assert h.wait_for(lambda: h.node.counts().get('accepted_impacts', 0) == 1)
-    _descend(h, [5000 * ms], [1.02], first=3)
+    # a duplicate of the last sample is rejected but is no reset: the prediction stays
+    _descend(h, [1000_020 * ms], [1.08], first=3)
+    assert h.node._pending is not None
+    assert h.node.counts().get('discarded_predictions', 0) == 0
+    _descend(h, [5000 * ms], [1.02], first=4)
     assert h.wait_for(lambda: h.node.counts().get('discarded_predictions', 0) == 1)
     assert h.node._pending is None
     _descend(h, [5010 * ms + k * 10 * ms for k in range(10)],
-             [0.96 - 0.06 * k for k in range(10)], first=4)
+             [0.96 - 0.06 * k for k in range(10)], first=5)
     assert h.wait_for(lambda: h.impact_statuses(), timeout=20.0)
     assert len(h.impact_statuses()) == 1

@@ -145,25 +145,38 @@ def test_recording_a_subset_of_topics_keeps_every_sample_without_timeouts(harnes
 
 def test_paced_load_stream_keeps_to_the_clock_when_the_samples_lag(harness):
     # paced, on a sim clock running at real time (published here at ~500 Hz), with every one
-    # of ~500 samples on the per-sample topics: building their messages (~1 ms a sample)
-    # makes those lag the clock by a large part of a second, while the load stream goes out
-    # by the clock, within one sample's messages of its stamps (measured before: lagging
-    # with the samples, up to 0.5 s, and a simulator holding each load applied 35 times the
-    # impulse). 0.1 s allows a loaded machine ~100 ms for one sample's messages
+    # of ~1000 samples on the per-sample topics: building their messages (~1 ms a sample)
+    # makes those lag the clock by about a second (measured 1.37 s; a precondition: more than
+    # 0.3 s). The load stream's last messages, which complete only when the solve ends, then
+    # go out by the clock, late by no more than the solve itself (the impact starts at the
+    # trigger, impact.source = parameters: ~0.16 s measured), not behind the samples (before:
+    # 0.91 s late, with them). No load message may be later than half the samples' lag
+    # (measured 0.12-0.2 of it; before, about 1)
     import threading
+    from geometry_msgs.msg import WrenchStamped
+    from plate_impact_ros.sample_publishing import LOAD_QOS, RESULTS_QOS
     h = harness(**{'use_sim_time': True, 'publish.mode': 'paced',
-                   'impact.source': 'parameters', 'solver.dt_max': 2e-4,
+                   'impact.source': 'parameters', 'solver.dt_max': 1e-4,
                    'solver.t_end': 0.1, 'publish.every': 1})
     h.clock = h.probe.create_publisher(Clock, '/clock', 10)
     publish_clock(h, T0_NS)
+    start = time.monotonic()
+
+    def sim_now():                       # the sim clock the tick thread publishes
+        return T0_NS + int((time.monotonic() - start) * 1e9)
+
+    arrivals = {'load': [], 'wrench': []}
+    for key, topic, qos in (('load', 'slamming/load', LOAD_QOS),
+                            ('wrench', 'slamming/wrench', RESULTS_QOS)):
+        h.probe.create_subscription(
+            WrenchStamped, topic, lambda m, key=key: arrivals[key].append(
+                (sim_now(), conv.stamp_ns(m.header.stamp))), qos)
     running = threading.Event()
     running.set()
 
     def tick():
-        start = time.monotonic()
         while running.is_set():
-            h.clock.publish(Clock(clock=conv.time_msg(
-                T0_NS + int((time.monotonic() - start) * 1e9))))
+            h.clock.publish(Clock(clock=conv.time_msg(sim_now())))
             time.sleep(0.002)
 
     clock = threading.Thread(target=tick)
@@ -171,12 +184,14 @@ def test_paced_load_stream_keeps_to_the_clock_when_the_samples_lag(harness):
     try:
         assert h.call(h.trigger, Trigger.Request()).success
         assert h.wait_for(lambda: len(h.impact_statuses()) == 1, timeout=60.0)
+        assert h.wait_for(lambda: h.messages('load') and
+                          h.messages('load')[-1].wrench.force.z == 0.0)   # the closing zero
     finally:
         running.clear()
         clock.join()
     values = values_of(h.impact_statuses()[0])
     assert values['publish_mode'] == 'paced'
-    assert float(values['publish_lag_max']) > 0.2          # the samples lagged
-    assert float(values['load_lead_min']) > -0.1            # the load stream did not
-    assert h.wait_for(lambda: h.messages('load') and
-                      h.messages('load')[-1].wrench.force.z == 0.0)   # the closing zero
+    samples_lag = max(arrival - stamp for arrival, stamp in arrivals['wrench']) * 1e-9
+    assert samples_lag > 0.3                                # the samples lagged
+    load_late = max(arrival - stamp for arrival, stamp in arrivals['load']) * 1e-9
+    assert load_late < 0.5 * samples_lag, (load_late, samples_lag)

@@ -134,3 +134,15 @@ def test_a_peak_force_next_to_a_wagner_turning_point_is_named_not_converged():
     assert contact.stop_reason == 'free_surface_contact'
     assert not any(n.startswith(checks.TURNING_POINT_NOTE) for n in contact.warnings)
     assert checks.turning_point_note(solve(ImpactProblem(), SolverSettings(modes=3))) == ''
+
+
+def test_the_turning_point_note_without_a_sample_below_the_fold_rate():
+    # every sample of the run above d2' = 20 (the note then has no force "before" to give; no
+    # real impact found so: 8 high-chi slams at 1.5-3 deg stop at a contact first): the 7 deg
+    # case's solution, copied, its d2' raised past 20 everywhere, the force unchanged
+    import copy
+    sol = copy.copy(solve(ImpactProblem(angle_deg=7.0), SolverSettings()))
+    sol.dd2 = np.maximum(np.asarray(sol.dd2), 21.0)
+    note = checks.turning_point_note(sol)
+    assert note.startswith(checks.TURNING_POINT_NOTE)
+    assert "no sample has d2' <= 20" in note

@@ -178,7 +178,8 @@ def _half_step_stop(problem, settings, sol):
 
     The stop as the method gives it, converged in the step: measured at 1/2 and 1/4 of the
     step within 2e-7 of the default's in the three impacts that call this (the resolution,
-    ``step_nominal / EVENT_REFINEMENT``, is 1.4e-5).
+    ``step_nominal / EVENT_REFINEMENT``, is 1.4e-5). The callers also hold the stop to that
+    converged value (measured 2026-12-25), so that a change moving it at every step fails.
     """
     half = solve(problem, replace(settings, **settings.step_refinement(2.0)))
     assert half.stop_reason == sol.stop_reason, half.message
@@ -198,6 +199,7 @@ def test_light_flexible_plate_exits_without_premature_stop():
     assert w[-1] < shrink * sol.step_nominal / EVENT_REFINEMENT and sol.dd2[-1] < 1.0
     assert sol.stop_time > 1e-3            # not the old rule's premature stop at 1.7e-4
     _half_step_stop(problem, SolverSettings(), sol)
+    assert sol.stop_time == pytest.approx(0.001258, abs=2e-6)    # 0.00125786-0.00125806
     assert sol.wetted_length_max < 3.2e-4
 
 
@@ -249,6 +251,7 @@ def test_a_fall_of_d2_rate_that_its_trend_does_not_predict_is_not_the_entry_end(
     sol = solve(problem, SolverSettings(modes=3))
     assert sol.stop_reason == 'alpha_negative' and sol.stop_time > 0.72
     _half_step_stop(problem, SolverSettings(modes=3), sol)
+    assert sol.stop_time == pytest.approx(0.727757, abs=1e-5)    # 0.7277569-0.7277574
     i = int(np.argmin(np.abs(sol.t - 0.6577583349425697)))
     assert sol.t[i] == pytest.approx(0.6577583349425697, abs=1e-12)
     jump = SimpleNamespace(dd2=sol.dd2[i])
@@ -282,6 +285,7 @@ def test_closing_wetted_region_is_resolved_not_stepped_over():
     ratios = w[1:][small[:-1]] / w[:-1][small[:-1]]
     assert ratios.min() > 0.88
     _half_step_stop(problem, SolverSettings(modes=3), sol)
+    assert sol.stop_time == pytest.approx(0.72982, abs=1e-5)     # 0.72981598-0.72981601
 
 
 def test_ventilated_high_chi_turning_point_is_not_a_missing_root():

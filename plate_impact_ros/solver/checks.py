@@ -373,15 +373,17 @@ def turning_point_note(solution):
     rate = np.asarray(solution.dd2, dtype=float)
     i = int(np.argmax(force))
     before = rate <= FRONT_RATE_FOLD
-    if before[i] or not before.any():
+    if before[i]:
         return ''
     impulse = np.trapezoid(np.asarray(solution.force_per_span), solution.physical_time)
+    others = (f"of the samples with d2' <= {FRONT_RATE_FOLD:g} the peak force is "
+              f"{force[before].max() / 1e3:.4g} kN/m" if before.any() else
+              f"no sample has d2' <= {FRONT_RATE_FOLD:g}")
     return (f"{TURNING_POINT_NOTE}: the run ends at a Wagner turning point (d2' diverges, "
             f"docs/validation.md), and its peak {force[i] / 1e3:.4g} kN/m is a sample at t = "
             f"{solution.physical_time[i] * 1e3:.4g} ms with d2' = {rate[i]:.3g}, where the "
-            f"force grows without bound (a shorter step gives a larger one); of the samples "
-            f"with d2' <= {FRONT_RATE_FOLD:g} the peak force is {force[before].max() / 1e3:.4g} "
-            f"kN/m; the impulse, {impulse / 1e3:.4g} kN s/m, is finite")
+            f"force grows without bound (a shorter step gives a larger one); {others}; the "
+            f"impulse, {impulse / 1e3:.4g} kN s/m, is finite")
 
 
 def check_combination(problem, settings):

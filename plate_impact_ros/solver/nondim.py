@@ -290,13 +290,18 @@ class SolverSettings:
 
         The one refinement of the convergence ladders, the bench's references, the grid's
         rungs and the report's twins, so that a finer run is the same method at a finer
-        step. Every field that bounds the step moves with it: the nominal step
-        (``checks.nominal_step``), a fixed ``dt`` divided, else ``dt_max`` and the step until
-        the first switch (``dt_max_trailing_edge``, ``checks.trailing_edge_step``) divided and
-        ``steps_per_period`` multiplied (neither is used with a fixed ``dt``, and they keep
-        their values and ranges there); the contact's sweep bound (``contact_sweep``,
-        ``checks.contact_advance``) divided; ``max_steps`` multiplied, so that the limit
-        refuses no finer run that the coarse one passes.
+        step. The fields that bound the step in absolute terms move with it: the nominal
+        step (``checks.nominal_step``), a fixed ``dt`` divided, else ``dt_max`` and the step
+        until the first switch (``dt_max_trailing_edge``, ``checks.trailing_edge_step``)
+        divided and ``steps_per_period`` multiplied (neither is used with a fixed ``dt``, and
+        they keep their values and ranges there); the contact's sweep bound
+        (``contact_sweep``, ``checks.contact_advance``) divided; ``max_steps`` multiplied, so
+        that the limit refuses no finer run that the coarse one passes. ``start_growth``
+        (``dt_n <= start_growth t_n``, the geometric start) is relative to ``t`` and stays; so
+        do the events' resolution relative to the step (``event_refinement``) and the bounds
+        relative to the wetted length. A refinement that takes a field out of its range
+        (``contact_sweep`` below 1e-3, ``dt_max`` below 1e-6) is refused by the settings' own
+        check, naming it.
         """
         if self.dt > 0.0:
             changes = {'dt': self.dt / factor}
