@@ -85,16 +85,14 @@ class DescentScenario(Node):
         self.published += 1
 
 
-def scenario_values(config=None, extra=None):
-    """Return the node's parameter values of the demo: the file, then ``extra``.
+def scenario_values(config=None):
+    """Return the node's parameter values of the demo's parameters file, as read.
 
-    ``config`` defaults to :data:`DEFAULT_CONFIG`; the result is checked
-    (``ParameterError`` names a bad value).
+    ``config`` defaults to :data:`DEFAULT_CONFIG`; a file that cannot be read raises
+    ``ParameterError``; the values are checked by :func:`checked_scenario`.
     """
-    values = parameters.read_parameters_file(
-        config or package_file(DEFAULT_CONFIG), 'slamming_node')
-    values.update(extra or {})
-    return values
+    return parameters.read_parameters_file(config or package_file(DEFAULT_CONFIG),
+                                           'slamming_node')
 
 
 def checked_scenario(config=None, extra=None):
@@ -106,7 +104,8 @@ def checked_scenario(config=None, extra=None):
     in force unseen); so is a value outside its range and a set the solver cannot solve
     (``node_parameters.check_values``, the node's own check at ``set_parameters``). What a
     dump of a running node holds beside them (rclpy's ``use_sim_time``, ``record.topics``,
-    ``qos_overrides.*``: ``parameters.node_only``) passes unchecked, as the node takes it.
+    ``qos_overrides.*``: ``parameters.node_only``) passes unchecked in the file, as the node
+    takes it; ``extra`` (``--set``, typed by the table) holds the table's names only.
     """
     from plate_impact_ros.node_parameters import check_values
     where = f'parameters file {config}' if config else f'the package\'s {DEFAULT_CONFIG}'
@@ -114,7 +113,7 @@ def checked_scenario(config=None, extra=None):
     for source, mapping in ((where, scenario_values(config)), ('--set', extra or {})):
         for name, value in mapping.items():
             if name not in ALL_PARAMETERS:
-                if parameters.node_only(name):     # the node's own, outside the table
+                if source == where and parameters.node_only(name):   # a dump's, outside it
                     values[name] = value
                     continue
                 raise parameters.ParameterError(
@@ -216,11 +215,10 @@ def run_demo(config=None, extra=None, timeout=50.0, out=print,
               'kernel_seconds': kernel_seconds}
     extra = dict(extra or {})
     extra.setdefault('publish.every', DEMO_PUBLISH_EVERY)
-    conditions = {name: ALL_PARAMETERS[name].check(value) for name, value in
-                  scenario_values(config, extra).items() if name in ALL_PARAMETERS}
-    angle = conditions.get('impact.angle_deg', ANGLE_DEG)
-    forward = conditions.get('impact.horizontal_speed', FORWARD_SPEED)
-    descent = conditions.get('impact.vertical_speed', DESCENT_SPEED)
+    conditions = checked_scenario(config, extra)     # complete: the defaults for the rest
+    angle = conditions['impact.angle_deg']
+    forward = conditions['impact.horizontal_speed']
+    descent = conditions['impact.vertical_speed']
     if record_directory is not None:
         extra.setdefault('record.enabled', True)
         extra.setdefault('record.directory', str(record_directory))
@@ -256,10 +254,10 @@ def run_demo(config=None, extra=None, timeout=50.0, out=print,
                 '/odometry' not in recorder.recorded_topics:
             executor.spin_once(timeout_sec=0.05)  # the bag gets the odometry from the start
         scenario.active = True
-        supports = conditions.get('plate.supports', 'free')
+        supports = conditions['plate.supports']
         plate = ('the free plate' if supports == 'free' else
-                 f'a {conditions.get("plate.length", 0.0):g} m panel, {supports} edges, '
-                 f'{conditions.get("impact.motion", "free")} motion')
+                 f'a {conditions["plate.length"]:g} m panel, {supports} edges, '
+                 f'{conditions["impact.motion"]} motion')
         out(f'demo: hull descending at V = {descent:g} m/s, forward U = {forward:g} m/s, '
             f'{plate} at {angle:g} deg; waiting for the touchdown ...')
         deadline = started + timeout

@@ -175,6 +175,9 @@ def test_demo_refuses_a_bad_parameters_file_and_arguments_in_a_line(tmp_path, ca
     assert "unknown node parameter 'plate.lenght'" in refused({'plate.lenght': 0.5})
     assert 'solver.modes = 1 is out of range' in refused({'solver.modes': 1})
     assert '--duration = -1 s: it must be positive' in refused(None, '--duration', '-1')
+    # --set takes the table's names only (a dump's use_sim_time belongs in the file)
+    assert "--set: unknown node parameter 'use_sim_time'" in refused(None, '--set',
+                                                                     'use_sim_time=false')
     assert '--timeout = 0 s: it must be positive' in refused(None, '--timeout', '0')
     (tmp_path / 'afile').write_text('')
     args = ['demo'] + mode + ['--record-dir', str(tmp_path / 'afile')]

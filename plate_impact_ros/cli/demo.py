@@ -45,12 +45,12 @@ def run(args):
     is restored after the run.
     """
     from plate_impact_ros.demo import checked_scenario
-    from plate_impact_ros.slamming_node import ALL_PARAMETERS, GIL_SWITCH_INTERVAL
+    from plate_impact_ros.slamming_node import GIL_SWITCH_INTERVAL
     try:
         # a bad file, name or value is one line here, not a traceback in the node
         extra = parameters.parse_assignments(args.set)
-        checked_scenario(args.config, extra)
-        extra = {name: ALL_PARAMETERS[name].check(value) for name, value in extra.items()}
+        checked = checked_scenario(args.config, extra)
+        extra = {name: checked[name] for name in extra}      # typed by the table's specs
         for name, value in (('--duration', args.duration), ('--timeout', args.timeout)):
             if not value > 0.0:
                 raise parameters.ParameterError(f'{name} = {value:g} s: it must be positive')
