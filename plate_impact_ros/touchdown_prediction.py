@@ -33,9 +33,7 @@ class TouchdownPrediction:
         if self._pending is not None:
             job, expected = self._pending
             if plate.stamp > expected.stamp + PREDICTION_GRACE:
-                self._pending = None
-                if job is not None and not job.decided.is_set():
-                    self._decide(job, None)
+                self._drop_pending()
                 return
             if job is None or prediction is None or job.decided.is_set():
                 return
@@ -50,8 +48,7 @@ class TouchdownPrediction:
                 return
             # the conditions moved on (waves, a hull that accelerates): the solve ahead is
             # dropped (it stops at its next block) and the new prediction solved instead
-            self._decide(job, None)
-            self._pending = None
+            self._drop_pending()
         if prediction is None or not self._detector.armed or kin.impact_reason(
                 prediction.eps, prediction.U, prediction.V, plate.heel):
             return
@@ -72,11 +69,14 @@ class TouchdownPrediction:
         touchdown is detected and predicted afresh.
         """
         self._last_prediction = None
-        if self._pending is not None:
-            job, _expected = self._pending
-            self._pending = None
-            if job is not None and not job.decided.is_set():
-                self._decide(job, None)
+        self._drop_pending()
+
+    def _drop_pending(self):
+        """Discard the touchdown solved ahead, if any (``_decide`` without a start)."""
+        job = self._pending[0] if self._pending is not None else None
+        self._pending = None
+        if job is not None:
+            self._decide(job, None)     # a job already decided keeps its decision
 
     def _decide(self, job, start_ns):
         """Release a predicted impact's solve: publish it from ``start_ns``, or discard it.
